@@ -1,0 +1,153 @@
+cmake_minimum_required(VERSION 3.25)
+project(asyncrl VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(ASYNCRL_NATIVE "Compile with -march=native" ON)
+option(ASYNCRL_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(ASYNCRL_BUILD_BENCH "Build the Google Benchmark binaries" ON)
+set(ASYNCRL_SANITIZE "" CACHE STRING "Sanitizer build: address, undefined or thread (empty: none)")
+set_property(CACHE ASYNCRL_SANITIZE PROPERTY STRINGS "" address undefined thread)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc videoio imgcodecs)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(box2d 2.4 REQUIRED)
+find_package(Threads REQUIRED)
+
+# warnings and optimisation flags for our own targets only
+add_library(asyncrl_flags INTERFACE)
+target_compile_options(asyncrl_flags INTERFACE -Wall -Wextra -Wpedantic
+  $<$<CONFIG:Release>:-O3>)
+if(ASYNCRL_NATIVE)
+  target_compile_options(asyncrl_flags INTERFACE -march=native)
+endif()
+# Eigen's own threading stays off: worker threads are the parallelism.
+target_compile_definitions(asyncrl_flags INTERFACE EIGEN_DONT_PARALLELIZE)
+if(ASYNCRL_SANITIZE)
+  if(NOT ASYNCRL_SANITIZE MATCHES "^(address|undefined|thread)$")
+    message(FATAL_ERROR "ASYNCRL_SANITIZE must be address, undefined or thread, not '${ASYNCRL_SANITIZE}'")
+  endif()
+  target_compile_options(asyncrl_flags INTERFACE -fsanitize=${ASYNCRL_SANITIZE} -fno-omit-frame-pointer -g)
+  target_link_options(asyncrl_flags INTERFACE -fsanitize=${ASYNCRL_SANITIZE})
+  target_compile_definitions(asyncrl_flags INTERFACE ASYNCRL_SANITIZE_${ASYNCRL_SANITIZE}=1)
+endif()
+
+# the library: everything but main. Each area (src/<area>/) is an object library, so a
+# test binary of one area builds and links only that area and the areas below it.
+set(ASYNCRL_AREAS util nn optim env replay algo io runtime cli)
+set(ASYNCRL_AREA_OBJECTS)
+set(ASYNCRL_PRESENT_AREAS)
+foreach(area ${ASYNCRL_AREAS})
+  file(GLOB area_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${area}/*.cc)
+  list(REMOVE_ITEM area_sources ${PROJECT_SOURCE_DIR}/src/cli/main.cc)
+  if(NOT area_sources)
+    continue()
+  endif()
+  add_library(asyncrl_obj_${area} OBJECT ${area_sources})
+  target_include_directories(asyncrl_obj_${area} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
+  target_link_libraries(asyncrl_obj_${area} PUBLIC Eigen3::Eigen ${OpenCV_LIBS} Threads::Threads yaml-cpp box2d::box2d
+    CLI11::CLI11 asyncrl_flags)
+  target_compile_definitions(asyncrl_obj_${area} PRIVATE
+    ASYNCRL_VERSION="${PROJECT_VERSION}" ASYNCRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  set_target_properties(asyncrl_obj_${area} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  list(APPEND ASYNCRL_AREA_OBJECTS $<TARGET_OBJECTS:asyncrl_obj_${area}>)
+  list(APPEND ASYNCRL_PRESENT_AREAS ${area})
+endforeach()
+add_library(asyncrl STATIC ${ASYNCRL_AREA_OBJECTS})
+add_library(asyncrl::asyncrl ALIAS asyncrl)
+target_include_directories(asyncrl PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(asyncrl PUBLIC Eigen3::Eigen ${OpenCV_LIBS} Threads::Threads yaml-cpp box2d::box2d)
+target_compile_definitions(asyncrl PUBLIC EIGEN_DONT_PARALLELIZE)
+if(ASYNCRL_SANITIZE)
+  target_link_options(asyncrl INTERFACE $<BUILD_INTERFACE:-fsanitize=${ASYNCRL_SANITIZE}>)
+endif()
+
+# which areas a test binary of an area needs (the arrows of DESIGN.md); others link all
+set(ASYNCRL_DEPS_util util)
+set(ASYNCRL_DEPS_nn util nn)
+set(ASYNCRL_DEPS_env util env)
+set(ASYNCRL_DEPS_optim util optim)
+set(ASYNCRL_DEPS_io util io)
+
+add_executable(asyncrl_cli src/cli/main.cc)
+set_target_properties(asyncrl_cli PROPERTIES OUTPUT_NAME asyncrl)
+target_link_libraries(asyncrl_cli PRIVATE asyncrl asyncrl_flags)
+
+# tests: one binary per area folder (tests/<area>/*_test.cc), each test case registered with CTest
+if(ASYNCRL_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  file(GLOB ASYNCRL_TEST_AREAS LIST_DIRECTORIES true ${PROJECT_SOURCE_DIR}/tests/*)
+  foreach(area_dir ${ASYNCRL_TEST_AREAS})
+    if(NOT IS_DIRECTORY ${area_dir})
+      continue()
+    endif()
+    get_filename_component(area ${area_dir} NAME)
+    file(GLOB area_sources CONFIGURE_DEPENDS ${area_dir}/*_test.cc ${area_dir}/*_util.cc)
+    if(NOT area_sources)
+      continue()
+    endif()
+    add_executable(test_${area} ${area_sources})
+    target_include_directories(test_${area} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+    if(DEFINED ASYNCRL_DEPS_${area})
+      set(test_objects)
+      foreach(dep ${ASYNCRL_DEPS_${area}})
+        if(dep IN_LIST ASYNCRL_PRESENT_AREAS)
+          list(APPEND test_objects asyncrl_obj_${dep})
+        endif()
+      endforeach()
+      target_link_libraries(test_${area} PRIVATE ${test_objects})
+    else()
+      target_link_libraries(test_${area} PRIVATE asyncrl)
+    endif()
+    target_link_libraries(test_${area} PRIVATE asyncrl_flags GTest::gtest GTest::gtest_main yaml-cpp)
+    target_compile_definitions(test_${area} PRIVATE
+      ASYNCRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+      ASYNCRL_CLI_PATH="$<TARGET_FILE:asyncrl_cli>")
+    if(NOT DEFINED ASYNCRL_DEPS_${area})
+      add_dependencies(test_${area} asyncrl_cli)
+    endif()
+    gtest_discover_tests(test_${area} DISCOVERY_TIMEOUT 60
+      PROPERTIES LABELS ${area})
+  endforeach()
+endif()
+
+if(ASYNCRL_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  file(GLOB ASYNCRL_BENCH_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/*_bench.cc)
+  foreach(src ${ASYNCRL_BENCH_SOURCES})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE asyncrl asyncrl_flags benchmark::benchmark)
+  endforeach()
+endif()
+
+# install: library, headers, CMake package config (find_package(asyncrl) -> asyncrl::asyncrl)
+install(TARGETS asyncrl asyncrl_cli EXPORT asyncrlTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/asyncrl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT asyncrlTargets NAMESPACE asyncrl:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/asyncrl)
+configure_package_config_file(cmake/asyncrlConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/asyncrlConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/asyncrl)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/asyncrlConfigVersion.cmake
+  COMPATIBILITY SameMajorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/asyncrlConfig.cmake ${PROJECT_BINARY_DIR}/asyncrlConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/asyncrl)

@@ -1,0 +1,82 @@
+// A3C: asynchronous advantage actor-critic (Mnih et al. 2016, Supplementary Algorithm S3,
+// with the entropy regularisation of §4 / Supp. §8).
+//
+// Each iteration a worker syncs its local parameters from the server, acts for up to
+// t_max steps (or to the episode end) sampling a ~ pi(.|s), and computes one gradient of
+//
+//   L = sum_t [ -log pi(a_t|s_t) * A_t  -  beta * H(pi(.|s_t))  +  c_v * (R_t - V(s_t))^2 ]
+//
+//   R_t = r_t + gamma * R_{t+1},  R_T = 0 if s_T is terminal, else V(s_T)   (n-step return)
+//   A_t = R_t - V(s_t), treated as a constant in the policy term
+//
+// A truncated episode (time limit) is not terminal: it bootstraps from V(s_T) of the
+// final observation. With c_v = 0.5 the value gradient is -(R_t - V(s_t)) dV, i.e. the
+// ∂(R - V)^2/∂θ_v of Algorithm S3 scaled by 1/2, as in the common reimplementations.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "asyncrl/algo/worker.h"
+#include "asyncrl/env/env.h"
+#include "asyncrl/nn/model.h"
+#include "asyncrl/util/rng.h"
+
+namespace asyncrl::algo {
+
+struct A3COptions {
+  int t_max = 5;
+  double gamma = 0.99;
+  double entropy_beta = 0.01;
+  double value_coef = 0.5;
+};
+
+// out[t] = r_t + gamma * out[t+1], with out[T] = bootstrap (T = rewards.size()).
+void NStepReturns(std::span<const float> rewards, double bootstrap, double gamma, std::span<float> out);
+
+// The A3C loss over the first T columns of a policy_value output (A + 1 rows: logits,
+// value), and its gradient with respect to those outputs written into grad (same shape
+// as output; columns >= T are zeroed). Returns the summed losses.
+LossStats A3CLossAndGrad(const nn::Matrix& output, int num_actions, std::span<const int> actions,
+                         std::span<const float> returns, double entropy_beta, double value_coef, nn::Matrix& grad);
+
+class A3CWorker : public Worker {
+ public:
+  // Takes ownership of env; seeds the first Reset with env_seed and draws actions from rng.
+  A3CWorker(const A3COptions& options, const nn::ModelSpec& model_spec, std::unique_ptr<env::Env> env,
+            uint64_t env_seed, uint64_t rng_seed);
+
+  void RunIteration(WorkerContext& ctx) override;
+  size_t num_params() const override { return model_.num_params(); }
+
+  nn::Model& model() { return model_; }
+
+ private:
+  int SampleAction(const float* logits);
+
+  A3COptions options_;
+  std::unique_ptr<env::Env> env_;
+  nn::Model model_;
+  Rng rng_;
+  int num_actions_;
+  // the running episode
+  nn::Vector obs_;
+  nn::Vector next_obs_;
+  double episode_return_ = 0.0;
+  int64_t episode_length_ = 0;
+  bool episode_start_ = true;
+  nn::RecurrentState state_;
+  // rollout scratch, allocated once
+  nn::Matrix rollout_obs_;  // obs_size x (t_max + 1): the last column is the bootstrap state
+  std::vector<uint8_t> rollout_starts_;
+  std::vector<int> actions_;
+  std::vector<float> rewards_;
+  std::vector<float> returns_;
+  nn::Matrix grad_out_;
+  nn::RecurrentState train_state_;
+  std::vector<float> probs_;
+};
+
+}  // namespace asyncrl::algo

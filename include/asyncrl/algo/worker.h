@@ -1,0 +1,45 @@
+// What an algorithm is to the runtime: a per-thread Worker that turns experience into
+// gradients, and the WorkerContext through which it talks to the shared state. The
+// runtime owns the threads, the parameter server and the bookkeeping; an algorithm never
+// touches threads or atomics (DESIGN.md: "algo never touches threads").
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace asyncrl::algo {
+
+// Losses of one gradient, summed over its samples; the runtime averages them per log
+// interval for metrics.csv.
+struct LossStats {
+  double policy_loss = 0.0;
+  double value_loss = 0.0;
+  double entropy = 0.0;  // mean policy entropy over the samples
+  int samples = 0;
+};
+
+// Implemented by the runtime, one per worker thread.
+class WorkerContext {
+ public:
+  virtual ~WorkerContext() = default;
+  // Copies the global parameters into dst (the worker's local model).
+  virtual void SyncParams(float* dst) = 0;
+  // Hands one gradient to the server: clipped by global norm, checked for non-finite
+  // values (then skipped and counted), applied with the learning rate of the current
+  // global step; env_steps is added to the global step counter T. Returns false if skipped.
+  virtual bool SubmitGradient(float* grad, int64_t env_steps, const LossStats& stats) = 0;
+  // A finished episode's undiscounted return and length.
+  virtual void EpisodeFinished(double episode_return, int64_t length) = 0;
+};
+
+class Worker {
+ public:
+  virtual ~Worker() = default;
+  // One unit of work: collect experience, compute and submit one or more gradients.
+  virtual void RunIteration(WorkerContext& ctx) = 0;
+  virtual size_t num_params() const = 0;
+};
+
+}  // namespace asyncrl::algo

@@ -1,0 +1,93 @@
+// The environment interface: Gymnasium semantics in C++.
+//
+// An environment is a spec (id, spaces, limits) plus Reset/Step writing observations
+// into a buffer the caller owns. Each env owns its RNG; given the seed of the first
+// Reset and the sequence of actions it is deterministic. Step returns reward,
+// terminated (a terminal state of the MDP: do not bootstrap) and truncated (the episode
+// was cut, e.g. by a time limit: bootstrap from V(s')) separately.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <opencv2/core.hpp>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace asyncrl::env {
+
+struct Space {
+  enum class Kind { kDiscrete, kBox };
+  Kind kind = Kind::kDiscrete;
+  int n = 0;                // Discrete(n)
+  std::vector<int> shape;   // Box: e.g. {4} or {4, 84, 84}
+  std::vector<float> low;   // Box: per element (size = product of shape)
+  std::vector<float> high;  // Box: per element; +-inf allowed
+
+  static Space Discrete(int n);
+  static Space Box(std::vector<int> shape, std::vector<float> low, std::vector<float> high);
+  // Number of floats of an element: 1 for Discrete, product of shape for Box.
+  int Size() const;
+  bool discrete() const { return kind == Kind::kDiscrete; }
+  std::string ToString() const;  // "Discrete(2)", "Box(4)", "Box(4x84x84)"
+  // Whether x is an element: Discrete, one integral float in [0, n); Box, Size() floats
+  // each within [low, high] (NaN never is).
+  bool Contains(std::span<const float> x) const;
+};
+
+// An action: an index for Discrete spaces, a vector for Box spaces.
+struct Action {
+  int index = 0;
+  std::span<const float> values;
+};
+
+struct StepResult {
+  double reward = 0.0;
+  bool terminated = false;
+  bool truncated = false;
+  bool done() const { return terminated || truncated; }
+};
+
+struct EnvSpec {
+  std::string id;
+  int max_episode_steps = 0;  // 0 = no time limit
+  double reward_threshold = 0.0;
+  bool has_reward_threshold = false;
+};
+
+class Env {
+ public:
+  virtual ~Env() = default;
+
+  virtual const EnvSpec& spec() const = 0;
+  virtual const Space& observation_space() const = 0;
+  virtual const Space& action_space() const = 0;
+
+  // Starts a new episode and writes the first observation (observation_space().Size()
+  // floats). With a seed the env's RNG is reseeded first; without one it continues.
+  virtual void Reset(std::optional<uint64_t> seed, std::span<float> obs) = 0;
+
+  // Advances one step and writes the next observation. Calling Step after the episode
+  // ended without a Reset is an error (InternalError).
+  virtual StepResult Step(const Action& action, std::span<float> obs) = 0;
+
+  // An RGB image (CV_8UC3) of the current state.
+  virtual cv::Mat Render() const = 0;
+
+  // The full internal state (physics, RNG, step counters) as bytes; RestoreState of
+  // those bytes on an env of the same id continues identically. RestoreState throws
+  // InputError on bytes of the wrong size or another env.
+  virtual std::vector<uint8_t> SaveState() const = 0;
+  virtual void RestoreState(std::span<const uint8_t> bytes) = 0;
+};
+
+// Makes a registered env, wrapped in a TimeLimit of max_episode_steps (spec default when
+// max_episode_steps_override is 0). Throws InputError for an unknown id, naming the
+// nearest registered one.
+std::unique_ptr<Env> Make(const std::string& id, int max_episode_steps_override = 0);
+std::vector<std::string> RegisteredIds();
+// The spec of a registered id without building it; throws InputError for unknown ids.
+EnvSpec SpecOf(const std::string& id);
+
+}  // namespace asyncrl::env

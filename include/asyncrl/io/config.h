@@ -1,0 +1,89 @@
+// The run configuration: one struct per YAML section, every field with a default.
+// A single field table (config.cc) drives YAML parsing, --set overrides, validation,
+// the resolved config.yaml of a run and docs/CONFIG.md.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace asyncrl::io {
+
+struct EnvConfig {
+  std::string id = "CartPole-v1";
+  int max_episode_steps = 0;  // 0: the registry's limit for the id
+};
+
+struct ModelConfig {
+  std::string torso = "mlp";
+  std::vector<int> hidden = {128};
+  std::string activation = "relu";
+  int lstm = 0;
+  std::string init = "orthogonal";  // orthogonal | xavier | he
+  float policy_gain = 0.01f;
+  float value_gain = 1.0f;
+};
+
+struct A3CConfig {
+  int t_max = 5;
+  double gamma = 0.99;
+  double entropy_beta = 0.01;
+  double value_coef = 0.5;
+};
+
+struct OptimConfig {
+  double lr = 7e-4;
+  std::string lr_schedule = "constant";  // constant | linear
+  int64_t lr_anneal_steps = 0;           // linear: 0 means the run's max_steps
+  double rms_decay = 0.99;
+  double rms_eps = 0.1;
+  double clip_norm = 40.0;  // 0 disables clipping
+};
+
+struct RuntimeConfig {
+  int threads = 16;
+  uint64_t seed = 0;
+  int64_t max_steps = 0;       // 0: no limit
+  double max_seconds = 0.0;    // 0: no limit
+  double target_return = NAN;  // NaN (YAML "auto"): the env's reward threshold
+  bool stop_on_target = true;
+  std::string run_dir;         // empty: runs/<config name>-<UTC timestamp>
+  double log_every_s = 1.0;
+  int max_nonfinite = 100;     // consecutive non-finite updates before the run stops
+};
+
+struct Config {
+  std::string algo = "a3c";
+  EnvConfig env;
+  ModelConfig model;
+  A3CConfig a3c;
+  OptimConfig optim;
+  RuntimeConfig runtime;
+};
+
+// Parses YAML text (source names the file in messages), then applies "key.path=value"
+// overrides in order, then validates. Throws InputError naming the full key path: for
+// unknown keys with the nearest valid key ("a3c.tmax: unknown key (did you mean
+// a3c.t_max?)"), wrong types, and out-of-range values with the allowed range.
+Config ParseConfig(const std::string& yaml_text, const std::string& source,
+                   const std::vector<std::string>& overrides = {});
+// Reads and parses a file; a missing or unreadable file is an InputError naming it.
+Config LoadConfigFile(const std::string& path, const std::vector<std::string>& overrides = {});
+// Applies one "key.path=value" override (value parsed as YAML scalar or flow sequence).
+void ApplyOverride(Config& config, const std::string& assignment);
+// Checks every range and cross-field rule; throws InputError on the first violation.
+void Validate(const Config& config);
+// The fully resolved config as YAML, every key present; ParseConfig(ToYaml(c)) == c.
+std::string ToYaml(const Config& config);
+// Markdown reference of every key: path, type, default, allowed values, description.
+std::string ConfigReferenceMarkdown();
+// The same reference as plain text, one key per line, for --help.
+std::string ConfigReferenceText();
+// Every key path ("algo", "env.id", ..., "runtime.max_nonfinite"), in ToYaml order.
+std::vector<std::string> ConfigKeys();
+
+// Field-by-field equality over every key; NaN equals NaN (target_return "auto").
+bool operator==(const Config& a, const Config& b);
+
+}  // namespace asyncrl::io

@@ -1,0 +1,128 @@
+// Models built from a description: a torso (mlp, nature_cnn, a3c_cnn), an optional
+// LSTM, and a head. All parameters of a model live in one flat, 64-byte-aligned float
+// buffer and all gradients in another; layers hold Eigen maps into them, so a parameter
+// sync is one memcpy and an optimiser step is one loop over num_params() floats.
+//
+// Batches are column-major: a batch of B observations is a (obs_size x B) matrix, one
+// sample per column. Image observations are flattened per sample in CHW order.
+#pragma once
+
+#include "asyncrl/nn/eigen.h"  // first: see there
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace asyncrl::nn {
+
+using Matrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor>;
+using Vector = Eigen::VectorXf;
+
+// What the network outputs, per column (rows listed top to bottom); A = num_actions
+// (action dimensions for the Gaussian head).
+enum class HeadKind {
+  kPolicyValue,    // [logits(A), value(1)]                   A3C
+  kQ,              // [q(A)]                                  DQN
+  kDuelingQ,       // [q(A)], q = v + (adv - mean adv)        Dueling DQN
+  kPolicyQ,        // [logits(A), q(A)]                       ACER
+  kGaussianValue,  // [mean(A), log_std(A), value(1)]         continuous A3C
+};
+
+// Number of output rows of a head for A actions.
+int OutputRows(HeadKind head, int num_actions);
+const char* HeadName(HeadKind head);
+
+enum class InitKind { kOrthogonal, kXavier, kHe };
+
+struct ModelSpec {
+  std::string torso = "mlp";        // mlp | nature_cnn | a3c_cnn
+  std::vector<int> hidden = {128};  // mlp hidden sizes
+  std::string activation = "relu";  // mlp activation: relu | tanh
+  int lstm = 0;                     // LSTM cells after the torso (0 = feed-forward)
+  HeadKind head = HeadKind::kPolicyValue;
+  InitKind init = InitKind::kOrthogonal;
+  float torso_gain = 1.41421356f;   // sqrt(2), the ReLU gain
+  float policy_gain = 0.01f;        // small policy init: near-uniform initial policy
+  float value_gain = 1.0f;
+  float log_std_init = 0.0f;        // Gaussian head: initial log standard deviation
+};
+
+// Observation shape: {D} for vectors, {C, H, W} for images.
+struct Shape {
+  std::vector<int> dims;
+  int Size() const;
+  std::string ToString() const;  // "4" or "4x84x84"
+};
+
+// LSTM state of one sequence: h and c, each (lstm x 1).
+struct RecurrentState {
+  Vector h;
+  Vector c;
+  void Reset(int size);  // zeros
+};
+
+class Layer;
+
+class Model {
+ public:
+  // Throws InputError for an unknown torso/activation, a CNN torso on a non-image
+  // shape, an image too small for the convolutions, or sizes <= 0.
+  Model(const ModelSpec& spec, const Shape& obs_shape, int num_actions);
+  ~Model();
+  Model(const Model&) = delete;
+  Model& operator=(const Model&) = delete;
+
+  const ModelSpec& spec() const { return spec_; }
+  const Shape& obs_shape() const { return obs_shape_; }
+  int num_actions() const { return num_actions_; }
+  int output_rows() const { return OutputRows(spec_.head, num_actions_); }
+  bool recurrent() const { return spec_.lstm > 0; }
+
+  size_t num_params() const { return num_params_; }
+  float* params() { return params_; }
+  const float* params() const { return params_; }
+  float* grads() { return grads_; }
+  const float* grads() const { return grads_; }
+  void ZeroGrads();
+
+  // Deterministic for a given seed: same seed, same parameters, bit for bit.
+  void Init(uint64_t seed);
+
+  // Layer kinds and shapes and the parameter count, e.g.
+  // "mlp[linear 4->128, relu, linear 128->128, relu] policy_value(2) params=17539".
+  // Two models with equal signatures have interchangeable parameter buffers.
+  std::string Signature() const;
+
+  // Forward pass over the columns of obs (obs_shape().Size() x B). Keeps the activations
+  // that Backward needs; the returned matrix (output_rows() x B) stays valid until the
+  // next Forward. Throws InputError naming both shapes if obs has the wrong row count.
+  // Recurrent models: columns are consecutive steps of one sequence; *state is the state
+  // before column 0 and is updated to the state after the last column; when episode_start
+  // is given and episode_start[t] != 0, the state is zeroed before step t.
+  const Matrix& Forward(const Eigen::Ref<const Matrix>& obs, RecurrentState* state = nullptr,
+                        const uint8_t* episode_start = nullptr);
+
+  // Adds d loss / d params into grads(), given d loss / d output of the last Forward
+  // (output_rows() x B). Backpropagates through time over the whole batch for LSTMs.
+  void Backward(const Eigen::Ref<const Matrix>& grad_output);
+
+  // Floating point operations of one forward pass at batch size B (multiply-add = 2);
+  // backward counts as twice the forward.
+  double ForwardFlops(int batch) const;
+  // Floating point operations Backward actually computes at batch size B: about twice the
+  // forward, less the input gradient of the first layer, which is skipped (nobody needs
+  // d loss / d obs).
+  double BackwardFlops(int batch) const;
+
+ private:
+  ModelSpec spec_;
+  Shape obs_shape_;
+  int num_actions_;
+  size_t num_params_ = 0;
+  float* params_ = nullptr;  // 64-byte aligned, owned
+  float* grads_ = nullptr;   // 64-byte aligned, owned
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace asyncrl::nn

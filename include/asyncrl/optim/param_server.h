@@ -1,0 +1,115 @@
+// The parameter server: one global flat parameter vector and one RMSProp square-average
+// buffer shared by every worker (Mnih et al. 2016, Supp. §7: "RMSProp with shared
+// statistics"), updated without locks (Hogwild).
+//
+//   g     <- a * g + (1 - a) * d^2
+//   theta <- theta - lr * d / sqrt(g + eps)
+//
+// Shared fields, by kind (STYLE habit 7):
+//   params_, square_avg_  racy by design: read and written by all workers at once, element
+//                         by element, no lock. The races are confined to the two kernels in
+//                         param_server.cc (ApplyRacy, CopyRacy), which are the only code that
+//                         touches these buffers while workers run; they are excluded from
+//                         ThreadSanitizer there and nowhere else.
+//   global_steps_, updates_  atomic (relaxed: counters, not synchronisation).
+#pragma once
+
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+namespace asyncrl::optim {
+
+// Which element-wise kernel Apply uses. kVectorised is the hot path (see
+// docs/BENCHMARKS.md, `asyncrl bench apply`); kAtomicRef makes every access a relaxed
+// std::atomic_ref<float> operation, which is defined behaviour but not vectorisable.
+enum class ApplyKernel { kVectorised, kAtomicRef };
+const char* KernelName(ApplyKernel kernel);
+
+struct RmsPropOptions {
+  float decay = 0.99f;  // a
+  float eps = 0.1f;
+};
+
+class ParamServer {
+ public:
+  ParamServer(size_t num_params, RmsPropOptions options, ApplyKernel kernel = ApplyKernel::kVectorised);
+  ~ParamServer();
+  ParamServer(const ParamServer&) = delete;
+  ParamServer& operator=(const ParamServer&) = delete;
+
+  size_t size() const { return size_; }
+  const RmsPropOptions& options() const { return options_; }
+  ApplyKernel kernel() const { return kernel_; }
+
+  // Sets the parameters (before workers start) and zeroes the square averages.
+  void Initialise(const float* params);
+
+  // Copies the current global parameters into dst (size() floats). Lock-free; while other
+  // workers apply, dst may mix elements from before and after their updates (Hogwild).
+  void Sync(float* dst) const;
+
+  // One shared-RMSProp step with gradient grad (size() floats). Lock-free.
+  void Apply(const float* grad, float lr);
+
+  // Quiescent access (no worker running): the raw buffers, e.g. for checkpoints and the
+  // final parameter hash.
+  float* params() { return params_; }
+  const float* params() const { return params_; }
+  float* square_avg() { return square_avg_; }
+  const float* square_avg() const { return square_avg_; }
+
+  // Global env-step counter T and update counter, each advanced once per update.
+  int64_t AddUpdate(int64_t env_steps) {
+    updates_.fetch_add(1, std::memory_order_relaxed);
+    return global_steps_.fetch_add(env_steps, std::memory_order_relaxed) + env_steps;
+  }
+  // Steps of an update that was skipped (non-finite): T advances, the update count does not.
+  int64_t AddSteps(int64_t env_steps) {
+    return global_steps_.fetch_add(env_steps, std::memory_order_relaxed) + env_steps;
+  }
+  int64_t global_steps() const { return global_steps_.load(std::memory_order_relaxed); }
+  int64_t updates() const { return updates_.load(std::memory_order_relaxed); }
+  void SetCounters(int64_t global_steps, int64_t updates) {
+    global_steps_.store(global_steps, std::memory_order_relaxed);
+    updates_.store(updates, std::memory_order_relaxed);
+  }
+
+ private:
+  size_t size_;
+  RmsPropOptions options_;
+  ApplyKernel kernel_;
+  float* params_ = nullptr;      // racy by design (see above), 64-byte aligned
+  float* square_avg_ = nullptr;  // racy by design (see above), 64-byte aligned
+  alignas(64) std::atomic<int64_t> global_steps_{0};
+  alignas(64) std::atomic<int64_t> updates_{0};
+};
+
+// The element-wise kernels, exposed for the benchmark and tests.
+void ApplyRacy(float* params, float* square_avg, const float* grad, size_t n, float lr, float decay, float eps);
+void ApplyAtomicRef(float* params, float* square_avg, const float* grad, size_t n, float lr, float decay, float eps);
+void CopyRacy(float* dst, const float* src, size_t n);
+
+// Learning rate at global step t: constant, or linear from lr at t = 0 to 0 at t = horizon.
+class LrSchedule {
+ public:
+  enum class Kind { kConstant, kLinear };
+  LrSchedule(Kind kind, double lr, int64_t horizon);
+  // Throws InputError for an unknown name.
+  static Kind Parse(const std::string& name);
+  float At(int64_t t) const;
+  int64_t horizon() const { return horizon_; }
+
+ private:
+  Kind kind_;
+  double lr_;
+  int64_t horizon_;
+};
+
+// Scales grad in place so that its L2 norm is at most max_norm (0 disables). Returns the
+// norm before clipping (non-finite if any element is).
+float ClipByGlobalNorm(float* grad, size_t n, float max_norm);
+
+}  // namespace asyncrl::optim

@@ -1,0 +1,59 @@
+// The Trainer: N worker threads, one parameter server, stop conditions, logging.
+//
+//   main thread: validates, creates the run directory, starts the workers, then every
+//                log interval writes metrics.csv / episodes.csv and the status line, and
+//                watches the stop conditions (max_seconds, signals).
+//   worker k:    loop { Worker::RunIteration } until the stop flag; it stops itself on
+//                max_steps and target_return.
+//
+// Shared fields, by kind (STYLE habit 7) are declared in trainer.cc beside the state.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "asyncrl/io/config.h"
+
+namespace asyncrl::runtime {
+
+struct TrainOptions {
+  std::string run_dir;      // created by Run(); must not exist or be empty
+  std::string config_path;  // for messages only
+  enum class Console { kAuto, kLive, kPlain, kQuiet } console = Console::kAuto;
+  bool handle_signals = true;  // SIGINT/SIGTERM stop the run gracefully
+};
+
+struct TrainResult {
+  bool solved = false;
+  double solved_at_s = 0.0;
+  int64_t solved_at_steps = 0;
+  double final_mean_return_100 = 0.0;
+  double best_mean_return_100 = 0.0;
+  int64_t global_steps = 0;
+  int64_t updates = 0;
+  int64_t episodes = 0;
+  int64_t nonfinite_updates = 0;
+  double wall_s = 0.0;
+  double steps_per_s = 0.0;
+  int threads = 0;
+  std::string stop_reason;  // max_steps | max_seconds | target_return | signal | nonfinite | error
+  std::string params_sha256;
+  std::string error;        // for stop_reason nonfinite / error
+};
+
+// Everything that can be checked without starting: the env id, the model against the
+// env's spaces, the learning-rate horizon. Throws InputError. Run() calls it first, so a
+// bad input leaves no run directory behind.
+void CheckRunnable(const io::Config& config);
+
+// The config with every derived value filled in (target_return from the env's reward
+// threshold, lr_anneal_steps from max_steps): what config.yaml records.
+io::Config Resolve(const io::Config& config);
+
+// Trains to a stop condition. Throws InputError for bad input (before creating anything).
+TrainResult Train(const io::Config& config, const TrainOptions& options);
+
+// Exit code of a finished run: 0, 130 for a signal, 1 for nonfinite/error.
+int ExitCode(const TrainResult& result);
+
+}  // namespace asyncrl::runtime

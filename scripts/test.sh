@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Installs what is missing, builds build/ and runs the whole test suite, then the
+# concurrency tests again in a ThreadSanitizer build (build-tsan/).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+./scripts/install_deps.sh
+./scripts/build.sh
+(cd build && ctest --output-on-failure -j "$(nproc 2>/dev/null || echo 2)")
+
+# ThreadSanitizer: the concurrency tests (suites named *Concurrency*: lock-free server, workers, trainer)
+jobs=$(nproc 2>/dev/null || echo 2)
+cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DASYNCRL_SANITIZE=thread \
+  -DASYNCRL_BUILD_BENCH=OFF >/dev/null
+cmake --build build-tsan -j "$jobs" --target test_optim test_runtime
+(cd build-tsan && TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
+  ctest --output-on-failure -R Concurrency)
+echo "test.sh: all tests passed"

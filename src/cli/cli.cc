@@ -1,0 +1,174 @@
+#include "asyncrl/cli/cli.h"
+
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "asyncrl/io/config.h"
+#include "asyncrl/io/run_dir.h"
+#include "asyncrl/nn/bench.h"
+#include "asyncrl/optim/bench.h"
+#include "asyncrl/runtime/trainer.h"
+#include "asyncrl/util/error.h"
+
+namespace asyncrl::cli {
+namespace {
+
+constexpr int kExitBadInput = 2;
+
+struct TrainArgs {
+  std::string config;
+  std::optional<int> threads;
+  std::optional<uint64_t> seed;
+  std::optional<int64_t> max_steps;
+  std::optional<double> max_seconds;
+  std::optional<double> target_return;
+  std::string run_dir;
+  std::vector<std::string> sets;
+  bool plain = false;
+  bool quiet = false;
+};
+
+std::string DescribeRunDir(const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::string out = "run directory: " + dir + "\n";
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  const auto describe = [](const std::string& name) -> std::string {
+    if (name == "config.yaml") return "the fully resolved config";
+    if (name == "metrics.csv") return "one row per log interval: steps, mean return, losses, lr";
+    if (name == "episodes.csv") return "one row per finished episode";
+    if (name == "summary.json") return "final figures, stop reason, params_sha256";
+    if (name == "checkpoints") return "checkpoints";
+    return "";
+  };
+  for (const auto& n : names) {
+    char line[256];
+    std::snprintf(line, sizeof line, "  %-14s %s\n", n.c_str(), describe(n).c_str());
+    out += line;
+  }
+  return out;
+}
+
+int RunTrain(const TrainArgs& args) {
+  std::vector<std::string> overrides = args.sets;
+  // the command-line flags override their keys, after any --set
+  if (args.threads) overrides.push_back("runtime.threads=" + std::to_string(*args.threads));
+  if (args.seed) overrides.push_back("runtime.seed=" + std::to_string(*args.seed));
+  if (args.max_steps) overrides.push_back("runtime.max_steps=" + std::to_string(*args.max_steps));
+  if (args.max_seconds) overrides.push_back("runtime.max_seconds=" + io::FormatDouble(*args.max_seconds));
+  if (args.target_return) overrides.push_back("runtime.target_return=" + io::FormatDouble(*args.target_return));
+  if (!args.run_dir.empty()) overrides.push_back("runtime.run_dir=" + args.run_dir);
+  const io::Config config = io::LoadConfigFile(args.config, overrides);
+
+  runtime::TrainOptions options;
+  options.config_path = args.config;
+  options.run_dir = config.runtime.run_dir.empty() ? io::DefaultRunDir(args.config) : config.runtime.run_dir;
+  if (args.quiet) options.console = runtime::TrainOptions::Console::kQuiet;
+  else if (args.plain) options.console = runtime::TrainOptions::Console::kPlain;
+
+  runtime::CheckRunnable(config);
+  const io::Config resolved = runtime::Resolve(config);
+  std::fprintf(stderr, "asyncrl train: %s on %s, %d threads, seed %llu -> %s\n", config.algo.c_str(),
+               config.env.id.c_str(), config.runtime.threads, static_cast<unsigned long long>(config.runtime.seed),
+               options.run_dir.c_str());
+  const runtime::TrainResult r = runtime::Train(config, options);
+
+  std::printf("stopped: %s after %.1f s, %lld env steps (%.0f steps/s), %lld episodes\n", r.stop_reason.c_str(),
+              r.wall_s, static_cast<long long>(r.global_steps), r.steps_per_s, static_cast<long long>(r.episodes));
+  if (r.solved) {
+    std::printf("solved: mean return of 100 episodes reached %g at %.1f s, %lld env steps\n",
+                resolved.runtime.target_return, r.solved_at_s, static_cast<long long>(r.solved_at_steps));
+  } else if (std::isfinite(resolved.runtime.target_return)) {
+    std::printf("not solved: best mean100 %.1f, target %g\n", r.best_mean_return_100, resolved.runtime.target_return);
+  }
+  if (!r.error.empty()) std::fprintf(stderr, "asyncrl train: %s\n", r.error.c_str());
+  std::printf("%s", DescribeRunDir(options.run_dir).c_str());
+  return runtime::ExitCode(r);
+}
+
+int NotYet(const std::string& what, const std::string& issue) {
+  std::fprintf(stderr, "asyncrl %s: not implemented yet (%s)\n", what.c_str(), issue.c_str());
+  return kExitBadInput;
+}
+
+}  // namespace
+
+int Main(int argc, char** argv) {
+  CLI::App app{"asyncrl: asynchronous deep reinforcement learning on CPUs (A3C, ACER, DQN)"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("asyncrl ") + ASYNCRL_VERSION);
+
+  TrainArgs train;
+  auto* train_cmd = app.add_subcommand("train", "train a config; writes a run directory");
+  train_cmd->add_option("config", train.config, "config file (YAML)")->required();
+  train_cmd->add_option("--threads", train.threads, "worker threads (runtime.threads)");
+  train_cmd->add_option("--seed", train.seed, "master seed (runtime.seed)");
+  train_cmd->add_option("--max-steps", train.max_steps, "stop after this many env steps (runtime.max_steps)");
+  train_cmd->add_option("--max-seconds", train.max_seconds, "stop after this many seconds (runtime.max_seconds)");
+  train_cmd->add_option("--target-return", train.target_return,
+                        "stop when the mean of the last 100 episodes reaches it (runtime.target_return)");
+  train_cmd->add_option("--run-dir", train.run_dir, "run directory (default runs/<config>-<time>)");
+  train_cmd->add_option("--set", train.sets, "override any key: --set a3c.t_max=20 (repeatable)");
+  train_cmd->add_flag("--plain", train.plain, "plain progress lines instead of the live status line");
+  train_cmd->add_flag("--quiet", train.quiet, "no progress output");
+
+  std::string run_dir;
+  auto* resume_cmd = app.add_subcommand("resume", "continue a stopped run from its newest checkpoint (not yet)");
+  resume_cmd->add_option("run_dir", run_dir, "run directory")->required();
+  auto* eval_cmd = app.add_subcommand("eval", "evaluate a checkpoint, optionally writing a video (not yet)");
+  eval_cmd->add_option("target", run_dir, "run directory or checkpoint")->required();
+  auto* report_cmd = app.add_subcommand("report", "write report.md for a run directory (not yet)");
+  report_cmd->add_option("run_dir", run_dir, "run directory")->required();
+  std::string scale_config;
+  auto* scale_cmd = app.add_subcommand("scale", "thread-count scaling study of a config (not yet)");
+  scale_cmd->add_option("config", scale_config, "config file")->required();
+
+  std::string bench_what = "all";
+  double bench_seconds = 0.5;
+  auto* bench_cmd = app.add_subcommand("bench", "micro-benchmarks: nn (layers vs SGEMM), apply (shared RMSProp)");
+  bench_cmd->add_option("what", bench_what, "nn | apply | all")->check(CLI::IsMember({"nn", "apply", "all"}));
+  bench_cmd->add_option("--seconds", bench_seconds, "minimum seconds per case");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return kExitBadInput;
+  }
+
+  try {
+    if (*train_cmd) return RunTrain(train);
+    if (*resume_cmd) return NotYet("resume", "checkpoints: issue #4");
+    if (*eval_cmd) return NotYet("eval", "issue #10");
+    if (*report_cmd) return NotYet("report", "issue #10");
+    if (*scale_cmd) return NotYet("scale", "issue #9");
+    if (*bench_cmd) {
+      if (bench_what == "apply" || bench_what == "all") optim::RunApplyBenchmark(std::cout, bench_seconds);
+      if (bench_what == "nn" || bench_what == "all") nn::RunNnBenchmark(std::cout, bench_seconds);
+      return 0;
+    }
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "asyncrl: %s\n", e.what());
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "asyncrl: error: %s\n", e.what());
+    return 1;
+  }
+  return 1;
+}
+
+}  // namespace asyncrl::cli

@@ -1,0 +1,939 @@
+#include "asyncrl/io/config.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cctype>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string_view>
+#include <system_error>
+#include <type_traits>
+#include <variant>
+
+#include "asyncrl/util/error.h"
+#include "asyncrl/util/strings.h"
+
+namespace asyncrl::io {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// the values a numeric field (or each element of a list field) accepts
+struct Range {
+  double lo = -kInf;
+  double hi = kInf;
+  bool lo_open = true;
+  bool hi_open = true;
+
+  bool Contains(double v) const {
+    const bool above = lo_open ? v > lo : v >= lo;
+    const bool below = hi_open ? v < hi : v <= hi;
+    return above && below;  // false for NaN
+  }
+};
+
+Range Closed(double lo, double hi) { return {lo, hi, false, false}; }
+Range AtLeast(double lo) { return {lo, kInf, false, true}; }
+Range Above(double lo) { return {lo, kInf, true, true}; }
+Range LeftOpen(double lo, double hi) { return {lo, hi, true, false}; }   // (lo, hi]
+Range RightOpen(double lo, double hi) { return {lo, hi, false, true}; }  // [lo, hi)
+Range Finite() { return {}; }
+
+// where a field lives inside Config; the variant alternative is the field's type
+using Ref = std::variant<int*, int64_t*, uint64_t*, float*, double*, bool*, std::string*, std::vector<int>*>;
+using RefFn = Ref (*)(Config&);
+
+template <auto kSection>
+struct In {
+  template <auto kMember>
+  static Ref At(Config& c) {
+    return &((c.*kSection).*kMember);
+  }
+};
+
+template <auto kMember>
+Ref Top(Config& c) {
+  return &(c.*kMember);
+}
+
+// one row of a section table
+struct Field {
+  std::string key;   // "t_max"
+  std::string path;  // "a3c.t_max"; filled in by Sections()
+  RefFn ref = nullptr;
+  Range range;                       // numbers; list fields: each element
+  std::vector<std::string> choices;  // strings: non-empty means one of these
+  bool auto_allowed = false;         // a double that may be "auto" (NaN)
+  std::string description;
+};
+
+struct Section {
+  std::string name;  // empty for the top-level keys
+  std::string description;
+  std::vector<Field> fields;
+};
+
+Field Number(std::string key, RefFn ref, Range range, std::string description) {
+  Field f;
+  f.key = std::move(key);
+  f.ref = ref;
+  f.range = range;
+  f.description = std::move(description);
+  return f;
+}
+
+Field Text(std::string key, RefFn ref, std::string description) {
+  return Number(std::move(key), ref, Finite(), std::move(description));
+}
+
+Field Flag(std::string key, RefFn ref, std::string description) {
+  return Text(std::move(key), ref, std::move(description));
+}
+
+Field Choice(std::string key, RefFn ref, std::vector<std::string> choices, std::string description) {
+  Field f = Text(std::move(key), ref, std::move(description));
+  f.choices = std::move(choices);
+  return f;
+}
+
+Field NumberOrAuto(std::string key, RefFn ref, std::string description) {
+  Field f = Text(std::move(key), ref, std::move(description));
+  f.auto_allowed = true;
+  return f;
+}
+
+// ---- the tables: one per section, in the order of config.yaml and docs/CONFIG.md ----
+// An algorithm (acer, dqn) adds its struct to config.h, a table here, a row in
+// Sections() and its name to the choices of "algo".
+
+std::vector<Field> TopFields() {
+  return {
+      Choice("algo", Top<&Config::algo>, {"a3c"},
+             "Learning algorithm; its section (e.g. `a3c`) holds its hyperparameters, the "
+             "other sections are shared. `a3c`: asynchronous advantage actor-critic, "
+             "Mnih et al. 2016, \"Asynchronous Methods for Deep Reinforcement Learning\"."),
+  };
+}
+
+std::vector<Field> EnvFields() {
+  using S = In<&Config::env>;
+  return {
+      Text("id", S::At<&EnvConfig::id>,
+           "Environment id, e.g. `CartPole-v1`. Checked against the environment registry "
+           "when the run starts."),
+      Number("max_episode_steps", S::At<&EnvConfig::max_episode_steps>, AtLeast(0),
+             "Step limit per episode; an episode that reaches it is truncated (the return "
+             "bootstraps from V(s')), not terminated. 0: the registry's limit for the id "
+             "(500 for CartPole-v1)."),
+  };
+}
+
+std::vector<Field> ModelFields() {
+  using S = In<&Config::model>;
+  return {
+      Choice("torso", S::At<&ModelConfig::torso>, {"mlp", "nature_cnn", "a3c_cnn"},
+             "Network body shared by the policy and value heads. `mlp`: fully connected "
+             "layers of `model.hidden` on vector observations. `nature_cnn`: the conv stack "
+             "of Mnih et al. 2015 (32 8x8/4, 64 4x4/2, 64 3x3/1) on stacked 84x84 frames. "
+             "`a3c_cnn`: the smaller stack of Mnih et al. 2016 (16 8x8/4, 32 4x4/2)."),
+      Number("hidden", S::At<&ModelConfig::hidden>, Closed(1, 65536),
+             "Widths of the fully connected hidden layers of the `mlp` torso, input to output; "
+             "must not be empty for `mlp`. The CNN torsos ignore it: they end in the papers' "
+             "own fully connected layer (512 units for nature_cnn, 256 for a3c_cnn). "
+             "On the command line: `--set model.hidden=[64,64]`."),
+      Choice("activation", S::At<&ModelConfig::activation>, {"relu", "tanh"},
+             "Nonlinearity after every hidden layer of the torso. The A3C paper uses "
+             "rectifiers; tanh is a common choice for small control MLPs."),
+      Number("lstm", S::At<&ModelConfig::lstm>, Closed(0, 4096),
+             "Cells of an LSTM between the torso and the heads; 0: feed-forward. The A3C "
+             "paper's recurrent agent uses 256 cells after a 256-unit fully connected layer."),
+      Choice("init", S::At<&ModelConfig::init>, {"orthogonal", "xavier", "he"},
+             "Weight initialisation of the torso: `orthogonal` (Saxe et al. 2014, the usual "
+             "actor-critic choice), `xavier` (Glorot & Bengio 2010) or `he` (He et al. 2015)."),
+      Number("policy_gain", S::At<&ModelConfig::policy_gain>, AtLeast(0),
+             "Scale of the policy head's initial weights. A small gain (0.01, as in OpenAI "
+             "Baselines) makes the initial policy close to uniform, which helps early "
+             "exploration."),
+      Number("value_gain", S::At<&ModelConfig::value_gain>, AtLeast(0),
+             "Scale of the value head's initial weights (1.0, as in OpenAI Baselines)."),
+  };
+}
+
+std::vector<Field> A3CFields() {
+  using S = In<&Config::a3c>;
+  return {
+      Number("t_max", S::At<&A3CConfig::t_max>, Closed(1, 10000),
+             "Rollout length: each worker acts for up to t_max steps (fewer at the end of an "
+             "episode), then computes one update from n-step returns bootstrapped with "
+             "V(s_t+n). 5 in Mnih et al. 2016; longer rollouts give less biased, "
+             "higher-variance returns and fewer updates per step."),
+      Number("gamma", S::At<&A3CConfig::gamma>, Closed(0, 1),
+             "Discount factor of the returns; 0.99 in Mnih et al. 2016."),
+      Number("entropy_beta", S::At<&A3CConfig::entropy_beta>, AtLeast(0),
+             "Weight beta of the policy-entropy bonus that discourages early convergence to a "
+             "deterministic policy; 0.01 in Mnih et al. 2016."),
+      Number("value_coef", S::At<&A3CConfig::value_coef>, AtLeast(0),
+             "Weight of the value (critic) regression loss against the policy loss, for the "
+             "torso they share. The paper does not state one; 0.5 is the usual "
+             "reimplementation choice (OpenAI Baselines)."),
+  };
+}
+
+std::vector<Field> OptimFields() {
+  using S = In<&Config::optim>;
+  return {
+      Number("lr", S::At<&OptimConfig::lr>, LeftOpen(0, 1),
+             "Learning rate of the shared RMSProp. Mnih et al. 2016 sample it per run from "
+             "LogUniform(1e-4, 1e-2); 7e-4 is a common fixed choice (OpenAI Baselines A2C)."),
+      Choice("lr_schedule", S::At<&OptimConfig::lr_schedule>, {"constant", "linear"},
+             "`constant`: lr throughout. `linear`: lr falls linearly with the global step "
+             "to 0 at optim.lr_anneal_steps, as in Mnih et al. 2016."),
+      Number("lr_anneal_steps", S::At<&OptimConfig::lr_anneal_steps>, AtLeast(0),
+             "Global steps over which the linear schedule reaches 0; 0: runtime.max_steps "
+             "(one of the two must then be set). Ignored by `constant`."),
+      Number("rms_decay", S::At<&OptimConfig::rms_decay>, RightOpen(0, 1),
+             "RMSProp decay alpha of the shared squared-gradient average "
+             "`g = alpha * g + (1 - alpha) * grad^2`; 0.99 in Mnih et al. 2016."),
+      Number("rms_eps", S::At<&OptimConfig::rms_eps>, LeftOpen(0, 1),
+             "RMSProp epsilon in `theta -= lr * grad / sqrt(g + epsilon)`. Not stated in the "
+             "paper; 0.1 is the common reimplementation choice (a large epsilon bounds the "
+             "step while g is still small)."),
+      Number("clip_norm", S::At<&OptimConfig::clip_norm>, AtLeast(0),
+             "Each update's gradient is scaled down so its global L2 norm is at most this; "
+             "0: no clipping. Not stated in the paper; 40 is the common A3C reimplementation "
+             "choice."),
+  };
+}
+
+std::vector<Field> RuntimeFields() {
+  using S = In<&Config::runtime>;
+  return {
+      Number("threads", S::At<&RuntimeConfig::threads>, Closed(1, 1024),
+             "Worker threads, each with its own environment, copy of the network and RNG; "
+             "16 in Mnih et al. 2016. One thread with a fixed seed is bit-for-bit "
+             "reproducible."),
+      Number("seed", S::At<&RuntimeConfig::seed>, Closed(0, 18446744073709551615.0),
+             "Base seed; every worker and environment derives its own generator from "
+             "(seed, worker id)."),
+      Number("max_steps", S::At<&RuntimeConfig::max_steps>, AtLeast(0),
+             "Stop after this many global environment steps (summed over workers); 0: no "
+             "limit."),
+      Number("max_seconds", S::At<&RuntimeConfig::max_seconds>, AtLeast(0),
+             "Stop after this much wall-clock time in seconds; 0: no limit."),
+      NumberOrAuto("target_return", S::At<&RuntimeConfig::target_return>,
+                   "Mean return over the last 100 finished episodes at which the run counts "
+                   "as solved; `auto`: the environment's reward threshold (475 for "
+                   "CartPole-v1)."),
+      Flag("stop_on_target", S::At<&RuntimeConfig::stop_on_target>,
+           "Stop the run once it is solved; false: record when it was solved and keep "
+           "training until another limit."),
+      Text("run_dir", S::At<&RuntimeConfig::run_dir>,
+           "Run directory (config.yaml, metrics, checkpoints); empty: "
+           "`runs/<config name>-<UTC timestamp>`."),
+      Number("log_every_s", S::At<&RuntimeConfig::log_every_s>, Above(0),
+             "Seconds between metrics.csv rows and console progress lines."),
+      Number("max_nonfinite", S::At<&RuntimeConfig::max_nonfinite>, AtLeast(1),
+             "Consecutive non-finite losses or gradients (each skips its update and is "
+             "counted in metrics.csv) after which the run stops with an error."),
+  };
+}
+
+const std::vector<Section>& Sections() {
+  static const std::vector<Section> sections = [] {
+    std::vector<Section> s = {
+        {"", "Keys outside any section.", TopFields()},
+        {"env", "The environment every worker runs its own copy of.", EnvFields()},
+        {"model", "The actor-critic network: a torso shared by a policy and a value head.", ModelFields()},
+        {"a3c",
+         "Advantage actor-critic (Mnih et al. 2016, Algorithm S3); used when `algo` is "
+         "`a3c`.",
+         A3CFields()},
+        {"optim",
+         "The shared RMSProp that every worker applies its gradients to without locks "
+         "(Mnih et al. 2016, \"shared RMSProp\").",
+         OptimFields()},
+        {"runtime", "Threads, seeds, stop conditions and logging.", RuntimeFields()},
+    };
+    for (Section& section : s) {
+      for (Field& f : section.fields) {
+        f.path = section.name.empty() ? f.key : section.name + "." + f.key;
+      }
+    }
+    return s;
+  }();
+  return sections;
+}
+
+const Section* FindSection(std::string_view name) {
+  for (const Section& s : Sections()) {
+    if (!s.name.empty() && s.name == name) return &s;
+  }
+  return nullptr;
+}
+
+const Field* FindField(const Section& section, std::string_view key) {
+  for (const Field& f : section.fields) {
+    if (f.key == key) return &f;
+  }
+  return nullptr;
+}
+
+const Field* FindPath(std::string_view path) {
+  for (const Section& s : Sections()) {
+    for (const Field& f : s.fields) {
+      if (f.path == path) return &f;
+    }
+  }
+  return nullptr;
+}
+
+// reading a field of a const Config through the shared accessor: the pointer is only read
+Ref ConstRef(const Field& f, const Config& c) { return f.ref(const_cast<Config&>(c)); }
+
+// ---- messages ----
+
+template <typename... Ts>
+struct Overloaded : Ts... {
+  using Ts::operator()...;
+};
+template <typename... Ts>
+Overloaded(Ts...) -> Overloaded<Ts...>;
+
+// "file: " or "--set k=v: ", empty when nothing names the origin
+std::string Prefix(const std::string& origin) { return origin.empty() ? "" : origin + ": "; }
+
+[[noreturn]] void Fail(const std::string& origin, const std::string& path, const std::string& what) {
+  throw InputError(Prefix(origin) + path + ": " + what);
+}
+
+template <typename T>
+std::string ShortNumber(T v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+std::string RangeText(const Range& r) {
+  auto bound = [](double v) {
+    if (std::isinf(v)) return std::string(v > 0 ? "inf" : "-inf");
+    // whole bounds print as integers; the type limits are not exact doubles
+    if (v >= 1.8e19) return std::to_string(std::numeric_limits<uint64_t>::max());
+    if (v >= 9.2e18) return std::to_string(std::numeric_limits<int64_t>::max());
+    if (v <= -9.2e18) return std::to_string(std::numeric_limits<int64_t>::min());
+    if (v == std::trunc(v)) return std::to_string(static_cast<int64_t>(v));
+    return ShortNumber(v);
+  };
+  return std::string(r.lo_open ? "(" : "[") + bound(r.lo) + ", " + bound(r.hi) + (r.hi_open ? ")" : "]");
+}
+
+std::string Join(const std::vector<std::string>& items, const std::string& sep) {
+  std::string out;
+  for (std::size_t i = 0; i < items.size(); ++i) out += (i ? sep : "") + items[i];
+  return out;
+}
+
+// a YAML value in flow style: [a, b], {k: v}
+std::string FlowText(const YAML::Node& node) {
+  if (node.IsScalar()) return node.Scalar();
+  if (node.IsSequence()) {
+    std::vector<std::string> items;
+    for (const YAML::Node& item : node) items.push_back(FlowText(item));
+    return "[" + Join(items, ", ") + "]";
+  }
+  if (node.IsMap()) {
+    std::vector<std::string> items;
+    for (const auto& item : node) items.push_back(FlowText(item.first) + ": " + FlowText(item.second));
+    return "{" + Join(items, ", ") + "}";
+  }
+  return "~";
+}
+
+// what a YAML value looks like, for "expected X, got Y"
+std::string Describe(const YAML::Node& node) {
+  if (!node.IsDefined() || node.IsNull()) return "nothing";
+  std::string s = FlowText(node);
+  if (s.size() > 60) s = s.substr(0, 57) + "...";
+  return node.IsScalar() ? "'" + s + "'" : s;
+}
+
+// every key path, in table order
+std::vector<std::string> AllPaths() {
+  std::vector<std::string> paths;
+  for (const Section& s : Sections()) {
+    for (const Field& f : s.fields) paths.push_back(f.path);
+  }
+  return paths;
+}
+
+std::string DidYouMean(const std::string& suggestion) {
+  return suggestion.empty() ? "" : " (did you mean " + suggestion + "?)";
+}
+
+// the key a person most likely meant by section.key: the same key in another section
+// ("a3c.lr" -> optim.lr), else the nearest key of the section, else the nearest path
+std::string SuggestKey(const std::string& section, const std::string& key) {
+  for (const Section& s : Sections()) {
+    if (const Field* f = FindField(s, key)) return f->path;
+  }
+  if (const Section* s = FindSection(section)) {
+    std::vector<std::string> keys;
+    for (const Field& f : s->fields) keys.push_back(f.key);
+    const std::string nearest = NearestMatch(key, keys);
+    if (!nearest.empty()) return section + "." + nearest;
+  }
+  return NearestMatch(section.empty() ? key : section + "." + key, AllPaths());
+}
+
+// the nearest top-level name (a section or a top-level key) to an unknown one
+std::string SuggestTopLevel(const std::string& name) {
+  for (const Section& s : Sections()) {
+    if (const Field* f = FindField(s, name)) return f->path;
+  }
+  std::vector<std::string> names;
+  for (const Section& s : Sections()) {
+    if (s.name.empty()) {
+      for (const Field& f : s.fields) names.push_back(f.key);
+    } else {
+      names.push_back(s.name);
+    }
+  }
+  return NearestMatch(name, names);
+}
+
+// ---- reading values ----
+
+// the whole text as a number of type T (a leading '+' allowed)
+template <typename T>
+bool ParseNumber(std::string_view text, T& out) {
+  if (!text.empty() && text.front() == '+') {
+    text.remove_prefix(1);
+    if (!text.empty() && text.front() == '-') return false;
+  }
+  if (text.empty()) return false;
+  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), out);
+  return ec == std::errc() && ptr == text.data() + text.size();
+}
+
+enum class IntStatus { kOk, kNotANumber, kFractional, kTooLarge };
+
+// an integer scalar: "5", "+5", "-3", or a whole number in any notation ("1e6", "5.0")
+IntStatus ReadInteger(const std::string& text, int64_t& out) {
+  if (ParseNumber(text, out)) return IntStatus::kOk;
+  double d = 0;
+  if (!ParseNumber(text, d) || !std::isfinite(d)) return IntStatus::kNotANumber;
+  if (d != std::trunc(d)) return IntStatus::kFractional;
+  if (std::fabs(d) >= 9.2e18) return IntStatus::kTooLarge;
+  out = static_cast<int64_t>(d);
+  return IntStatus::kOk;
+}
+
+// the declared range cut to what type T holds, for messages about values T cannot hold
+template <typename T>
+Range ClipToType(Range r) {
+  const double lo = static_cast<double>(std::numeric_limits<T>::min());
+  const double hi = static_cast<double>(std::numeric_limits<T>::max());
+  if (!(r.lo > lo)) r = {lo, r.hi, false, r.hi_open};
+  if (!(r.hi < hi)) r = {r.lo, hi, r.lo_open, false};
+  return r;
+}
+
+template <typename T>
+T IntegerValue(const Field& f, const YAML::Node& node, const std::string& origin) {
+  if (!node.IsScalar()) Fail(origin, f.path, "expected an integer, got " + Describe(node));
+  const std::string& text = node.Scalar();
+  if constexpr (std::is_same_v<T, uint64_t>) {
+    uint64_t u = 0;
+    if (ParseNumber(text, u)) return u;
+  }
+  int64_t v = 0;
+  switch (ReadInteger(text, v)) {
+    case IntStatus::kOk:
+      break;
+    case IntStatus::kNotANumber:
+    case IntStatus::kFractional:
+      Fail(origin, f.path, "expected an integer, got " + Describe(node));
+    case IntStatus::kTooLarge:
+      Fail(origin, f.path, text + " is out of range " + RangeText(ClipToType<T>(f.range)));
+  }
+  if constexpr (std::is_same_v<T, uint64_t>) {
+    if (v < 0) Fail(origin, f.path, text + " is out of range " + RangeText(ClipToType<T>(f.range)));
+  } else {
+    if (v < std::numeric_limits<T>::min() || v > std::numeric_limits<T>::max()) {
+      Fail(origin, f.path, text + " is out of range " + RangeText(ClipToType<T>(f.range)));
+    }
+  }
+  return static_cast<T>(v);
+}
+
+template <typename T>
+T FloatValue(const Field& f, const YAML::Node& node, const std::string& origin) {
+  T v{};
+  if (node.IsScalar() && ParseNumber(node.Scalar(), v)) {
+    if (!std::isfinite(v)) Fail(origin, f.path, "expected a finite number, got " + Describe(node));
+    return v;
+  }
+  Fail(origin, f.path, "expected a number, got " + Describe(node));
+}
+
+// sets one field from a YAML value; type errors name the origin and the key
+void Assign(const Field& f, Config& config, const YAML::Node& node, const std::string& origin) {
+  std::visit(Overloaded{
+                 [&](int* p) { *p = IntegerValue<int>(f, node, origin); },
+                 [&](int64_t* p) { *p = IntegerValue<int64_t>(f, node, origin); },
+                 [&](uint64_t* p) { *p = IntegerValue<uint64_t>(f, node, origin); },
+                 [&](float* p) { *p = FloatValue<float>(f, node, origin); },
+                 [&](double* p) {
+                   if (f.auto_allowed) {
+                     if (node.IsNull() || (node.IsScalar() && node.Scalar() == "auto")) {
+                       *p = NAN;
+                       return;
+                     }
+                     double v = 0;
+                     if (!node.IsScalar() || !ParseNumber(node.Scalar(), v) || !std::isfinite(v)) {
+                       Fail(origin, f.path, "expected a number or auto, got " + Describe(node));
+                     }
+                     *p = v;
+                     return;
+                   }
+                   *p = FloatValue<double>(f, node, origin);
+                 },
+                 [&](bool* p) {
+                   const std::string text = node.IsScalar() ? node.Scalar() : "";
+                   if (text == "true" || text == "True" || text == "TRUE") {
+                     *p = true;
+                   } else if (text == "false" || text == "False" || text == "FALSE") {
+                     *p = false;
+                   } else {
+                     Fail(origin, f.path, "expected true or false, got " + Describe(node));
+                   }
+                 },
+                 [&](std::string* p) {
+                   if (node.IsNull()) {
+                     p->clear();
+                   } else if (node.IsScalar()) {
+                     *p = node.Scalar();
+                   } else {
+                     Fail(origin, f.path, "expected a string, got " + Describe(node));
+                   }
+                 },
+                 [&](std::vector<int>* p) {
+                   std::vector<int> values;
+                   bool ok = node.IsSequence();
+                   for (std::size_t i = 0; ok && i < node.size(); ++i) {
+                     int64_t v = 0;
+                     ok = node[i].IsScalar() && ReadInteger(node[i].Scalar(), v) == IntStatus::kOk &&
+                          v >= std::numeric_limits<int>::min() && v <= std::numeric_limits<int>::max();
+                     values.push_back(static_cast<int>(v));
+                   }
+                   if (!ok) Fail(origin, f.path, "expected a list of integers, got " + Describe(node));
+                   *p = std::move(values);
+                 },
+             },
+             f.ref(config));
+}
+
+// which source set each key: a file name or "--set key=value"
+using Origins = std::map<std::string, std::string>;
+
+std::string KeyName(const YAML::Node& key, const std::string& origin, const std::string& where) {
+  if (!key.IsScalar()) {
+    throw InputError(Prefix(origin) + where + "keys must be plain names, got " + Describe(key));
+  }
+  return key.Scalar();
+}
+
+void ReadDocument(Config& config, const YAML::Node& root, const std::string& source, Origins& origins) {
+  if (!root.IsDefined() || root.IsNull()) return;  // an empty file: all defaults
+  if (!root.IsMap()) {
+    throw InputError(Prefix(source) + "expected a map of sections at the top level, got " + Describe(root));
+  }
+  std::set<std::string> seen;
+  for (const auto& item : root) {
+    const std::string name = KeyName(item.first, source, "top level: ");
+    if (!seen.insert(name).second) Fail(source, name, "duplicate key");
+    const YAML::Node& value = item.second;
+    if (const Field* f = FindField(Sections().front(), name)) {
+      Assign(*f, config, value, source);
+      origins[f->path] = source;
+      continue;
+    }
+    const Section* section = FindSection(name);
+    if (section == nullptr) {
+      const bool looks_like_section = value.IsMap() || value.IsNull();
+      Fail(source, name,
+           std::string(looks_like_section ? "unknown section" : "unknown key") + DidYouMean(SuggestTopLevel(name)));
+    }
+    if (value.IsNull()) continue;  // "a3c:" with nothing below it
+    if (!value.IsMap()) Fail(source, name, "expected a map of keys, got " + Describe(value));
+    std::set<std::string> seen_keys;
+    const std::string where = name + ": ";
+    for (const auto& entry : value) {
+      const std::string key = KeyName(entry.first, source, where);
+      std::string path = name;
+      path += '.';
+      path += key;
+      if (!seen_keys.insert(key).second) Fail(source, path, "duplicate key");
+      const Field* f = FindField(*section, key);
+      if (f == nullptr) Fail(source, path, "unknown key" + DidYouMean(SuggestKey(name, key)));
+      Assign(*f, config, entry.second, source);
+      origins[f->path] = source;
+    }
+  }
+}
+
+std::string Trim(std::string_view s) {
+  const auto space = [](char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; };
+  while (!s.empty() && space(s.front())) s.remove_prefix(1);
+  while (!s.empty() && space(s.back())) s.remove_suffix(1);
+  return std::string(s);
+}
+
+void Override(Config& config, const std::string& assignment, Origins* origins) {
+  const std::string origin = "--set " + assignment;
+  const std::size_t eq = assignment.find('=');
+  const std::string key = Trim(std::string_view(assignment).substr(0, eq));
+  if (eq == std::string::npos || key.empty()) {
+    throw InputError(origin + ": expected key.path=value, e.g. --set a3c.t_max=20");
+  }
+  const std::string text = Trim(std::string_view(assignment).substr(eq + 1));
+  const Field* f = FindPath(key);
+  if (f == nullptr) {
+    const std::size_t dot = key.find('.');
+    if (dot == std::string::npos && FindSection(key) != nullptr) {
+      Fail(origin, key, "is a section; name one of its keys, e.g. " + FindSection(key)->fields.front().path);
+    }
+    const std::string section = dot == std::string::npos ? "" : key.substr(0, dot);
+    const std::string leaf = dot == std::string::npos ? key : key.substr(dot + 1);
+    Fail(origin, key, "unknown key" + DidYouMean(SuggestKey(section, leaf)));
+  }
+  // strings are taken verbatim (a run_dir may hold '#' or ": "), unless quoted
+  const bool is_string = std::holds_alternative<std::string*>(f->ref(config));
+  YAML::Node value;
+  if (is_string && !text.empty() && text.front() != '"' && text.front() != '\'') {
+    value = YAML::Node(text);
+  } else {
+    try {
+      value = YAML::Load(text);
+    } catch (const YAML::Exception& e) {
+      Fail(origin, key, "cannot read value '" + text + "': " + e.msg);
+    }
+  }
+  Assign(*f, config, value, origin);
+  if (origins != nullptr) (*origins)[f->path] = origin;
+}
+
+// ---- validation ----
+
+void ValidateWith(const Config& config, const Origins& origins, const std::string& fallback) {
+  const auto origin = [&](const std::string& path) {
+    const auto it = origins.find(path);
+    return it != origins.end() ? it->second : fallback;
+  };
+  for (const Section& s : Sections()) {
+    for (const Field& f : s.fields) {
+      const auto check_number = [&](auto v, const std::string& path) {
+        if (!f.range.Contains(static_cast<double>(v))) {
+          Fail(origin(f.path), path, ShortNumber(v) + " is out of range " + RangeText(f.range));
+        }
+      };
+      std::visit(Overloaded{
+                     [&](const int* p) { check_number(*p, f.path); },
+                     [&](const int64_t* p) { check_number(*p, f.path); },
+                     [&](const uint64_t*) {},  // every value is valid
+                     [&](const float* p) { check_number(*p, f.path); },
+                     [&](const double* p) {
+                       if (f.auto_allowed && std::isnan(*p)) return;
+                       if (!std::isfinite(*p)) {
+                         Fail(origin(f.path), f.path,
+                              ShortNumber(*p) + " is not a finite number" + (f.auto_allowed ? " or auto" : ""));
+                       }
+                       check_number(*p, f.path);
+                     },
+                     [&](const bool*) {},
+                     [&](const std::string* p) {
+                       if (f.choices.empty()) return;
+                       for (const std::string& c : f.choices) {
+                         if (*p == c) return;
+                       }
+                       Fail(origin(f.path), f.path,
+                            "'" + *p + "' is not one of " + Join(f.choices, ", ") +
+                                (p->empty() ? "" : DidYouMean(NearestMatch(*p, f.choices))));
+                     },
+                     [&](const std::vector<int>* p) {
+                       for (std::size_t i = 0; i < p->size(); ++i) {
+                         check_number((*p)[i], f.path + "[" + std::to_string(i) + "]");
+                       }
+                     },
+                 },
+                 ConstRef(f, config));
+    }
+  }
+
+  // rules that span fields
+  if (config.model.torso == "mlp" && config.model.hidden.empty()) {
+    Fail(origin("model.hidden"), "model.hidden",
+         "must not be empty when model.torso is mlp (the mlp torso is its hidden layers)");
+  }
+  if (config.optim.lr_schedule == "linear" && config.optim.lr_anneal_steps == 0 && config.runtime.max_steps == 0) {
+    Fail(origin("optim.lr_schedule"), "optim.lr_schedule",
+         "linear needs a horizon: set optim.lr_anneal_steps or runtime.max_steps (both are 0)");
+  }
+}
+
+// ---- writing ----
+
+// shortest text that reads back to the same value, always with a '.' so that every YAML
+// reader takes it for a float
+template <typename T>
+std::string YamlFloat(T v) {
+  char buf[128];
+  const T a = std::fabs(v);
+  const bool fixed = a == 0 || (a >= T(1e-4) && a < T(1e16));
+  const auto r =
+      std::to_chars(buf, buf + sizeof buf, v, fixed ? std::chars_format::fixed : std::chars_format::scientific);
+  std::string s(buf, r.ptr);
+  if (s.find('.') == std::string::npos) {
+    const std::size_t e = s.find('e');
+    s.insert(e == std::string::npos ? s.size() : e, ".0");
+  }
+  return s;
+}
+
+std::string YamlString(const std::string& s) {
+  static const std::set<std::string> reserved = {"true", "false", "yes",  "no",   "on",  "off",
+                                                 "y",    "n",     "null", "auto", "nan", "inf"};
+  bool plain = !s.empty() && (std::isalpha(static_cast<unsigned char>(s[0])) || s[0] == '_' || s[0] == '/');
+  for (const char c : s) {
+    plain = plain && (std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.' || c == '-' || c == '/');
+  }
+  std::string lower;
+  for (const char c : s) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (plain && !reserved.count(lower)) return s;
+  std::string out = "\"";
+  for (const char c : s) {
+    switch (c) {
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
+      case '\r':
+        out += "\\r";
+        break;
+      default:
+        if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) {
+          char hex[8];
+          std::snprintf(hex, sizeof hex, "\\x%02x", static_cast<unsigned char>(c));
+          out += hex;
+        } else {
+          out += c;
+        }
+    }
+  }
+  return out + "\"";
+}
+
+std::string YamlValue(const Field& f, const Config& config) {
+  return std::visit(
+      Overloaded{
+          [](const int* p) { return std::to_string(*p); },
+          [](const int64_t* p) { return std::to_string(*p); },
+          [](const uint64_t* p) { return std::to_string(*p); },
+          [](const float* p) { return YamlFloat(*p); },
+          [&](const double* p) { return f.auto_allowed && std::isnan(*p) ? std::string("auto") : YamlFloat(*p); },
+          [](const bool* p) { return std::string(*p ? "true" : "false"); },
+          [](const std::string* p) { return YamlString(*p); },
+          [](const std::vector<int>* p) {
+            std::vector<std::string> items;
+            for (const int v : *p) items.push_back(std::to_string(v));
+            return "[" + Join(items, ", ") + "]";
+          },
+      },
+      ConstRef(f, config));
+}
+
+std::string TypeName(const Field& f) {
+  return std::visit(Overloaded{
+                        [](const int*) { return "integer"; },
+                        [](const int64_t*) { return "integer"; },
+                        [](const uint64_t*) { return "unsigned integer"; },
+                        [](const float*) { return "number"; },
+                        [&](const double*) { return f.auto_allowed ? "number or auto" : "number"; },
+                        [](const bool*) { return "bool"; },
+                        [](const std::string*) { return "string"; },
+                        [](const std::vector<int>*) { return "list of integers"; },
+                    },
+                    ConstRef(f, Config{}));
+}
+
+// the allowed values; `code` wraps literal values for Markdown
+std::string AllowedText(const Field& f, bool code) {
+  const auto lit = [&](const std::string& s) { return code ? "`" + s + "`" : s; };
+  return std::visit(
+      Overloaded{
+          [&](const int*) { return RangeText(f.range); },
+          [&](const int64_t*) { return RangeText(f.range); },
+          [&](const uint64_t*) { return RangeText(f.range); },
+          [&](const float*) { return RangeText(f.range); },
+          [&](const double*) { return f.auto_allowed ? "any finite number, or " + lit("auto") : RangeText(f.range); },
+          [&](const bool*) { return lit("true") + ", " + lit("false"); },
+          [&](const std::string*) {
+            if (f.choices.empty()) return std::string("any");
+            std::vector<std::string> items;
+            for (const std::string& c : f.choices) items.push_back(lit(c));
+            return Join(items, ", ");
+          },
+          [&](const std::vector<int>*) { return "each in " + RangeText(f.range); },
+      },
+      ConstRef(f, Config{}));
+}
+
+}  // namespace
+
+Config ParseConfig(const std::string& yaml_text, const std::string& source, const std::vector<std::string>& overrides) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    std::string where = source.empty() ? std::string("config") : source;
+    if (!e.mark.is_null()) {
+      where += ":" + std::to_string(e.mark.line + 1) + ":" + std::to_string(e.mark.column + 1);
+    }
+    throw InputError(where + ": YAML syntax error: " + e.msg);
+  }
+  Config config;
+  Origins origins;
+  ReadDocument(config, root, source, origins);
+  for (const std::string& assignment : overrides) Override(config, assignment, &origins);
+  ValidateWith(config, origins, source);
+  return config;
+}
+
+Config LoadConfigFile(const std::string& path, const std::vector<std::string>& overrides) {
+  const auto cannot_read = [&](int error) {
+    return InputError("cannot read config file '" + path + "': " + std::strerror(error));
+  };
+  errno = 0;
+  std::FILE* file = std::fopen(path.c_str(), "rb");
+  if (file == nullptr) throw cannot_read(errno);
+  std::string text;
+  char buf[8192];
+  std::size_t n = 0;
+  while ((n = std::fread(buf, 1, sizeof buf, file)) > 0) text.append(buf, n);
+  const bool failed = std::ferror(file) != 0;
+  const int error = errno;
+  std::fclose(file);
+  if (failed) throw cannot_read(error != 0 ? error : EIO);
+  return ParseConfig(text, path, overrides);
+}
+
+void ApplyOverride(Config& config, const std::string& assignment) { Override(config, assignment, nullptr); }
+
+void Validate(const Config& config) { ValidateWith(config, {}, ""); }
+
+std::string ToYaml(const Config& config) {
+  std::string out;
+  for (const Section& s : Sections()) {
+    const std::string indent = s.name.empty() ? "" : "  ";
+    if (!s.name.empty()) out += s.name + ":\n";
+    for (const Field& f : s.fields) out += indent + f.key + ": " + YamlValue(f, config) + "\n";
+  }
+  return out;
+}
+
+namespace {
+// a table cell may not hold a bare '|'
+std::string EscapePipes(const std::string& s) {
+  std::string out;
+  for (const char c : s) out += c == '|' ? std::string("\\|") : std::string(1, c);
+  return out;
+}
+}  // namespace
+
+std::string ConfigReferenceMarkdown() {
+  const Config defaults;
+  std::ostringstream md;
+  md << "# Configuration reference\n\n"
+     << "<!-- Generated from the field tables in src/io/config.cc by "
+        "scripts/gen_config_docs.sh; edit those, not this file. -->\n\n"
+     << "A run is configured by one YAML file: the top-level key `algo` and one map per "
+        "section below. Every key is optional and falls back to its default. An unknown "
+        "key, a value of the wrong type or out of range, or an inconsistent combination "
+        "stops `asyncrl` with exit code 2 and a message naming the file and the key, "
+        "e.g. `configs/x.yaml: a3c.tmax: unknown key (did you mean a3c.t_max?)`. The "
+        "`config.yaml` in a run directory is the fully resolved config, every key "
+        "present; it reads back to the same values, floats bit for bit.\n\n"
+     << "**Overrides.** `--set key.path=value` (repeatable) changes one key after the file "
+        "is read and before the config is checked, in the order given. The value is read "
+        "as a YAML scalar or flow sequence: `--set optim.lr=1e-3`, "
+        "`--set model.hidden=[64,64]`, `--set runtime.stop_on_target=false`. String values "
+        "are taken verbatim unless quoted.\n\n"
+     << "**`auto`.** `runtime.target_return: auto` (or `null`) takes the environment's "
+        "reward threshold as the return that counts as solved.\n\n"
+     << "**Numbers.** Integer keys take whole numbers in any notation (`max_steps: 1e7`) "
+        "but reject fractions; booleans are `true` or `false`.\n";
+  for (const Section& s : Sections()) {
+    md << "\n## " << (s.name.empty() ? "Top level" : "`" + s.name + "`") << "\n\n"
+       << s.description << "\n\n"
+       << "| key | type | default | allowed | description |\n"
+       << "| --- | --- | --- | --- | --- |\n";
+    for (const Field& f : s.fields) {
+      std::string value = YamlValue(f, defaults);
+      md << "| `" << f.path << "` | " << TypeName(f) << " | `" << value << "` | " << AllowedText(f, true) << " | "
+         << EscapePipes(f.description) << " |\n";
+    }
+  }
+  return md.str();
+}
+
+std::string ConfigReferenceText() {
+  const Config defaults;
+  std::string out;
+  for (const Section& s : Sections()) {
+    for (const Field& f : s.fields) {
+      out += "  " + f.path + " = " + YamlValue(f, defaults) + "  (" + TypeName(f) + ", " + AllowedText(f, false) +
+             ")\n      " + f.description + "\n";
+    }
+  }
+  return out;
+}
+
+std::vector<std::string> ConfigKeys() { return AllPaths(); }
+
+bool operator==(const Config& a, const Config& b) {
+  for (const Section& s : Sections()) {
+    for (const Field& f : s.fields) {
+      const bool same = std::visit(
+          [&](auto* pa) {
+            const auto* pb = std::get<decltype(pa)>(ConstRef(f, b));
+            using T = std::remove_cvref_t<decltype(*pa)>;
+            if constexpr (std::is_floating_point_v<T>) {
+              return *pa == *pb || (std::isnan(*pa) && std::isnan(*pb));
+            } else {
+              return *pa == *pb;
+            }
+          },
+          ConstRef(f, a));
+      if (!same) return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace asyncrl::io

@@ -1,0 +1,129 @@
+#include "asyncrl/optim/param_server.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+
+#include "asyncrl/util/aligned.h"
+#include "asyncrl/util/error.h"
+
+// The Hogwild kernels race by design (see param_server.h); this is the one place they
+// are kept out of ThreadSanitizer's view.
+#if defined(__SANITIZE_THREAD__) || defined(ASYNCRL_SANITIZE_thread)
+#define ASYNCRL_RACY_BY_DESIGN __attribute__((no_sanitize_thread, noinline))
+#else
+#define ASYNCRL_RACY_BY_DESIGN
+#endif
+
+namespace asyncrl::optim {
+
+const char* KernelName(ApplyKernel kernel) {
+  return kernel == ApplyKernel::kVectorised ? "vectorised (racy by design)" : "atomic_ref<float> relaxed";
+}
+
+ASYNCRL_RACY_BY_DESIGN
+void ApplyRacy(float* params, float* square_avg, const float* grad, size_t n, float lr, float decay,
+               float eps) {
+  const float one_minus = 1.0f - decay;
+  // one pass, no aliasing among the three arrays: the compiler vectorises this loop
+  float* __restrict p = params;
+  float* __restrict g = square_avg;
+  const float* __restrict d = grad;
+#pragma GCC ivdep
+  for (size_t i = 0; i < n; ++i) {
+    const float gi = decay * g[i] + one_minus * d[i] * d[i];
+    g[i] = gi;
+    p[i] -= lr * d[i] / std::sqrt(gi + eps);
+  }
+}
+
+void ApplyAtomicRef(float* params, float* square_avg, const float* grad, size_t n, float lr, float decay,
+                    float eps) {
+  const float one_minus = 1.0f - decay;
+  for (size_t i = 0; i < n; ++i) {
+    std::atomic_ref<float> g(square_avg[i]);
+    std::atomic_ref<float> p(params[i]);
+    const float gi = decay * g.load(std::memory_order_relaxed) + one_minus * grad[i] * grad[i];
+    g.store(gi, std::memory_order_relaxed);
+    p.store(p.load(std::memory_order_relaxed) - lr * grad[i] / std::sqrt(gi + eps), std::memory_order_relaxed);
+  }
+}
+
+ASYNCRL_RACY_BY_DESIGN
+void CopyRacy(float* dst, const float* src, size_t n) {
+  float* __restrict o = dst;
+  const float* __restrict s = src;
+#pragma GCC ivdep
+  for (size_t i = 0; i < n; ++i) o[i] = s[i];
+}
+
+namespace {
+float* AllocateOrThrow(size_t n) { return MakeAlignedFloats(n).release(); }
+}  // namespace
+
+ParamServer::ParamServer(size_t num_params, RmsPropOptions options, ApplyKernel kernel)
+    : size_(num_params), options_(options), kernel_(kernel) {
+  ASYNCRL_CHECK(num_params > 0, "empty parameter vector");
+  params_ = AllocateOrThrow(size_);
+  square_avg_ = AllocateOrThrow(size_);
+}
+
+ParamServer::~ParamServer() {
+  AlignedFree{}(params_);
+  AlignedFree{}(square_avg_);
+}
+
+void ParamServer::Initialise(const float* params) {
+  std::memcpy(params_, params, size_ * sizeof(float));
+  std::memset(square_avg_, 0, size_ * sizeof(float));
+}
+
+void ParamServer::Sync(float* dst) const {
+  if (kernel_ == ApplyKernel::kVectorised) {
+    CopyRacy(dst, params_, size_);
+  } else {
+    for (size_t i = 0; i < size_; ++i) dst[i] = std::atomic_ref<float>(params_[i]).load(std::memory_order_relaxed);
+  }
+}
+
+void ParamServer::Apply(const float* grad, float lr) {
+  if (kernel_ == ApplyKernel::kVectorised) {
+    ApplyRacy(params_, square_avg_, grad, size_, lr, options_.decay, options_.eps);
+  } else {
+    ApplyAtomicRef(params_, square_avg_, grad, size_, lr, options_.decay, options_.eps);
+  }
+}
+
+LrSchedule::LrSchedule(Kind kind, double lr, int64_t horizon) : kind_(kind), lr_(lr), horizon_(horizon) {
+  if (kind_ == Kind::kLinear && horizon_ <= 0) {
+    throw InputError(Format("optim.lr_schedule: linear needs a horizon > 0 (optim.lr_anneal_steps or runtime.max_steps), got ",
+                            horizon_));
+  }
+}
+
+LrSchedule::Kind LrSchedule::Parse(const std::string& name) {
+  if (name == "constant") return Kind::kConstant;
+  if (name == "linear") return Kind::kLinear;
+  throw InputError("optim.lr_schedule: '" + name + "' is not one of constant, linear");
+}
+
+float LrSchedule::At(int64_t t) const {
+  if (kind_ == Kind::kConstant) return static_cast<float>(lr_);
+  const double frac = 1.0 - static_cast<double>(t) / static_cast<double>(horizon_);
+  return static_cast<float>(lr_ * std::max(0.0, frac));
+}
+
+float ClipByGlobalNorm(float* grad, size_t n, float max_norm) {
+  double sq = 0.0;
+  for (size_t i = 0; i < n; ++i) sq += static_cast<double>(grad[i]) * grad[i];
+  const float norm = static_cast<float>(std::sqrt(sq));
+  if (max_norm > 0.0f && std::isfinite(norm) && norm > max_norm) {
+    const float scale = max_norm / norm;
+    for (size_t i = 0; i < n; ++i) grad[i] *= scale;
+  }
+  return norm;
+}
+
+}  // namespace asyncrl::optim

@@ -1,0 +1,269 @@
+#include "asyncrl/algo/a3c.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "asyncrl/nn/functional.h"
+#include "asyncrl/util/error.h"
+#include "asyncrl/util/rng.h"
+
+namespace asyncrl::algo {
+namespace {
+
+TEST(NStepReturns, TerminatedRolloutDoesNotBootstrap) {
+  // r = 1, 2, 3, terminal: R2 = 3, R1 = 2 + 0.9*3 = 4.7, R0 = 1 + 0.9*4.7 = 5.23
+  std::vector<float> r = {1, 2, 3}, out(3);
+  NStepReturns(r, 0.0, 0.9, out);
+  EXPECT_FLOAT_EQ(out[2], 3.0f);
+  EXPECT_FLOAT_EQ(out[1], 4.7f);
+  EXPECT_FLOAT_EQ(out[0], 5.23f);
+}
+
+TEST(NStepReturns, TruncatedRolloutBootstrapsFromFinalValue) {
+  // time limit after r = 1, 1 with V(s_T) = 10: R1 = 1 + 0.5*10 = 6, R0 = 1 + 0.5*6 = 4
+  std::vector<float> r = {1, 1}, out(2);
+  NStepReturns(r, 10.0, 0.5, out);
+  EXPECT_FLOAT_EQ(out[1], 6.0f);
+  EXPECT_FLOAT_EQ(out[0], 4.0f);
+}
+
+TEST(NStepReturns, MidEpisodeCutAtTmax) {
+  // five rewards of 1, bootstrap V = 2, gamma 0.99: R_t = sum_{i<5-t} 0.99^i + 0.99^(5-t) * 2
+  std::vector<float> r(5, 1.0f), out(5);
+  NStepReturns(r, 2.0, 0.99, out);
+  for (int t = 0; t < 5; ++t) {
+    double expect = 0.0;
+    for (int i = 0; i < 5 - t; ++i) expect += std::pow(0.99, i);
+    expect += std::pow(0.99, 5 - t) * 2.0;
+    EXPECT_NEAR(out[t], expect, 1e-5) << "t=" << t;
+  }
+}
+
+// The A3C surrogate written out in double from its definition, with the advantage
+// held constant in the policy term (as in the gradient of Algorithm S3).
+double ReferenceLoss(const nn::Matrix& out, int A, const std::vector<int>& actions, const std::vector<float>& returns,
+                     const std::vector<double>& adv_const, double beta, double cv) {
+  double loss = 0.0;
+  for (size_t t = 0; t < actions.size(); ++t) {
+    double m = out(0, t);
+    for (int i = 1; i < A; ++i) m = std::max(m, double(out(i, t)));
+    double z = 0.0;
+    for (int i = 0; i < A; ++i) z += std::exp(out(i, t) - m);
+    const double lse = m + std::log(z);
+    double h = 0.0;
+    for (int i = 0; i < A; ++i) {
+      const double lp = out(i, t) - lse;
+      h -= std::exp(lp) * lp;
+    }
+    const double logp_a = out(actions[t], t) - lse;
+    const double v = out(A, t);
+    loss += -logp_a * adv_const[t] - beta * h + cv * (returns[t] - v) * (returns[t] - v);
+  }
+  return loss;
+}
+
+TEST(A3CLoss, GradientMatchesFiniteDifferences) {
+  const uint64_t seed = 11;
+  SCOPED_TRACE(::testing::Message() << "seed " << seed);
+  Rng rng(seed);
+  const int A = 3, T = 4;
+  nn::Matrix out(A + 1, T + 1);  // one extra (bootstrap) column gets no gradient
+  for (int i = 0; i < out.size(); ++i) out.data()[i] = static_cast<float>(rng.Normal());
+  const std::vector<int> actions = {0, 2, 1, 2};
+  const std::vector<float> returns = {1.5f, -0.5f, 0.3f, 2.0f};
+  const double beta = 0.05, cv = 0.5;
+  nn::Matrix grad;
+  const LossStats stats = A3CLossAndGrad(out, A, actions, returns, beta, cv, grad);
+  std::vector<double> adv(T);
+  for (int t = 0; t < T; ++t) adv[t] = returns[t] - out(A, t);
+  EXPECT_NEAR(stats.policy_loss + stats.value_loss, ReferenceLoss(out, A, actions, returns, adv, beta, cv), 1e-4);
+  ASSERT_EQ(grad.rows(), out.rows());
+  ASSERT_EQ(grad.cols(), out.cols());
+  const float h = 1e-2f;
+  for (int r = 0; r < out.rows(); ++r) {
+    for (int c = 0; c < out.cols(); ++c) {
+      nn::Matrix plus = out, minus = out;
+      plus(r, c) += h;
+      minus(r, c) -= h;
+      const double numeric =
+          (ReferenceLoss(plus, A, actions, returns, adv, beta, cv) - ReferenceLoss(minus, A, actions, returns, adv, beta, cv)) /
+          (2.0 * h);
+      EXPECT_NEAR(grad(r, c), numeric, 2e-3 * std::max(1.0, std::fabs(numeric))) << "row " << r << " col " << c;
+    }
+  }
+  for (int r = 0; r < out.rows(); ++r) EXPECT_EQ(grad(r, T), 0.0f);
+}
+
+TEST(A3CLoss, ModelGradientMatchesFiniteDifferences) {
+  // the whole A3C gradient through a small model: d L / d params against central differences
+  const uint64_t seed = 5;
+  SCOPED_TRACE(::testing::Message() << "seed " << seed);
+  nn::ModelSpec spec;
+  spec.hidden = {6};
+  spec.activation = "tanh";
+  spec.policy_gain = 1.0f;
+  nn::Model model(spec, nn::Shape{{3}}, 2);
+  model.Init(seed);
+  Rng rng(seed);
+  const int T = 3;
+  nn::Matrix obs(3, T);
+  for (int i = 0; i < obs.size(); ++i) obs.data()[i] = static_cast<float>(rng.Normal());
+  const std::vector<int> actions = {1, 0, 1};
+  const std::vector<float> returns = {0.7f, -0.2f, 1.1f};
+  const nn::Matrix out = model.Forward(obs);
+  std::vector<double> adv(T);
+  for (int t = 0; t < T; ++t) adv[t] = returns[t] - out(2, t);
+  nn::Matrix grad_out;
+  A3CLossAndGrad(out, 2, actions, returns, 0.01, 0.5, grad_out);
+  model.ZeroGrads();
+  model.Backward(grad_out);
+  std::vector<float> analytic(model.grads(), model.grads() + model.num_params());
+  const float h = 1e-2f;
+  int checked = 0;
+  for (size_t i = 0; i < model.num_params(); ++i) {
+    const float saved = model.params()[i];
+    model.params()[i] = saved + h;
+    const double lp = ReferenceLoss(model.Forward(obs), 2, actions, returns, adv, 0.01, 0.5);
+    model.params()[i] = saved - h;
+    const double lm = ReferenceLoss(model.Forward(obs), 2, actions, returns, adv, 0.01, 0.5);
+    model.params()[i] = saved;
+    const double numeric = (lp - lm) / (2.0 * h);
+    EXPECT_NEAR(analytic[i], numeric, 3e-3 * std::max(1.0, std::fabs(numeric))) << "param " << i;
+    ++checked;
+  }
+  EXPECT_GT(checked, 20);
+}
+
+// A scripted env: observation = [step, 1], reward 1 per step; ends after `length` steps,
+// terminated or truncated as configured.
+class ScriptedEnv : public env::Env {
+ public:
+  ScriptedEnv(int length, bool terminate) : length_(length), terminate_(terminate) {
+    spec_.id = "Scripted-v0";
+    obs_space_ = env::Space::Box({2}, {-1e9f, -1e9f}, {1e9f, 1e9f});
+    act_space_ = env::Space::Discrete(2);
+  }
+  const env::EnvSpec& spec() const override { return spec_; }
+  const env::Space& observation_space() const override { return obs_space_; }
+  const env::Space& action_space() const override { return act_space_; }
+  void Reset(std::optional<uint64_t>, std::span<float> obs) override {
+    t_ = 0;
+    Write(obs);
+  }
+  env::StepResult Step(const env::Action&, std::span<float> obs) override {
+    ++t_;
+    Write(obs);
+    env::StepResult r;
+    r.reward = 1.0;
+    if (t_ == length_) (terminate_ ? r.terminated : r.truncated) = true;
+    return r;
+  }
+  cv::Mat Render() const override { return cv::Mat(); }
+  std::vector<uint8_t> SaveState() const override { return {}; }
+  void RestoreState(std::span<const uint8_t>) override {}
+
+ private:
+  void Write(std::span<float> obs) const {
+    obs[0] = static_cast<float>(t_) * 0.1f;
+    obs[1] = 1.0f;
+  }
+  env::EnvSpec spec_;
+  env::Space obs_space_, act_space_;
+  int length_, t_ = 0;
+  bool terminate_;
+};
+
+// A context that serves fixed parameters and records what the worker submits.
+class RecordingContext : public WorkerContext {
+ public:
+  explicit RecordingContext(std::vector<float> params) : params_(std::move(params)) {}
+  void SyncParams(float* dst) override { std::copy(params_.begin(), params_.end(), dst); }
+  bool SubmitGradient(float*, int64_t env_steps, const LossStats& stats) override {
+    steps.push_back(env_steps);
+    value_losses.push_back(stats.value_loss);
+    return true;
+  }
+  void EpisodeFinished(double ret, int64_t length) override { episodes.emplace_back(ret, length); }
+  std::vector<int64_t> steps;
+  std::vector<double> value_losses;
+  std::vector<std::pair<double, int64_t>> episodes;
+
+ private:
+  std::vector<float> params_;
+};
+
+// Expected value loss of a 3-step episode from the model's own values: terminated
+// bootstraps 0, truncated bootstraps V(s_3).
+double ExpectedValueLoss(nn::Model& model, bool bootstrap) {
+  nn::Matrix obs(2, 4);
+  for (int t = 0; t < 4; ++t) {
+    obs(0, t) = 0.1f * t;
+    obs(1, t) = 1.0f;
+  }
+  const nn::Matrix out = model.Forward(obs);
+  double r = bootstrap ? out(2, 3) : 0.0, loss = 0.0;
+  for (int t = 2; t >= 0; --t) {
+    r = 1.0 + 0.9 * r;
+    loss += 0.5 * (r - out(2, t)) * (r - out(2, t));
+  }
+  return loss;
+}
+
+class A3CWorkerBootstrap : public ::testing::TestWithParam<bool> {};
+
+TEST_P(A3CWorkerBootstrap, EpisodeEndBootstrapsOnlyWhenTruncated) {
+  const bool terminate = GetParam();
+  A3COptions options;
+  options.t_max = 5;  // longer than the episode: the rollout ends at the episode end
+  options.gamma = 0.9;
+  nn::ModelSpec spec;
+  spec.hidden = {8};
+  spec.value_gain = 5.0f;  // a clearly non-zero V(s_T)
+  A3CWorker worker(options, spec, std::make_unique<ScriptedEnv>(3, terminate), 1, 2);
+  worker.model().Init(3);
+  std::vector<float> params(worker.model().params(), worker.model().params() + worker.num_params());
+  RecordingContext ctx(params);
+  worker.RunIteration(ctx);
+  ASSERT_EQ(ctx.steps.size(), 1u);
+  EXPECT_EQ(ctx.steps[0], 3);
+  ASSERT_EQ(ctx.episodes.size(), 1u);
+  EXPECT_DOUBLE_EQ(ctx.episodes[0].first, 3.0);
+  EXPECT_EQ(ctx.episodes[0].second, 3);
+  const double with_bootstrap = ExpectedValueLoss(worker.model(), true);
+  const double without = ExpectedValueLoss(worker.model(), false);
+  ASSERT_GT(std::fabs(with_bootstrap - without), 1e-3);  // the test can tell them apart
+  EXPECT_NEAR(ctx.value_losses[0], terminate ? without : with_bootstrap, 1e-4);
+}
+
+INSTANTIATE_TEST_SUITE_P(EndKinds, A3CWorkerBootstrap, ::testing::Values(true, false),
+                         [](const auto& info) { return info.param ? std::string("Terminated") : std::string("Truncated"); });
+
+TEST(A3CWorker, RolloutsAreCutAtTmaxAndBootstrapMidEpisode) {
+  A3COptions options;
+  options.t_max = 2;
+  options.gamma = 0.9;
+  nn::ModelSpec spec;
+  spec.hidden = {8};
+  A3CWorker worker(options, spec, std::make_unique<ScriptedEnv>(5, true), 1, 2);
+  worker.model().Init(4);
+  std::vector<float> params(worker.model().params(), worker.model().params() + worker.num_params());
+  RecordingContext ctx(params);
+  for (int i = 0; i < 3; ++i) worker.RunIteration(ctx);
+  EXPECT_EQ(ctx.steps, (std::vector<int64_t>{2, 2, 1}));  // 5-step episode in rollouts of 2, 2, 1
+  ASSERT_EQ(ctx.episodes.size(), 1u);
+  // first rollout: s0, s1, bootstrap from V(s2)
+  nn::Matrix obs(2, 3);
+  for (int t = 0; t < 3; ++t) {
+    obs(0, t) = 0.1f * t;
+    obs(1, t) = 1.0f;
+  }
+  const nn::Matrix out = worker.model().Forward(obs);
+  const double r1 = 1.0 + 0.9 * out(2, 2), r0 = 1.0 + 0.9 * r1;
+  const double expect = 0.5 * ((r0 - out(2, 0)) * (r0 - out(2, 0)) + (r1 - out(2, 1)) * (r1 - out(2, 1)));
+  EXPECT_NEAR(ctx.value_losses[0], expect, 1e-4);
+}
+
+}  // namespace
+}  // namespace asyncrl::algo

@@ -1,0 +1,135 @@
+// The asyncrl binary as a user meets it: bad input gives one clear line on stderr, exit
+// code 2 and no run directory.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Outcome {
+  int code = -1;
+  std::string out;
+  std::string err;
+};
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+fs::path Scratch() {
+  static const fs::path dir = [] {
+    const fs::path d = fs::temp_directory_path() / ("asyncrl-cli-" + std::to_string(::getpid()));
+    fs::remove_all(d);
+    fs::create_directories(d);
+    return d;
+  }();
+  return dir;
+}
+
+Outcome RunCli(const std::string& args) {
+  const fs::path out = Scratch() / "stdout.txt", err = Scratch() / "stderr.txt";
+  const std::string cmd = std::string(ASYNCRL_CLI_PATH) + " " + args + " >" + out.string() + " 2>" + err.string();
+  const int status = std::system(cmd.c_str());
+  Outcome o;
+  o.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  o.out = Slurp(out);
+  o.err = Slurp(err);
+  return o;
+}
+
+fs::path WriteConfig(const std::string& name, const std::string& text) {
+  const fs::path p = Scratch() / name;
+  std::ofstream(p) << text;
+  return p;
+}
+
+const char* kGood = "algo: a3c\nenv:\n  id: CartPole-v1\nruntime:\n  threads: 1\n  max_steps: 100\n";
+
+struct BadCase {
+  std::string name;
+  std::string config_text;  // empty: use kGood
+  std::string extra_args;
+  std::string expected;  // substring of the one stderr line
+};
+
+class BadInput : public ::testing::TestWithParam<BadCase> {};
+
+TEST_P(BadInput, OneLineExitCodeTwoNoRunDirectory) {
+  const BadCase& c = GetParam();
+  const fs::path config = c.config_text == "<missing>" ? Scratch() / "does-not-exist.yaml"
+                                                        : WriteConfig(c.name + ".yaml", c.config_text.empty() ? kGood : c.config_text);
+  const fs::path run_dir = Scratch() / ("run-" + c.name);
+  std::string run_dir_arg = "--run-dir " + run_dir.string();
+  if (c.extra_args.find("--run-dir") != std::string::npos) run_dir_arg.clear();
+  const Outcome o = RunCli("train " + config.string() + " --quiet " + run_dir_arg + " " + c.extra_args);
+  EXPECT_EQ(o.code, 2) << o.err;
+  EXPECT_NE(o.err.find(c.expected), std::string::npos) << "stderr was: " << o.err;
+  // one line (CLI11's own errors add a hint line about --help)
+  EXPECT_LE(std::count(o.err.begin(), o.err.end(), '\n'), 2) << o.err;
+  EXPECT_FALSE(fs::exists(run_dir)) << run_dir;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cli, BadInput,
+    ::testing::Values(
+        BadCase{"missing_file", "<missing>", "", "does-not-exist.yaml"},
+        BadCase{"unknown_key", "a3c:\n  tmax: 5\n", "", "did you mean a3c.t_max"},
+        BadCase{"unknown_section", "a3cc:\n  t_max: 5\n", "", "did you mean a3c"},
+        BadCase{"wrong_type", "optim:\n  lr: fast\n", "", "optim.lr"},
+        BadCase{"out_of_range", "a3c:\n  gamma: 1.5\n", "", "a3c.gamma"},
+        BadCase{"bad_enum", "optim:\n  lr_schedule: cosine\n", "", "constant, linear"},
+        BadCase{"yaml_syntax", "a3c:\n  t_max: [5\n", "", "YAML syntax error"},
+        BadCase{"not_a_map", "- 1\n- 2\n", "", "expected a map of sections"},
+        BadCase{"hidden_type", "model:\n  hidden: wide\n", "", "model.hidden"},
+        BadCase{"zero_threads", "", "--threads 0", "runtime.threads"},
+        BadCase{"unknown_env", "env:\n  id: CartPol-v1\n", "", "env.id: unknown env id 'CartPol-v1' (did you mean CartPole-v1?)"},
+        BadCase{"cnn_on_vector", "model:\n  torso: nature_cnn\n", "", "nature_cnn"},
+        BadCase{"set_without_value", "", "--set a3c.t_max", "a3c.t_max"},
+        BadCase{"set_unknown_key", "", "--set optim.learning_rate=0.1", "optim.learning_rate"},
+        BadCase{"unwritable_run_dir", "", "--run-dir /proc/asyncrl-cannot-write", "/proc/asyncrl-cannot-write"}),
+    [](const auto& info) { return info.param.name; });
+
+TEST(Cli, HelpListsEverySubcommand) {
+  const Outcome o = RunCli("--help");
+  EXPECT_EQ(o.code, 0);
+  for (const char* sub : {"train", "resume", "eval", "report", "scale", "bench"}) {
+    EXPECT_NE(o.out.find(sub), std::string::npos) << sub << " missing from:\n" << o.out;
+  }
+}
+
+TEST(Cli, UnbuiltSubcommandsSaySoWithExitCodeTwo) {
+  for (const char* args : {"resume somewhere", "eval somewhere", "report somewhere", "scale configs/x.yaml"}) {
+    const Outcome o = RunCli(args);
+    EXPECT_EQ(o.code, 2) << args;
+    EXPECT_NE(o.err.find("not implemented yet"), std::string::npos) << o.err;
+  }
+}
+
+TEST(Cli, NoSubcommandIsBadInput) {
+  const Outcome o = RunCli("");
+  EXPECT_EQ(o.code, 2);
+}
+
+TEST(Cli, TrainWritesTheRunDirectoryAndSaysWhere) {
+  const fs::path config = WriteConfig("good.yaml", kGood);
+  const fs::path run_dir = Scratch() / "run-good";
+  const Outcome o = RunCli("train " + config.string() + " --quiet --run-dir " + run_dir.string());
+  EXPECT_EQ(o.code, 0) << o.err;
+  EXPECT_NE(o.out.find("run directory: " + run_dir.string()), std::string::npos) << o.out;
+  for (const char* f : {"config.yaml", "metrics.csv", "episodes.csv", "summary.json"}) {
+    EXPECT_TRUE(fs::exists(run_dir / f)) << f;
+    EXPECT_NE(o.out.find(f), std::string::npos) << f;
+  }
+}
+
+}  // namespace

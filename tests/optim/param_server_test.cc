@@ -1,0 +1,112 @@
+#include "asyncrl/optim/param_server.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <thread>
+#include <vector>
+
+#include "asyncrl/util/error.h"
+#include "asyncrl/util/rng.h"
+
+namespace asyncrl::optim {
+namespace {
+
+// reference RMSProp step in double, written from the formula
+void ReferenceStep(std::vector<double>& p, std::vector<double>& g, const std::vector<float>& d, double lr,
+                   double a, double eps) {
+  for (size_t i = 0; i < p.size(); ++i) {
+    g[i] = a * g[i] + (1 - a) * double(d[i]) * d[i];
+    p[i] -= lr * d[i] / std::sqrt(g[i] + eps);
+  }
+}
+
+class KernelTest : public ::testing::TestWithParam<ApplyKernel> {};
+
+TEST_P(KernelTest, MatchesRmsPropFormulaOverSeveralSteps) {
+  const size_t n = 1003;  // not a multiple of the vector width: exercises the tail
+  const uint64_t seed = 7;
+  SCOPED_TRACE(::testing::Message() << "seed " << seed);
+  Rng rng(seed);
+  std::vector<float> init(n);
+  for (auto& x : init) x = static_cast<float>(rng.Normal());
+  ParamServer server(n, {0.99f, 0.1f}, GetParam());
+  server.Initialise(init.data());
+  std::vector<double> p(init.begin(), init.end()), g(n, 0.0);
+  std::vector<float> d(n);
+  for (int step = 0; step < 5; ++step) {
+    for (auto& x : d) x = static_cast<float>(rng.Normal());
+    server.Apply(d.data(), 1e-2f);
+    ReferenceStep(p, g, d, 1e-2, 0.99, 0.1);
+  }
+  for (size_t i = 0; i < n; ++i) {
+    ASSERT_NEAR(server.params()[i], p[i], 1e-5) << "i=" << i;
+    ASSERT_NEAR(server.square_avg()[i], g[i], 1e-5) << "i=" << i;
+  }
+  std::vector<float> copy(n);
+  server.Sync(copy.data());
+  for (size_t i = 0; i < n; ++i) ASSERT_EQ(copy[i], server.params()[i]);
+}
+
+INSTANTIATE_TEST_SUITE_P(Kernels, KernelTest, ::testing::Values(ApplyKernel::kVectorised, ApplyKernel::kAtomicRef),
+                         [](const auto& info) {
+                           return info.param == ApplyKernel::kVectorised ? std::string("Vectorised")
+                                                                         : std::string("AtomicRef");
+                         });
+
+// 16 threads sync and apply at once (run under ThreadSanitizer by scripts/test.sh: the
+// only races are in the kernels excluded by design; counters and everything else must be
+// race-free). With equal gradients from every thread, every parameter must move in the
+// same direction and the counters must be exact.
+TEST(ParamServerConcurrency, SixteenThreadsApplyAndSync) {
+  const size_t n = 4096;
+  const int threads = 16, updates_per_thread = 200;
+  std::vector<float> init(n, 1.0f);
+  ParamServer server(n, {0.99f, 0.1f});
+  server.Initialise(init.data());
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t) {
+    pool.emplace_back([&server, n] {
+      std::vector<float> local(n), grad(n, 0.5f);
+      for (int u = 0; u < updates_per_thread; ++u) {
+        server.Sync(local.data());
+        server.Apply(grad.data(), 1e-3f);
+        server.AddUpdate(5);
+      }
+    });
+  }
+  for (auto& th : pool) th.join();
+  EXPECT_EQ(server.updates(), threads * updates_per_thread);
+  EXPECT_EQ(server.global_steps(), int64_t{5} * threads * updates_per_thread);
+  for (size_t i = 0; i < n; ++i) {
+    ASSERT_LT(server.params()[i], 1.0f) << i;
+    ASSERT_TRUE(std::isfinite(server.params()[i])) << i;
+  }
+}
+
+TEST(LrSchedule, ConstantAndLinear) {
+  LrSchedule c(LrSchedule::Kind::kConstant, 1e-3, 0);
+  EXPECT_FLOAT_EQ(c.At(0), 1e-3f);
+  EXPECT_FLOAT_EQ(c.At(1'000'000), 1e-3f);
+  LrSchedule l(LrSchedule::Kind::kLinear, 1e-3, 1000);
+  EXPECT_FLOAT_EQ(l.At(0), 1e-3f);
+  EXPECT_FLOAT_EQ(l.At(250), 0.75e-3f);
+  EXPECT_FLOAT_EQ(l.At(1000), 0.0f);
+  EXPECT_FLOAT_EQ(l.At(5000), 0.0f);  // past the horizon: stays at 0, never negative
+  EXPECT_THROW(LrSchedule(LrSchedule::Kind::kLinear, 1e-3, 0), InputError);
+  EXPECT_THROW(LrSchedule::Parse("cosine"), InputError);
+}
+
+TEST(ClipByGlobalNorm, ScalesOnlyAboveThreshold) {
+  std::vector<float> g = {3.0f, 4.0f};  // norm 5
+  EXPECT_FLOAT_EQ(ClipByGlobalNorm(g.data(), 2, 10.0f), 5.0f);
+  EXPECT_FLOAT_EQ(g[0], 3.0f);
+  EXPECT_FLOAT_EQ(ClipByGlobalNorm(g.data(), 2, 1.0f), 5.0f);
+  EXPECT_NEAR(g[0], 0.6f, 1e-6);
+  EXPECT_NEAR(g[1], 0.8f, 1e-6);
+  std::vector<float> bad = {1.0f, NAN};
+  EXPECT_FALSE(std::isfinite(ClipByGlobalNorm(bad.data(), 2, 1.0f)));
+}
+
+}  // namespace
+}  // namespace asyncrl::optim
