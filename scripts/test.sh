@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds build/ and runs the whole test suite, then the
-# concurrency tests again in a ThreadSanitizer build (build-tsan/).
+# concurrency tests again in a ThreadSanitizer build (build-tsan/) and the checkpoint
+# reader and its fuzz test in an AddressSanitizer build (build-asan/).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/install_deps.sh
@@ -14,4 +15,11 @@ cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DASYNCRL_SA
 cmake --build build-tsan -j "$jobs" --target test_optim test_runtime
 (cd build-tsan && TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
   ctest --output-on-failure -R Concurrency)
+
+# AddressSanitizer: the checkpoint reader against randomly mutated files (10,000 mutations)
+cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DASYNCRL_SANITIZE=address \
+  -DASYNCRL_BUILD_BENCH=OFF >/dev/null
+cmake --build build-asan -j "$jobs" --target test_io
+(cd build-asan && ASYNCRL_FUZZ_ITERATIONS=${ASYNCRL_FUZZ_ITERATIONS:-10000} ASAN_OPTIONS=detect_leaks=1 \
+  ctest --output-on-failure -R 'Checkpoint')
 echo "test.sh: all tests passed"

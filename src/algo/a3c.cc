@@ -1,7 +1,9 @@
 #include "asyncrl/algo/a3c.h"
 
+#include <algorithm>
 #include <cmath>
 
+#include "asyncrl/env/state_io.h"
 #include "asyncrl/nn/functional.h"
 #include "asyncrl/util/error.h"
 
@@ -51,6 +53,48 @@ LossStats A3CLossAndGrad(const nn::Matrix& output, int num_actions, std::span<co
   return stats;
 }
 
+LossStats GaussianA3CLossAndGrad(const nn::Matrix& output, int action_dims, const nn::Matrix& actions,
+                                 std::span<const float> returns, double entropy_beta, double value_coef,
+                                 nn::Matrix& grad) {
+  const int A = action_dims;
+  const int T = static_cast<int>(returns.size());
+  ASYNCRL_CHECK_EQ(output.rows(), 2 * A + 1);
+  ASYNCRL_CHECK_LE(T, output.cols());
+  ASYNCRL_CHECK_EQ(actions.rows(), A);
+  ASYNCRL_CHECK_LE(T, actions.cols());
+  grad.setZero(output.rows(), output.cols());
+  constexpr double kHalfLog2Pi = 0.91893853320467274178;  // 0.5 log(2 pi)
+  LossStats stats;
+  stats.samples = T;
+  const double beta = entropy_beta;
+  for (int t = 0; t < T; ++t) {
+    const double v = output(2 * A, t);
+    const double adv = returns[t] - v;
+    double logp = 0.0, entropy = 0.0;
+    for (int i = 0; i < A; ++i) {
+      const double mu = output(i, t);
+      const double log_std = output(A + i, t);
+      const double sigma = std::exp(log_std);
+      const double z = (actions(i, t) - mu) / sigma;
+      logp += -0.5 * z * z - log_std - kHalfLog2Pi;
+      entropy += log_std + kHalfLog2Pi + 0.5;
+      // d(-logp * adv)/d mu = -adv z / sigma;  d(-logp * adv - beta H)/d log_std = -adv (z^2 - 1) - beta
+      grad(i, t) = static_cast<float>(-adv * z / sigma);
+      grad(A + i, t) = static_cast<float>(-adv * (z * z - 1.0) - beta);
+    }
+    grad(2 * A, t) = static_cast<float>(-2.0 * value_coef * adv);
+    stats.policy_loss += -logp * adv - beta * entropy;
+    stats.value_loss += value_coef * adv * adv;
+    stats.entropy += entropy;
+  }
+  stats.entropy /= std::max(T, 1);
+  return stats;
+}
+
+nn::HeadKind HeadFor(const env::Space& action_space) {
+  return action_space.discrete() ? nn::HeadKind::kPolicyValue : nn::HeadKind::kGaussianValue;
+}
+
 namespace {
 nn::Shape ObsShape(const env::Space& space) { return nn::Shape{space.shape}; }
 }  // namespace
@@ -59,12 +103,21 @@ A3CWorker::A3CWorker(const A3COptions& options, const nn::ModelSpec& model_spec,
                      uint64_t env_seed, uint64_t rng_seed)
     : options_(options),
       env_(std::move(env)),
-      model_(model_spec, ObsShape(env_->observation_space()), env_->action_space().n),
+      model_(model_spec, ObsShape(env_->observation_space()),
+             env_->action_space().discrete() ? env_->action_space().n : env_->action_space().Size()),
       rng_(rng_seed),
-      num_actions_(env_->action_space().n) {
-  if (!env_->action_space().discrete()) {
-    throw InputError(Format("a3c: env ", env_->spec().id, " has a continuous action space (",
-                            env_->action_space().ToString(), "); the discrete A3C needs Discrete(n)"));
+      continuous_(!env_->action_space().discrete()),
+      num_actions_(model_.num_actions()) {
+  if (model_spec.head != HeadFor(env_->action_space())) {
+    throw InputError(Format("a3c: env ", env_->spec().id, " has action space ", env_->action_space().ToString(),
+                            "; it needs the ", nn::HeadName(HeadFor(env_->action_space())), " head, not ",
+                            nn::HeadName(model_spec.head)));
+  }
+  if (continuous_) {
+    continuous_actions_.resize(num_actions_, options_.t_max);
+    env_action_.resize(num_actions_);
+    action_low_ = env_->action_space().low;
+    action_high_ = env_->action_space().high;
   }
   const int obs_size = env_->observation_space().Size();
   obs_.resize(obs_size);
@@ -98,6 +151,12 @@ int A3CWorker::SampleAction(const float* logits) {
   return num_actions_ - 1;
 }
 
+void A3CWorker::SampleGaussian(const float* mean, const float* log_std, float* out) {
+  for (int i = 0; i < num_actions_; ++i) {
+    out[i] = mean[i] + std::exp(log_std[i]) * static_cast<float>(rng_.Normal());
+  }
+}
+
 void A3CWorker::RunIteration(WorkerContext& ctx) {
   ctx.SyncParams(model_.params());
   const bool recurrent = model_.recurrent();
@@ -114,11 +173,19 @@ void A3CWorker::RunIteration(WorkerContext& ctx) {
     rollout_starts_[T] = episode_start_ ? 1 : 0;
     episode_start_ = false;
     const nn::Matrix& out = model_.Forward(obs_, recurrent ? &state_ : nullptr);
-    const int action = SampleAction(out.data());
     env::Action act;
-    act.index = action;
+    if (continuous_) {
+      // sample from N(mu, sigma); the env gets the action clipped to its box, the loss the sample
+      float* sample = continuous_actions_.col(T).data();
+      SampleGaussian(out.data(), out.data() + num_actions_, sample);
+      for (int i = 0; i < num_actions_; ++i) env_action_[i] = std::clamp(sample[i], action_low_[i], action_high_[i]);
+      act.values = env_action_;
+      actions_.push_back(0);
+    } else {
+      act.index = SampleAction(out.data());
+      actions_.push_back(act.index);
+    }
     const env::StepResult res = env_->Step(act, obs_span(next_obs_));
-    actions_.push_back(action);
     rewards_.push_back(static_cast<float>(res.reward));
     episode_return_ += res.reward;
     ++episode_length_;
@@ -143,13 +210,76 @@ void A3CWorker::RunIteration(WorkerContext& ctx) {
   // one batched forward over the rollout plus the bootstrap state, one backward
   const nn::Matrix& out = model_.Forward(rollout_obs_.leftCols(T + 1), recurrent ? &train_state_ : nullptr,
                                          rollout_starts_.data());
-  const double bootstrap = terminal ? 0.0 : static_cast<double>(out(num_actions_, T));
+  const int value_row = continuous_ ? 2 * num_actions_ : num_actions_;
+  const double bootstrap = terminal ? 0.0 : static_cast<double>(out(value_row, T));
   NStepReturns(rewards_, bootstrap, options_.gamma, std::span<float>(returns_.data(), T));
-  const LossStats stats = A3CLossAndGrad(out, num_actions_, actions_, std::span<const float>(returns_.data(), T),
-                                         options_.entropy_beta, options_.value_coef, grad_out_);
+  const std::span<const float> returns(returns_.data(), T);
+  const LossStats stats =
+      continuous_ ? GaussianA3CLossAndGrad(out, num_actions_, continuous_actions_, returns, options_.entropy_beta,
+                                           options_.value_coef, grad_out_)
+                  : A3CLossAndGrad(out, num_actions_, actions_, returns, options_.entropy_beta, options_.value_coef,
+                                   grad_out_);
   model_.ZeroGrads();
   model_.Backward(grad_out_);
   ctx.SubmitGradient(model_.grads(), T, stats);
+}
+
+namespace {
+constexpr uint32_t kA3CStateVersion = 1;
+
+void WriteVector(ByteWriter& w, const nn::Vector& v) {
+  w.WriteU64(static_cast<uint64_t>(v.size()));
+  for (int i = 0; i < v.size(); ++i) w.WriteF32(v[i]);
+}
+
+void ReadVectorInto(ByteReader& r, nn::Vector& v, const char* what) {
+  const uint64_t n = r.ReadU64();
+  if (n != static_cast<uint64_t>(v.size())) r.Fail(Format(what, " has ", n, " values, this worker needs ", v.size()));
+  for (int i = 0; i < v.size(); ++i) v[i] = r.ReadF32();
+}
+}  // namespace
+
+void A3CWorker::SaveState(ByteWriter& w) const {
+  w.WriteU32(kA3CStateVersion);
+  env::WriteRng(w, rng_);
+  w.WriteBlob(env_->SaveState());
+  WriteVector(w, obs_);
+  w.WriteF64(episode_return_);
+  w.WriteI64(episode_length_);
+  w.WriteBool(episode_start_);
+  w.WriteBool(model_.recurrent());
+  if (model_.recurrent()) {
+    WriteVector(w, state_.h);
+    WriteVector(w, state_.c);
+  }
+}
+
+void A3CWorker::RestoreState(ByteReader& r) {
+  const uint32_t version = r.ReadU32();
+  if (version != kA3CStateVersion) r.Fail(Format("a3c worker state version ", version, ", expected ", kA3CStateVersion));
+  const Rng::State rng_state = env::ReadRng(r);
+  const auto env_state = r.ReadBlob();
+  nn::Vector obs(obs_.size());
+  ReadVectorInto(r, obs, "observation");
+  const double episode_return = r.ReadF64();
+  const int64_t episode_length = r.ReadI64();
+  const bool episode_start = r.ReadBool();
+  const bool recurrent = r.ReadBool();
+  if (recurrent != model_.recurrent()) r.Fail("recurrent state does not match the model");
+  nn::RecurrentState state = state_;
+  if (recurrent) {
+    ReadVectorInto(r, state.h, "LSTM h");
+    ReadVectorInto(r, state.c, "LSTM c");
+  }
+  if (episode_length < 0) r.Fail("negative episode length");
+  // everything decoded: now change the worker
+  env_->RestoreState(env_state);
+  rng_.set_state(rng_state);
+  obs_ = obs;
+  episode_return_ = episode_return;
+  episode_length_ = episode_length;
+  episode_start_ = episode_start;
+  state_ = state;
 }
 
 }  // namespace asyncrl::algo

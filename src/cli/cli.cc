@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "asyncrl/env/bench.h"
+#include "asyncrl/io/checkpoint.h"
 #include "asyncrl/io/config.h"
 #include "asyncrl/io/run_dir.h"
 #include "asyncrl/nn/bench.h"
@@ -57,6 +59,8 @@ std::string DescribeRunDir(const std::string& dir) {
   return out;
 }
 
+int Finish(const runtime::TrainResult& r, const std::string& run_dir, const std::string& resume_dir);
+
 int RunTrain(const TrainArgs& args) {
   std::vector<std::string> overrides = args.sets;
   // the command-line flags override their keys, after any --set
@@ -64,7 +68,10 @@ int RunTrain(const TrainArgs& args) {
   if (args.seed) overrides.push_back("runtime.seed=" + std::to_string(*args.seed));
   if (args.max_steps) overrides.push_back("runtime.max_steps=" + std::to_string(*args.max_steps));
   if (args.max_seconds) overrides.push_back("runtime.max_seconds=" + io::FormatDouble(*args.max_seconds));
-  if (args.target_return) overrides.push_back("runtime.target_return=" + io::FormatDouble(*args.target_return));
+  if (args.target_return) {
+    overrides.push_back("runtime.target_return=" + io::FormatDouble(*args.target_return));
+    overrides.push_back("runtime.stop_on_target=true");
+  }
   if (!args.run_dir.empty()) overrides.push_back("runtime.run_dir=" + args.run_dir);
   const io::Config config = io::LoadConfigFile(args.config, overrides);
 
@@ -75,12 +82,15 @@ int RunTrain(const TrainArgs& args) {
   else if (args.plain) options.console = runtime::TrainOptions::Console::kPlain;
 
   runtime::CheckRunnable(config);
-  const io::Config resolved = runtime::Resolve(config);
   std::fprintf(stderr, "asyncrl train: %s on %s, %d threads, seed %llu -> %s\n", config.algo.c_str(),
                config.env.id.c_str(), config.runtime.threads, static_cast<unsigned long long>(config.runtime.seed),
                options.run_dir.c_str());
-  const runtime::TrainResult r = runtime::Train(config, options);
+  return Finish(runtime::Train(config, options), options.run_dir, options.run_dir);
+}
 
+// What a finished (or stopped) session prints; returns its exit code.
+int Finish(const runtime::TrainResult& r, const std::string& run_dir, const std::string& resume_dir) {
+  const io::Config resolved = io::LoadConfigFile((std::filesystem::path(run_dir) / "config.yaml").string());
   std::printf("stopped: %s after %.1f s, %lld env steps (%.0f steps/s), %lld episodes\n", r.stop_reason.c_str(),
               r.wall_s, static_cast<long long>(r.global_steps), r.steps_per_s, static_cast<long long>(r.episodes));
   if (r.solved) {
@@ -89,9 +99,38 @@ int RunTrain(const TrainArgs& args) {
   } else if (std::isfinite(resolved.runtime.target_return)) {
     std::printf("not solved: best mean100 %.1f, target %g\n", r.best_mean_return_100, resolved.runtime.target_return);
   }
-  if (!r.error.empty()) std::fprintf(stderr, "asyncrl train: %s\n", r.error.c_str());
-  std::printf("%s", DescribeRunDir(options.run_dir).c_str());
+  if (!r.error.empty()) std::fprintf(stderr, "asyncrl: %s\n", r.error.c_str());
+  if (!r.last_checkpoint.empty()) std::printf("checkpoint: %s\n", r.last_checkpoint.c_str());
+  std::printf("%s", DescribeRunDir(run_dir).c_str());
+  if (r.stop_reason == "signal" || r.stop_reason == "nonfinite" || r.stop_reason == "error") {
+    std::printf("to continue: asyncrl resume %s\n", resume_dir.c_str());
+  }
   return runtime::ExitCode(r);
+}
+
+// `asyncrl inspect`: a checkpoint's header and sections; exit 2 when it is damaged.
+int RunInspect(const std::string& target) {
+  std::string path = target;
+  io::Checkpoint c;
+  if (std::filesystem::is_directory(target)) {
+    const std::filesystem::path dir = std::filesystem::path(target) / "checkpoints";
+    std::vector<std::string> skipped;
+    c = io::LoadNewestCheckpoint(std::filesystem::is_directory(dir) ? dir.string() : target, &path, &skipped);
+    for (const auto& s : skipped) std::fprintf(stderr, "asyncrl inspect: skipping damaged %s\n", s.c_str());
+  } else {
+    c = io::ReadCheckpointFile(target);
+  }
+  const auto& h = c.header;
+  std::printf("file: %s\nformat: %u\nalgo: %s\nenv_id: %s\nmodel: %s\nnum_params: %llu\n", path.c_str(),
+              io::kCheckpointFormat, h.algo.c_str(), h.env_id.c_str(), h.model_signature.c_str(),
+              static_cast<unsigned long long>(h.num_params));
+  std::printf("global_steps: %lld\nupdates: %lld\nepisodes: %lld\nwall_s: %s\nthreads: %d\n",
+              static_cast<long long>(h.global_steps), static_cast<long long>(h.updates),
+              static_cast<long long>(h.episodes), io::FormatDouble(h.wall_s).c_str(), h.threads);
+  size_t total = 0;
+  for (const auto& [name, bytes] : c.sections) total += bytes.size();
+  std::printf("sections: %zu (%zu bytes, every CRC-32 verified)\n", c.sections.size(), total);
+  return 0;
 }
 
 int NotYet(const std::string& what, const std::string& issue) {
@@ -114,15 +153,25 @@ int Main(int argc, char** argv) {
   train_cmd->add_option("--max-steps", train.max_steps, "stop after this many env steps (runtime.max_steps)");
   train_cmd->add_option("--max-seconds", train.max_seconds, "stop after this many seconds (runtime.max_seconds)");
   train_cmd->add_option("--target-return", train.target_return,
-                        "stop when the mean of the last 100 episodes reaches it (runtime.target_return)");
+                        "stop when the mean of the last 100 episodes reaches it (runtime.target_return, "
+                        "runtime.stop_on_target=true)");
   train_cmd->add_option("--run-dir", train.run_dir, "run directory (default runs/<config>-<time>)");
   train_cmd->add_option("--set", train.sets, "override any key: --set a3c.t_max=20 (repeatable)");
   train_cmd->add_flag("--plain", train.plain, "plain progress lines instead of the live status line");
   train_cmd->add_flag("--quiet", train.quiet, "no progress output");
 
   std::string run_dir;
-  auto* resume_cmd = app.add_subcommand("resume", "continue a stopped run from its newest checkpoint (not yet)");
-  resume_cmd->add_option("run_dir", run_dir, "run directory")->required();
+  runtime::ResumeOptions resume;
+  bool resume_plain = false, resume_quiet = false;
+  auto* resume_cmd = app.add_subcommand("resume", "continue a stopped or crashed run from its newest valid checkpoint");
+  resume_cmd->add_option("run_dir", resume.run_dir, "run directory")->required();
+  resume_cmd->add_option("--max-steps", resume.max_steps, "new total env-step limit (runtime.max_steps)");
+  resume_cmd->add_option("--max-seconds", resume.max_seconds, "new total wall-second limit (runtime.max_seconds)");
+  resume_cmd->add_option("--target-return", resume.target_return,
+                         "stop when the mean of the last 100 episodes reaches it (runtime.target_return)");
+  resume_cmd->add_option("--threads", resume.threads, "worker threads; extra ones start fresh");
+  resume_cmd->add_flag("--plain", resume_plain, "plain progress lines instead of the live status line");
+  resume_cmd->add_flag("--quiet", resume_quiet, "no progress output");
   auto* eval_cmd = app.add_subcommand("eval", "evaluate a checkpoint, optionally writing a video (not yet)");
   eval_cmd->add_option("target", run_dir, "run directory or checkpoint")->required();
   auto* report_cmd = app.add_subcommand("report", "write report.md for a run directory (not yet)");
@@ -131,10 +180,16 @@ int Main(int argc, char** argv) {
   auto* scale_cmd = app.add_subcommand("scale", "thread-count scaling study of a config (not yet)");
   scale_cmd->add_option("config", scale_config, "config file")->required();
 
+  std::string inspect_target;
+  auto* inspect_cmd = app.add_subcommand("inspect", "verify a checkpoint (or a run's newest) and print its header");
+  inspect_cmd->add_option("target", inspect_target, "checkpoint file or run directory")->required();
+
   std::string bench_what = "all";
   double bench_seconds = 0.5;
-  auto* bench_cmd = app.add_subcommand("bench", "micro-benchmarks: nn (layers vs SGEMM), apply (shared RMSProp)");
-  bench_cmd->add_option("what", bench_what, "nn | apply | all")->check(CLI::IsMember({"nn", "apply", "all"}));
+  auto* bench_cmd =
+      app.add_subcommand("bench", "micro-benchmarks: nn (layers vs SGEMM), apply (shared RMSProp), env (steps/s)");
+  bench_cmd->add_option("what", bench_what, "nn | apply | env | all")
+      ->check(CLI::IsMember({"nn", "apply", "env", "all"}));
   bench_cmd->add_option("--seconds", bench_seconds, "minimum seconds per case");
 
   try {
@@ -152,12 +207,19 @@ int Main(int argc, char** argv) {
 
   try {
     if (*train_cmd) return RunTrain(train);
-    if (*resume_cmd) return NotYet("resume", "checkpoints: issue #4");
+    if (*resume_cmd) {
+      if (resume_quiet) resume.console = runtime::TrainOptions::Console::kQuiet;
+      else if (resume_plain) resume.console = runtime::TrainOptions::Console::kPlain;
+      std::fprintf(stderr, "asyncrl resume: %s\n", resume.run_dir.c_str());
+      return Finish(runtime::Resume(resume), resume.run_dir, resume.run_dir);
+    }
+    if (*inspect_cmd) return RunInspect(inspect_target);
     if (*eval_cmd) return NotYet("eval", "issue #10");
     if (*report_cmd) return NotYet("report", "issue #10");
     if (*scale_cmd) return NotYet("scale", "issue #9");
     if (*bench_cmd) {
       if (bench_what == "apply" || bench_what == "all") optim::RunApplyBenchmark(std::cout, bench_seconds);
+      if (bench_what == "env" || bench_what == "all") env::RunEnvBenchmark(std::cout, bench_seconds);
       if (bench_what == "nn" || bench_what == "all") nn::RunNnBenchmark(std::cout, bench_seconds);
       return 0;
     }

@@ -4,6 +4,7 @@
 
 #include "asyncrl/env/acrobot.h"
 #include "asyncrl/env/cartpole.h"
+#include "asyncrl/env/lunar_lander.h"
 #include "asyncrl/env/mountain_car.h"
 #include "asyncrl/env/time_limit.h"
 #include "asyncrl/util/error.h"
@@ -23,11 +24,17 @@ std::unique_ptr<Env> MakeEnv() {
   return std::make_unique<E>();
 }
 
+std::unique_ptr<Env> MakeLunarLanderContinuous() {
+  return std::make_unique<LunarLander>(LunarLanderOptions{.continuous = true});
+}
+
 // in the order RegisteredIds lists them
 constexpr Registration kRegistry[] = {
     {&CartPole::Spec, &MakeEnv<CartPole>},
     {&Acrobot::Spec, &MakeEnv<Acrobot>},
     {&MountainCar::Spec, &MakeEnv<MountainCar>},
+    {&LunarLander::Spec, &MakeEnv<LunarLander>},
+    {&LunarLander::ContinuousSpec, &MakeLunarLanderContinuous},
 };
 
 const Registration& Find(const std::string& id) {

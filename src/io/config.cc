@@ -163,6 +163,9 @@ std::vector<Field> ModelFields() {
              "exploration."),
       Number("value_gain", S::At<&ModelConfig::value_gain>, AtLeast(0),
              "Scale of the value head's initial weights (1.0, as in OpenAI Baselines)."),
+      Number("log_std_init", S::At<&ModelConfig::log_std_init>, Closed(-20, 2),
+             "Continuous actions: initial log standard deviation of the Gaussian policy, a "
+             "learned state-independent parameter per action dimension (0: sigma = 1)."),
   };
 }
 
@@ -245,6 +248,22 @@ std::vector<Field> RuntimeFields() {
   };
 }
 
+std::vector<Field> CheckpointFields() {
+  using S = In<&Config::checkpoint>;
+  return {
+      Number("every_seconds", S::At<&CheckpointConfig::every_seconds>, AtLeast(0),
+             "Wall seconds between checkpoints; 0: no time trigger. A crash, reboot or "
+             "SIGKILL loses at most this much work."),
+      Number("every_steps", S::At<&CheckpointConfig::every_steps>, AtLeast(0),
+             "Env steps between checkpoints; 0: no step trigger. Both triggers may be on."),
+      Number("keep", S::At<&CheckpointConfig::keep>, Closed(1, 1000),
+             "Checkpoints kept in RUN_DIR/checkpoints; older ones are deleted after each write."),
+      Flag("include_replay", S::At<&CheckpointConfig::include_replay>,
+           "Save each worker's replay buffer (ACER, DQN) so a resumed run is exact; off makes "
+           "checkpoints small and resumed replays start empty."),
+  };
+}
+
 const std::vector<Section>& Sections() {
   static const std::vector<Section> sections = [] {
     std::vector<Section> s = {
@@ -260,6 +279,10 @@ const std::vector<Section>& Sections() {
          "(Mnih et al. 2016, \"shared RMSProp\").",
          OptimFields()},
         {"runtime", "Threads, seeds, stop conditions and logging.", RuntimeFields()},
+        {"checkpoint",
+         "Crash-safe checkpoints in RUN_DIR/checkpoints, also written on SIGINT/SIGTERM and "
+         "at the end; `asyncrl resume RUN_DIR` continues from the newest valid one.",
+         CheckpointFields()},
     };
     for (Section& section : s) {
       for (Field& f : section.fields) {
@@ -916,7 +939,8 @@ std::string ConfigReferenceText() {
 
 std::vector<std::string> ConfigKeys() { return AllPaths(); }
 
-bool operator==(const Config& a, const Config& b) {
+std::vector<std::string> DifferingKeys(const Config& a, const Config& b) {
+  std::vector<std::string> keys;
   for (const Section& s : Sections()) {
     for (const Field& f : s.fields) {
       const bool same = std::visit(
@@ -930,10 +954,12 @@ bool operator==(const Config& a, const Config& b) {
             }
           },
           ConstRef(f, a));
-      if (!same) return false;
+      if (!same) keys.push_back(f.path);
     }
   }
-  return true;
+  return keys;
 }
+
+bool operator==(const Config& a, const Config& b) { return DifferingKeys(a, b).empty(); }
 
 }  // namespace asyncrl::io

@@ -95,12 +95,40 @@ std::string ReadFile(const std::string& path) {
   return ss.str();
 }
 
-CsvWriter::CsvWriter(const std::string& path, const std::vector<std::string>& header)
+CsvWriter::CsvWriter(const std::string& path, const std::vector<std::string>& header, bool append)
     : path_(path), columns_(header.size()) {
-  file_ = std::fopen(path.c_str(), "w");
+  file_ = std::fopen(path.c_str(), append ? "a" : "w");
   if (file_ == nullptr) throw std::runtime_error("cannot open '" + path + "': " + std::strerror(errno));
-  Row(header);
+  if (!append) {
+    Row(header);
+    rows_ = 0;
+    Flush();
+  }
+}
+
+void CsvWriter::Sync() {
   Flush();
+  ::fsync(fileno(file_));
+}
+
+int64_t TruncateCsv(const std::string& path, const std::vector<std::string>& header, int64_t rows) {
+  std::string joined;
+  for (size_t i = 0; i < header.size(); ++i) joined += (i ? "," : "") + header[i];
+  const std::string text = ReadFile(path);
+  const size_t first_end = text.find('\n');
+  if (text.substr(0, first_end) != joined) {
+    throw InputError("'" + path + "' does not start with the expected header '" + joined + "'");
+  }
+  size_t end = first_end + 1;
+  int64_t kept = 0;
+  while (kept < rows) {
+    const size_t next = text.find('\n', end);
+    if (next == std::string::npos) break;  // a cut-off last line is dropped
+    end = next + 1;
+    ++kept;
+  }
+  WriteFileAtomic(path, text.substr(0, end));
+  return kept;
 }
 
 CsvWriter::~CsvWriter() {
@@ -114,6 +142,7 @@ void CsvWriter::Row(const std::vector<std::string>& cells) {
     std::fputs(cells[i].c_str(), file_);
   }
   std::fputc('\n', file_);
+  ++rows_;
 }
 
 void CsvWriter::Flush() {

@@ -3,12 +3,13 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <deque>
 #include <exception>
 #include <filesystem>
@@ -19,10 +20,12 @@
 
 #include "asyncrl/algo/a3c.h"
 #include "asyncrl/env/env.h"
+#include "asyncrl/io/checkpoint.h"
 #include "asyncrl/io/run_dir.h"
 #include "asyncrl/nn/model.h"
 #include "asyncrl/optim/param_server.h"
 #include "asyncrl/runtime/console.h"
+#include "asyncrl/util/byte_io.h"
 #include "asyncrl/util/error.h"
 #include "asyncrl/util/rng.h"
 #include "asyncrl/util/sha256.h"
@@ -30,6 +33,7 @@
 namespace asyncrl::runtime {
 namespace {
 
+namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 // Set by the signal handler (atomic, lock-free: async-signal-safe).
@@ -41,6 +45,11 @@ constexpr uint64_t kStreamInit = 1;
 constexpr uint64_t kStreamEnv = 1000;
 constexpr uint64_t kStreamWorker = 100000;
 
+const std::vector<std::string> kMetricsHeader = {"wall_s",      "global_steps", "updates", "episodes",
+                                                 "mean_return_100", "steps_per_s", "policy_loss", "value_loss",
+                                                 "entropy",     "grad_norm",    "lr",      "nonfinite_updates"};
+const std::vector<std::string> kEpisodesHeader = {"wall_s", "global_steps", "worker", "return", "length"};
+
 nn::InitKind ParseInit(const std::string& name) {
   if (name == "orthogonal") return nn::InitKind::kOrthogonal;
   if (name == "xavier") return nn::InitKind::kXavier;
@@ -48,7 +57,7 @@ nn::InitKind ParseInit(const std::string& name) {
   throw InputError("model.init: '" + name + "' is not one of orthogonal, xavier, he");
 }
 
-nn::ModelSpec MakeModelSpec(const io::Config& config) {
+nn::ModelSpec MakeModelSpec(const io::Config& config, const env::Space& action_space) {
   nn::ModelSpec spec;
   spec.torso = config.model.torso;
   spec.hidden = config.model.hidden;
@@ -57,7 +66,8 @@ nn::ModelSpec MakeModelSpec(const io::Config& config) {
   spec.init = ParseInit(config.model.init);
   spec.policy_gain = config.model.policy_gain;
   spec.value_gain = config.model.value_gain;
-  spec.head = nn::HeadKind::kPolicyValue;
+  spec.log_std_init = config.model.log_std_init;
+  spec.head = algo::HeadFor(action_space);
   return spec;
 }
 
@@ -68,6 +78,13 @@ algo::A3COptions MakeA3COptions(const io::Config& config) {
   o.entropy_beta = config.a3c.entropy_beta;
   o.value_coef = config.a3c.value_coef;
   return o;
+}
+
+std::unique_ptr<algo::A3CWorker> MakeWorker(const io::Config& config, const nn::ModelSpec& spec, int i) {
+  return std::make_unique<algo::A3CWorker>(MakeA3COptions(config), spec,
+                                           env::Make(config.env.id, config.env.max_episode_steps),
+                                           DeriveSeed(config.runtime.seed, kStreamEnv + i),
+                                           DeriveSeed(config.runtime.seed, kStreamWorker + i));
 }
 
 enum class StopReason : int { kNone = 0, kMaxSteps, kMaxSeconds, kTarget, kSignal, kNonFinite, kError };
@@ -109,24 +126,31 @@ struct EpisodeRow {
 // State shared by the workers and the main thread.
 class Shared {
  public:
-  Shared(const io::Config& config, size_t num_params, Clock::time_point start)
+  Shared(const io::Config& config, size_t num_params, double wall_offset, int workers)
       : server(num_params, {static_cast<float>(config.optim.rms_decay), static_cast<float>(config.optim.rms_eps)}),
         schedule(optim::LrSchedule::Parse(config.optim.lr_schedule), config.optim.lr,
                  config.optim.lr_anneal_steps),
-        start_(start),
+        start_(Clock::now()),
+        wall_offset_(wall_offset),
         target_(config.runtime.target_return),
         stop_on_target_(config.runtime.stop_on_target),
-        max_steps_(config.runtime.max_steps) {}
+        max_steps_(config.runtime.max_steps),
+        active_(workers) {}
 
-  optim::ParamServer server;        // racy by design inside, atomic counters
+  optim::ParamServer server;         // racy by design inside, atomic counters
   const optim::LrSchedule schedule;  // immutable
+  std::atomic<int64_t> nonfinite_updates{0};  // atomic
 
-  double Elapsed() const { return std::chrono::duration<double>(Clock::now() - start_).count(); }
+  // wall seconds of the whole run, earlier sessions included
+  double Elapsed() const { return wall_offset_ + std::chrono::duration<double>(Clock::now() - start_).count(); }
 
   // first reason wins (atomic)
   void RequestStop(StopReason r) {
     int expected = 0;
-    stop_.compare_exchange_strong(expected, static_cast<int>(r), std::memory_order_relaxed);
+    if (stop_.compare_exchange_strong(expected, static_cast<int>(r), std::memory_order_relaxed)) {
+      std::lock_guard<std::mutex> lock(pause_mu_);
+      pause_main_cv_.notify_all();
+    }
   }
   bool stopping() const { return stop_.load(std::memory_order_relaxed) != 0; }
   StopReason reason() const { return static_cast<StopReason>(stop_.load(std::memory_order_relaxed)); }
@@ -135,6 +159,36 @@ class Shared {
     if (max_steps_ > 0 && global_steps >= max_steps_) RequestStop(StopReason::kMaxSteps);
   }
 
+  // ---- pausing the workers at an update boundary, for a consistent snapshot ----
+  bool pause_requested() const { return pause_requested_.load(std::memory_order_acquire); }
+  // worker side: wait here until the main thread releases the pause
+  void PauseHere() {
+    std::unique_lock<std::mutex> lock(pause_mu_);
+    ++paused_;
+    pause_main_cv_.notify_all();
+    pause_worker_cv_.wait(lock, [this] { return !pause_requested_.load(std::memory_order_relaxed); });
+    --paused_;
+  }
+  void WorkerExited() {
+    std::lock_guard<std::mutex> lock(pause_mu_);
+    --active_;
+    pause_main_cv_.notify_all();
+  }
+  // main side: returns once every running worker waits in PauseHere (or has exited)
+  void PauseAll() {
+    std::unique_lock<std::mutex> lock(pause_mu_);
+    pause_requested_.store(true, std::memory_order_release);
+    pause_main_cv_.wait(lock, [this] { return paused_ >= active_; });
+  }
+  void ReleaseAll() {
+    {
+      std::lock_guard<std::mutex> lock(pause_mu_);
+      pause_requested_.store(false, std::memory_order_release);
+    }
+    pause_worker_cv_.notify_all();
+  }
+
+  // ---- finished episodes ----
   void EpisodeFinished(int worker, double ret, int64_t length) {
     const double wall = Elapsed();
     const int64_t steps = server.global_steps();
@@ -154,9 +208,9 @@ class Shared {
         solved_ = true;
         solved_at_s_ = wall;
         solved_at_steps_ = steps;
-        if (stop_on_target_) RequestStop(StopReason::kTarget);
       }
     }
+    if (solved_ && stop_on_target_) RequestStop(StopReason::kTarget);
   }
 
   struct EpisodeSnapshot {
@@ -181,8 +235,42 @@ class Shared {
     }
     return s;
   }
+  bool solved() {
+    std::lock_guard<std::mutex> lock(episodes_mu_);
+    return solved_;
+  }
 
-  std::atomic<int64_t> nonfinite_updates{0};  // atomic
+  // the episode book for a checkpoint (pending rows must have been drained)
+  std::vector<uint8_t> SaveEpisodes() {
+    std::lock_guard<std::mutex> lock(episodes_mu_);
+    ByteWriter w;
+    w.WriteI64(episodes_);
+    w.WriteU64(last100_.size());
+    for (double r : last100_) w.WriteF64(r);
+    w.WriteF64(sum100_);
+    w.WriteF64(best100_);
+    w.WriteBool(solved_);
+    w.WriteF64(solved_at_s_);
+    w.WriteI64(solved_at_steps_);
+    w.WriteI64(nonfinite_updates.load());
+    return w.Take();
+  }
+  void RestoreEpisodes(std::span<const uint8_t> bytes, const std::string& what) {
+    ByteReader r(bytes, what + " (episodes)");
+    std::lock_guard<std::mutex> lock(episodes_mu_);
+    episodes_ = r.ReadI64();
+    const uint64_t n = r.ReadU64();
+    if (n > 100 || static_cast<int64_t>(n) > episodes_ || episodes_ < 0) r.Fail(Format("implausible episode counts ", n));
+    last100_.clear();
+    for (uint64_t i = 0; i < n; ++i) last100_.push_back(r.ReadF64());
+    sum100_ = r.ReadF64();
+    best100_ = r.ReadF64();
+    solved_ = r.ReadBool();
+    solved_at_s_ = r.ReadF64();
+    solved_at_steps_ = r.ReadI64();
+    nonfinite_updates.store(r.ReadI64());
+    r.ExpectEnd();
+  }
 
   void RecordError(const std::string& message) {
     std::lock_guard<std::mutex> lock(error_mu_);
@@ -195,10 +283,18 @@ class Shared {
 
  private:
   const Clock::time_point start_;
+  const double wall_offset_;
   const double target_;
   const bool stop_on_target_;
   const int64_t max_steps_;
   std::atomic<int> stop_{0};  // atomic: a StopReason
+
+  std::atomic<bool> pause_requested_{false};  // atomic; written under pause_mu_
+  std::mutex pause_mu_;                       // guards paused_, active_
+  std::condition_variable pause_worker_cv_;   // workers wait for the release
+  std::condition_variable pause_main_cv_;     // the main thread waits for the workers
+  int paused_ = 0;
+  int active_;
 
   std::mutex episodes_mu_;  // guards the fields below up to the next blank line
   std::vector<EpisodeRow> pending_;
@@ -276,74 +372,96 @@ class Slot : public algo::WorkerContext {
   IntervalStats stats_;
 };
 
-std::string Sha256OfParams(const optim::ParamServer& server) {
-  return Sha256::Hex(server.params(), server.size() * sizeof(float));
+std::vector<uint8_t> FloatBytes(const float* data, size_t n) {
+  ByteWriter w(n * 4);
+  for (size_t i = 0; i < n; ++i) w.WriteF32(data[i]);
+  return w.Take();
 }
 
-}  // namespace
-
-io::Config Resolve(const io::Config& config) {
-  io::Config c = config;
-  const env::EnvSpec spec = env::SpecOf(c.env.id);
-  if (std::isnan(c.runtime.target_return) && spec.has_reward_threshold) c.runtime.target_return = spec.reward_threshold;
-  if (c.optim.lr_schedule == "linear" && c.optim.lr_anneal_steps == 0) c.optim.lr_anneal_steps = c.runtime.max_steps;
-  return c;
+void ReadFloatsInto(std::span<const uint8_t> bytes, float* out, size_t n, const std::string& what) {
+  ByteReader r(bytes, what);
+  if (bytes.size() != n * 4) r.Fail(Format("has ", bytes.size() / 4, " floats, the model has ", n));
+  for (size_t i = 0; i < n; ++i) out[i] = r.ReadF32();
 }
 
-void CheckRunnable(const io::Config& config) {
-  io::Validate(config);
-  if (config.algo != "a3c") throw InputError("algo: '" + config.algo + "' is not implemented yet (one of: a3c)");
-  std::unique_ptr<env::Env> env;
-  try {
-    env = env::Make(config.env.id, config.env.max_episode_steps);
-  } catch (const InputError& e) {
-    throw InputError(std::string("env.id: ") + e.what());
+StatusLine::Mode ConsoleMode(TrainOptions::Console c) {
+  switch (c) {
+    case TrainOptions::Console::kAuto: return StatusLine::Mode::kAuto;
+    case TrainOptions::Console::kLive: return StatusLine::Mode::kLive;
+    case TrainOptions::Console::kPlain: return StatusLine::Mode::kPlain;
+    case TrainOptions::Console::kQuiet: return StatusLine::Mode::kQuiet;
   }
-  if (!env->action_space().discrete()) {
-    throw InputError(Format("env.id: ", config.env.id, " has a continuous action space (",
-                            env->action_space().ToString(), "); algo a3c needs Discrete(n) for now"));
-  }
-  nn::Model model(MakeModelSpec(config), nn::Shape{env->observation_space().shape}, env->action_space().n);
-  const io::Config resolved = Resolve(config);
-  optim::LrSchedule(optim::LrSchedule::Parse(resolved.optim.lr_schedule), resolved.optim.lr,
-                    resolved.optim.lr_anneal_steps);
+  return StatusLine::Mode::kAuto;
 }
 
-int ExitCode(const TrainResult& result) {
-  if (result.stop_reason == "signal") return 130;
-  if (result.stop_reason == "nonfinite" || result.stop_reason == "error") return 1;
-  return 0;
-}
-
-TrainResult Train(const io::Config& raw_config, const TrainOptions& options) {
-  CheckRunnable(raw_config);
-  const io::Config config = Resolve(raw_config);
-  const nn::ModelSpec model_spec = MakeModelSpec(config);
+// One training session: a fresh run (resume == nullptr) or the continuation of one.
+TrainResult RunSession(const io::Config& config, const TrainOptions& options, const io::Checkpoint* resume,
+                       const std::string& resume_what, std::vector<std::string> notes) {
+  const nn::ModelSpec model_spec = MakeModelSpec(config, env::Make(config.env.id)->action_space());
   const int threads = config.runtime.threads;
+  const fs::path dir(options.run_dir);
+  const std::string ckpt_dir = (dir / "checkpoints").string();
 
-  // build everything a worker needs before the run directory exists and before any thread
-  // starts: nothing allocates inside the rollout loop
+  // build everything a worker needs before any thread starts: nothing allocates inside
+  // the rollout loop
   std::vector<std::unique_ptr<algo::A3CWorker>> workers;
-  for (int i = 0; i < threads; ++i) {
-    workers.push_back(std::make_unique<algo::A3CWorker>(
-        MakeA3COptions(config), model_spec, env::Make(config.env.id, config.env.max_episode_steps),
-        DeriveSeed(config.runtime.seed, kStreamEnv + i), DeriveSeed(config.runtime.seed, kStreamWorker + i)));
-  }
+  for (int i = 0; i < threads; ++i) workers.push_back(MakeWorker(config, model_spec, i));
   nn::Model& model0 = workers[0]->model();
-  model0.Init(DeriveSeed(config.runtime.seed, kStreamInit));
+  const std::string signature = model0.Signature();
 
-  io::CreateRunDir(options.run_dir);
-  const std::filesystem::path dir(options.run_dir);
+  double wall_offset = 0.0;
+  int64_t metrics_rows = 0, episode_rows = 0;
+  if (resume != nullptr) {
+    const io::CheckpointHeader& h = resume->header;
+    if (h.model_signature != signature) {
+      throw InputError(resume_what + ": its model (" + h.model_signature + ") is not this config's model (" +
+                       signature + ")");
+    }
+    if (h.env_id != config.env.id) {
+      throw InputError(resume_what + ": its env is " + h.env_id + ", the config's is " + config.env.id);
+    }
+    // decode every worker before touching anything on disk
+    const int saved = h.threads;
+    for (int i = 0; i < std::min(saved, threads); ++i) {
+      const auto& bytes = resume->Section("worker/" + std::to_string(i), resume_what);
+      ByteReader r(bytes, resume_what + " (worker " + std::to_string(i) + ")");
+      workers[i]->RestoreState(r);
+      r.ExpectEnd();
+    }
+    if (threads > saved) {
+      notes.push_back(Format("threads: the checkpoint has ", saved, " workers; workers ", saved, "..", threads - 1,
+                             " start fresh"));
+    } else if (threads < saved) {
+      notes.push_back(Format("threads: the checkpoint has ", saved, " workers; workers ", threads, "..", saved - 1,
+                             " are dropped"));
+    }
+    wall_offset = h.wall_s;
+  } else {
+    model0.Init(DeriveSeed(config.runtime.seed, kStreamInit));
+  }
+
+  Shared shared(config, model0.num_params(), wall_offset, threads);
+  if (resume != nullptr) {
+    const io::CheckpointHeader& h = resume->header;
+    ReadFloatsInto(resume->Section("params", resume_what), shared.server.params(), shared.server.size(),
+                   resume_what + " (params)");
+    ReadFloatsInto(resume->Section("rmsprop", resume_what), shared.server.square_avg(), shared.server.size(),
+                   resume_what + " (rmsprop)");
+    shared.server.SetCounters(h.global_steps, h.updates);
+    shared.RestoreEpisodes(resume->Section("episodes", resume_what), resume_what);
+    // the logs are cut back to the checkpoint, then appended to
+    metrics_rows = io::TruncateCsv((dir / "metrics.csv").string(), kMetricsHeader, h.metrics_rows);
+    episode_rows = io::TruncateCsv((dir / "episodes.csv").string(), kEpisodesHeader, h.episode_rows);
+    if (episode_rows < h.episode_rows) {
+      notes.push_back(Format("episodes.csv had ", episode_rows, " of the checkpoint's ", h.episode_rows, " rows"));
+    }
+  } else {
+    io::CreateRunDir(options.run_dir);
+    shared.server.Initialise(model0.params());
+  }
   io::WriteFileAtomic((dir / "config.yaml").string(), io::ToYaml(config));
-
-  const auto start = Clock::now();
-  Shared shared(config, model0.num_params(), start);
-  shared.server.Initialise(model0.params());
-
-  io::CsvWriter metrics((dir / "metrics.csv").string(),
-                        {"wall_s", "global_steps", "updates", "episodes", "mean_return_100", "steps_per_s",
-                         "policy_loss", "value_loss", "entropy", "grad_norm", "lr", "nonfinite_updates"});
-  io::CsvWriter episodes_csv((dir / "episodes.csv").string(), {"wall_s", "global_steps", "worker", "return", "length"});
+  io::CsvWriter metrics((dir / "metrics.csv").string(), kMetricsHeader, resume != nullptr);
+  io::CsvWriter episodes_csv((dir / "episodes.csv").string(), kEpisodesHeader, resume != nullptr);
 
   std::vector<std::unique_ptr<Slot>> slots;
   for (int i = 0; i < threads; ++i) {
@@ -361,36 +479,54 @@ TrainResult Train(const io::Config& raw_config, const TrainOptions& options) {
     sigaction(SIGTERM, &sa, &old_term);
   }
 
+  // a resumed run may already be past a limit
+  shared.CheckStepLimit(shared.server.global_steps());
+  if (config.runtime.stop_on_target && shared.solved()) shared.RequestStop(StopReason::kTarget);
+  if (config.runtime.max_seconds > 0 && shared.Elapsed() >= config.runtime.max_seconds) {
+    shared.RequestStop(StopReason::kMaxSeconds);
+  }
+
   std::vector<std::thread> pool;
   pool.reserve(threads);
   for (int i = 0; i < threads; ++i) {
     pool.emplace_back([&shared, &workers, &slots, i] {
       try {
-        while (!shared.stopping()) workers[i]->RunIteration(*slots[i]);
+        while (!shared.stopping()) {
+          if (shared.pause_requested()) {
+            shared.PauseHere();
+            continue;
+          }
+          workers[i]->RunIteration(*slots[i]);
+        }
       } catch (const std::exception& e) {
         shared.RecordError(Format("worker ", i, ": ", e.what()));
         shared.RequestStop(StopReason::kError);
       }
+      shared.WorkerExited();
     });
   }
 
-  StatusLine status(options.console == TrainOptions::Console::kAuto    ? StatusLine::Mode::kAuto
-                    : options.console == TrainOptions::Console::kLive  ? StatusLine::Mode::kLive
-                    : options.console == TrainOptions::Console::kPlain ? StatusLine::Mode::kPlain
-                                                                       : StatusLine::Mode::kQuiet);
+  StatusLine status(ConsoleMode(options.console));
+  for (const auto& n : notes) std::fprintf(stderr, "asyncrl: %s\n", n.c_str());
   std::vector<EpisodeRow> rows;
-  double last_wall = 0.0;
-  int64_t last_steps = 0;
-  auto log_interval = [&](bool final_row) {
-    const double wall = shared.Elapsed();
-    const int64_t steps = shared.server.global_steps();
-    const int64_t updates = shared.server.updates();
+  double last_wall = shared.Elapsed();
+  int64_t last_steps = shared.server.global_steps();
+
+  auto drain_episodes = [&]() {
     const auto ep = shared.Episodes(&rows);
     for (const auto& r : rows) {
       episodes_csv.Row({io::FormatDouble(r.wall_s), std::to_string(r.global_steps), std::to_string(r.worker),
                         io::FormatDouble(r.ret), std::to_string(r.length)});
     }
     episodes_csv.Flush();
+    return ep;
+  };
+
+  auto log_interval = [&](bool final_row) {
+    const double wall = shared.Elapsed();
+    const int64_t steps = shared.server.global_steps();
+    const int64_t updates = shared.server.updates();
+    const auto ep = drain_episodes();
     IntervalStats sum;
     for (auto& s : slots) sum.Add(s->TakeStats());
     const double dt = wall - last_wall;
@@ -404,6 +540,7 @@ TrainResult Train(const io::Config& raw_config, const TrainOptions& options) {
                    io::FormatDouble(sum.updates > 0 ? sum.grad_norm / static_cast<double>(sum.updates) : NAN),
                    io::FormatDouble(lr), std::to_string(shared.nonfinite_updates.load())});
       metrics.Flush();
+      ++metrics_rows;
     }
     StatusLine::Figures f;
     f.wall_s = wall;
@@ -420,28 +557,81 @@ TrainResult Train(const io::Config& raw_config, const TrainOptions& options) {
     last_steps = steps;
   };
 
+  TrainResult result;
+  // A consistent snapshot at an update boundary: workers wait while the state is copied,
+  // then continue while the file is written.
+  auto checkpoint = [&](bool pause) {
+    const auto t0 = Clock::now();
+    if (pause) shared.PauseAll();
+    drain_episodes();
+    episodes_csv.Sync();
+    metrics.Sync();
+    io::Checkpoint c;
+    c.header.config_yaml = io::ToYaml(config);
+    c.header.algo = config.algo;
+    c.header.env_id = config.env.id;
+    c.header.model_signature = signature;
+    c.header.num_params = shared.server.size();
+    c.header.global_steps = shared.server.global_steps();
+    c.header.updates = shared.server.updates();
+    c.header.wall_s = shared.Elapsed();
+    c.header.threads = threads;
+    c.header.metrics_rows = metrics_rows;
+    c.header.episode_rows = episode_rows + episodes_csv.rows();
+    c.sections.emplace_back("params", FloatBytes(shared.server.params(), shared.server.size()));
+    c.sections.emplace_back("rmsprop", FloatBytes(shared.server.square_avg(), shared.server.size()));
+    c.sections.emplace_back("episodes", shared.SaveEpisodes());
+    for (int i = 0; i < threads; ++i) {
+      ByteWriter w;
+      workers[i]->SaveState(w);
+      c.sections.emplace_back("worker/" + std::to_string(i), w.Take());
+    }
+    c.header.episodes = shared.Episodes(nullptr).episodes;
+    if (pause) shared.ReleaseAll();
+    const double pause_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    if (pause) result.max_pause_ms = std::max(result.max_pause_ms, pause_ms);
+    result.last_checkpoint = io::WriteCheckpointFile(ckpt_dir, c, config.checkpoint.keep);
+    ++result.checkpoints_written;
+  };
+
   const auto log_every = std::chrono::duration<double>(config.runtime.log_every_s);
-  auto next_log = start + std::chrono::duration_cast<Clock::duration>(log_every);
+  auto next_log = Clock::now() + std::chrono::duration_cast<Clock::duration>(log_every);
+  auto last_ckpt = Clock::now();
+  int64_t next_ckpt_steps = config.checkpoint.every_steps > 0
+                                ? (shared.server.global_steps() / config.checkpoint.every_steps + 1) *
+                                      config.checkpoint.every_steps
+                                : 0;
   while (!shared.stopping()) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
     if (options.handle_signals && g_signal.load(std::memory_order_relaxed) != 0) shared.RequestStop(StopReason::kSignal);
     if (config.runtime.max_seconds > 0 && shared.Elapsed() >= config.runtime.max_seconds) {
       shared.RequestStop(StopReason::kMaxSeconds);
     }
+    if (shared.stopping()) break;
     if (Clock::now() >= next_log) {
       log_interval(false);
       next_log += std::chrono::duration_cast<Clock::duration>(log_every);
+    }
+    const bool time_due = config.checkpoint.every_seconds > 0 &&
+                          std::chrono::duration<double>(Clock::now() - last_ckpt).count() >= config.checkpoint.every_seconds;
+    const bool steps_due = next_ckpt_steps > 0 && shared.server.global_steps() >= next_ckpt_steps;
+    if (time_due || steps_due) {
+      checkpoint(true);
+      last_ckpt = Clock::now();
+      if (config.checkpoint.every_steps > 0) {
+        next_ckpt_steps = (shared.server.global_steps() / config.checkpoint.every_steps + 1) * config.checkpoint.every_steps;
+      }
     }
   }
   for (auto& t : pool) t.join();
   log_interval(true);
   status.Finish();
+  checkpoint(false);  // the final state, workers already stopped
   if (options.handle_signals) {
     sigaction(SIGINT, &old_int, nullptr);
     sigaction(SIGTERM, &old_term, nullptr);
   }
 
-  TrainResult result;
   const auto ep = shared.Episodes(nullptr);
   result.solved = ep.solved;
   result.solved_at_s = ep.solved_at_s;
@@ -453,11 +643,14 @@ TrainResult Train(const io::Config& raw_config, const TrainOptions& options) {
   result.episodes = ep.episodes;
   result.nonfinite_updates = shared.nonfinite_updates.load();
   result.wall_s = shared.Elapsed();
-  result.steps_per_s = result.wall_s > 0 ? static_cast<double>(result.global_steps) / result.wall_s : 0.0;
+  const double session_s = result.wall_s - wall_offset;
+  const int64_t session_steps = result.global_steps - (resume != nullptr ? resume->header.global_steps : 0);
+  result.steps_per_s = session_s > 0 ? static_cast<double>(session_steps) / session_s : 0.0;
   result.threads = threads;
   result.stop_reason = StopName(shared.reason());
   result.error = shared.error();
-  result.params_sha256 = Sha256OfParams(shared.server);
+  result.params_sha256 = Sha256::Hex(shared.server.params(), shared.server.size() * sizeof(float));
+  result.notes = notes;
 
   io::JsonObject summary;
   summary.Add("solved", result.solved)
@@ -476,12 +669,108 @@ TrainResult Train(const io::Config& raw_config, const TrainOptions& options) {
       .Add("algo", config.algo)
       .Add("env_id", config.env.id)
       .Add("seed", static_cast<int64_t>(config.runtime.seed))
-      .Add("model", model0.Signature())
+      .Add("model", signature)
+      .Add("resumed", resume != nullptr)
+      .Add("checkpoints_written", result.checkpoints_written)
+      .Add("max_checkpoint_pause_ms", result.max_pause_ms)
+      .Add("last_checkpoint", result.last_checkpoint)
       .Add("stop_reason", result.stop_reason)
       .Add("params_sha256", result.params_sha256);
   if (!result.error.empty()) summary.Add("error", result.error);
   io::WriteFileAtomic((dir / "summary.json").string(), summary.ToString());
   return result;
+}
+
+}  // namespace
+io::Config Resolve(const io::Config& config) {
+  io::Config c = config;
+  const env::EnvSpec spec = env::SpecOf(c.env.id);
+  if (std::isnan(c.runtime.target_return) && spec.has_reward_threshold) c.runtime.target_return = spec.reward_threshold;
+  if (c.optim.lr_schedule == "linear" && c.optim.lr_anneal_steps == 0) c.optim.lr_anneal_steps = c.runtime.max_steps;
+  return c;
+}
+
+void CheckRunnable(const io::Config& config) {
+  io::Validate(config);
+  if (config.algo != "a3c") throw InputError("algo: '" + config.algo + "' is not implemented yet (one of: a3c)");
+  std::unique_ptr<env::Env> env;
+  try {
+    env = env::Make(config.env.id, config.env.max_episode_steps);
+  } catch (const InputError& e) {
+    throw InputError(std::string("env.id: ") + e.what());
+  }
+  const env::Space& actions = env->action_space();
+  nn::Model model(MakeModelSpec(config, actions), nn::Shape{env->observation_space().shape},
+                  actions.discrete() ? actions.n : actions.Size());
+  const io::Config resolved = Resolve(config);
+  optim::LrSchedule(optim::LrSchedule::Parse(resolved.optim.lr_schedule), resolved.optim.lr,
+                    resolved.optim.lr_anneal_steps);
+}
+
+int ExitCode(const TrainResult& result) {
+  if (result.stop_reason == "signal") return 130;
+  if (result.stop_reason == "nonfinite" || result.stop_reason == "error") return 1;
+  return 0;
+}
+
+TrainResult Train(const io::Config& raw_config, const TrainOptions& options) {
+  CheckRunnable(raw_config);
+  return RunSession(Resolve(raw_config), options, nullptr, "", {});
+}
+
+bool IsRunLengthKey(const std::string& key) {
+  return key == "runtime.max_steps" || key == "runtime.max_seconds" || key == "runtime.target_return" ||
+         key == "runtime.stop_on_target" || key == "runtime.threads";
+}
+
+TrainResult Resume(const ResumeOptions& options) {
+  std::error_code ec;
+  const fs::path dir(options.run_dir);
+  if (!fs::is_directory(dir, ec)) throw InputError("run directory '" + options.run_dir + "' does not exist");
+  if (fs::is_empty(dir, ec)) throw InputError("run directory '" + options.run_dir + "' is empty");
+  std::string path;
+  std::vector<std::string> skipped;
+  const io::Checkpoint ckpt = io::LoadNewestCheckpoint((dir / "checkpoints").string(), &path, &skipped);
+  std::vector<std::string> notes;
+  for (const auto& s : skipped) notes.push_back("skipping damaged " + s);
+  const std::string what = "checkpoint " + path;
+  if (ckpt.header.algo != "a3c") throw InputError(what + ": algo '" + ckpt.header.algo + "' is not supported by this build");
+  io::Config config = io::ParseConfig(ckpt.header.config_yaml, what + " (config)");
+  // config.yaml of the run directory: only run-length keys may have been edited
+  const fs::path yaml = dir / "config.yaml";
+  if (fs::exists(yaml, ec)) {
+    const io::Config on_disk = io::LoadConfigFile(yaml.string());
+    std::vector<std::string> changed;
+    for (const auto& key : io::DifferingKeys(config, on_disk)) {
+      if (!IsRunLengthKey(key)) changed.push_back(key);
+    }
+    if (!changed.empty()) {
+      std::string list;
+      for (const auto& k : changed) list += (list.empty() ? "" : ", ") + k;
+      throw InputError(yaml.string() + " differs from the checkpoint in keys that cannot change on resume: " + list +
+                       " (only runtime.max_steps, runtime.max_seconds, runtime.target_return, runtime.stop_on_target and "
+                       "runtime.threads may)");
+    }
+    config.runtime.max_steps = on_disk.runtime.max_steps;
+    config.runtime.max_seconds = on_disk.runtime.max_seconds;
+    config.runtime.target_return = on_disk.runtime.target_return;
+    config.runtime.stop_on_target = on_disk.runtime.stop_on_target;
+    config.runtime.threads = on_disk.runtime.threads;
+  }
+  if (options.max_steps) config.runtime.max_steps = *options.max_steps;
+  if (options.max_seconds) config.runtime.max_seconds = *options.max_seconds;
+  if (options.target_return) {
+    config.runtime.target_return = *options.target_return;
+    config.runtime.stop_on_target = true;
+  }
+  if (options.threads) config.runtime.threads = *options.threads;
+  io::Validate(config);
+  CheckRunnable(config);
+  TrainOptions train;
+  train.run_dir = options.run_dir;
+  train.console = options.console;
+  train.handle_signals = options.handle_signals;
+  return RunSession(Resolve(config), train, &ckpt, what, notes);
 }
 
 }  // namespace asyncrl::runtime

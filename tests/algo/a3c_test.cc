@@ -267,3 +267,86 @@ TEST(A3CWorker, RolloutsAreCutAtTmaxAndBootstrapMidEpisode) {
 
 }  // namespace
 }  // namespace asyncrl::algo
+
+namespace asyncrl::algo {
+namespace {
+
+// The Gaussian A3C surrogate in double, advantage held constant in the policy term.
+double ReferenceGaussianLoss(const nn::Matrix& out, int A, const nn::Matrix& actions,
+                             const std::vector<float>& returns, const std::vector<double>& adv_const, double beta,
+                             double cv) {
+  const double half_log_2pi = 0.5 * std::log(2.0 * M_PI);
+  double loss = 0.0;
+  for (size_t t = 0; t < returns.size(); ++t) {
+    double logp = 0.0, h = 0.0;
+    for (int i = 0; i < A; ++i) {
+      const double mu = out(i, t), ls = out(A + i, t), sigma = std::exp(ls);
+      const double z = (actions(i, t) - mu) / sigma;
+      logp += -0.5 * z * z - ls - half_log_2pi;
+      h += ls + half_log_2pi + 0.5;
+    }
+    const double v = out(2 * A, t);
+    loss += -logp * adv_const[t] - beta * h + cv * (returns[t] - v) * (returns[t] - v);
+  }
+  return loss;
+}
+
+TEST(A3CLoss, GaussianGradientMatchesFiniteDifferences) {
+  const uint64_t seed = 17;
+  SCOPED_TRACE(::testing::Message() << "seed " << seed);
+  Rng rng(seed);
+  const int A = 2, T = 3;
+  nn::Matrix out(2 * A + 1, T + 1), actions(A, T);
+  for (int i = 0; i < out.size(); ++i) out.data()[i] = static_cast<float>(0.5 * rng.Normal());
+  for (int i = 0; i < actions.size(); ++i) actions.data()[i] = static_cast<float>(rng.Normal());
+  const std::vector<float> returns = {0.4f, -1.2f, 2.0f};
+  const double beta = 0.03, cv = 0.5;
+  nn::Matrix grad;
+  const LossStats stats = GaussianA3CLossAndGrad(out, A, actions, returns, beta, cv, grad);
+  std::vector<double> adv(T);
+  for (int t = 0; t < T; ++t) adv[t] = returns[t] - out(2 * A, t);
+  EXPECT_NEAR(stats.policy_loss + stats.value_loss, ReferenceGaussianLoss(out, A, actions, returns, adv, beta, cv),
+              1e-4);
+  // differential entropy of N(mu, sigma): sum_i log sigma_i + 0.5 log(2 pi e)
+  double h0 = 0.0;
+  for (int i = 0; i < A; ++i) h0 += out(A + i, 0) + 0.5 * std::log(2.0 * M_PI * M_E);
+  double mean_h = 0.0;
+  for (int t = 0; t < T; ++t)
+    for (int i = 0; i < A; ++i) mean_h += (out(A + i, t) + 0.5 * std::log(2.0 * M_PI * M_E)) / T;
+  EXPECT_NEAR(stats.entropy, mean_h, 1e-5);
+  EXPECT_GT(h0, -10.0);
+  const float h = 1e-2f;
+  for (int r = 0; r < out.rows(); ++r) {
+    for (int c = 0; c < out.cols(); ++c) {
+      nn::Matrix plus = out, minus = out;
+      plus(r, c) += h;
+      minus(r, c) -= h;
+      const double numeric = (ReferenceGaussianLoss(plus, A, actions, returns, adv, beta, cv) -
+                              ReferenceGaussianLoss(minus, A, actions, returns, adv, beta, cv)) /
+                             (2.0 * h);
+      EXPECT_NEAR(grad(r, c), numeric, 2e-3 * std::max(1.0, std::fabs(numeric))) << "row " << r << " col " << c;
+    }
+  }
+}
+
+TEST(A3CWorker, ContinuousActionsAreClippedOnlyWhenSentToTheEnv) {
+  // LunarLanderContinuous with a wide initial sigma: samples leave [-1, 1], the env still runs
+  A3COptions options;
+  nn::ModelSpec spec;
+  spec.hidden = {16};
+  spec.head = nn::HeadKind::kGaussianValue;
+  spec.log_std_init = 1.0f;
+  A3CWorker worker(options, spec, env::Make("LunarLanderContinuous-v3"), 1, 2);
+  worker.model().Init(5);
+  std::vector<float> params(worker.model().params(), worker.model().params() + worker.num_params());
+  RecordingContext ctx(params);
+  for (int i = 0; i < 20; ++i) worker.RunIteration(ctx);
+  EXPECT_EQ(ctx.steps.size(), 20u);
+  for (double v : ctx.value_losses) EXPECT_TRUE(std::isfinite(v));
+  nn::ModelSpec wrong = spec;
+  wrong.head = nn::HeadKind::kPolicyValue;
+  EXPECT_THROW(A3CWorker(options, wrong, env::Make("LunarLanderContinuous-v3"), 1, 2), InputError);
+}
+
+}  // namespace
+}  // namespace asyncrl::algo

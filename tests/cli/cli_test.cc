@@ -38,7 +38,8 @@ fs::path Scratch() {
 
 Outcome RunCli(const std::string& args) {
   const fs::path out = Scratch() / "stdout.txt", err = Scratch() / "stderr.txt";
-  const std::string cmd = std::string(ASYNCRL_CLI_PATH) + " " + args + " >" + out.string() + " 2>" + err.string();
+  const std::string cmd =
+      "{ " + std::string(ASYNCRL_CLI_PATH) + " " + args + "; } >" + out.string() + " 2>" + err.string();
   const int status = std::system(cmd.c_str());
   Outcome o;
   o.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -108,7 +109,7 @@ TEST(Cli, HelpListsEverySubcommand) {
 }
 
 TEST(Cli, UnbuiltSubcommandsSaySoWithExitCodeTwo) {
-  for (const char* args : {"resume somewhere", "eval somewhere", "report somewhere", "scale configs/x.yaml"}) {
+  for (const char* args : {"eval somewhere", "report somewhere", "scale configs/x.yaml"}) {
     const Outcome o = RunCli(args);
     EXPECT_EQ(o.code, 2) << args;
     EXPECT_NE(o.err.find("not implemented yet"), std::string::npos) << o.err;
@@ -130,6 +131,102 @@ TEST(Cli, TrainWritesTheRunDirectoryAndSaysWhere) {
     EXPECT_TRUE(fs::exists(run_dir / f)) << f;
     EXPECT_NE(o.out.find(f), std::string::npos) << f;
   }
+}
+
+}  // namespace
+
+namespace {
+
+// A small finished run to damage in various ways.
+fs::path FinishedRun(const std::string& name, const std::string& env = "CartPole-v1") {
+  const fs::path config = WriteConfig(name + ".yaml", "env:\n  id: " + env +
+                                                          "\nmodel:\n  hidden: [16]\nruntime:\n  threads: 2\n"
+                                                          "  max_steps: 3000\n");
+  const fs::path run = Scratch() / name;
+  fs::remove_all(run);
+  const Outcome o = RunCli("train " + config.string() + " --quiet --run-dir " + run.string());
+  EXPECT_EQ(o.code, 0) << o.err;
+  return run;
+}
+
+fs::path OnlyCheckpoint(const fs::path& run) {
+  fs::path only;
+  for (const auto& e : fs::directory_iterator(run / "checkpoints")) {
+    if (e.path().extension() == ".bin") only = e.path();
+  }
+  return only;
+}
+
+std::string Listing(const fs::path& run) {
+  std::string out;
+  for (const auto& e : fs::recursive_directory_iterator(run)) {
+    out += e.path().string() + " ";
+    if (e.is_regular_file()) out += Slurp(e.path());
+    out += "\n";
+  }
+  return out;
+}
+
+struct Damage {
+  std::string name;
+  std::string expected;  // in the one stderr line
+};
+
+class ResumeBadInput : public ::testing::TestWithParam<Damage> {};
+
+TEST_P(ResumeBadInput, OneLineExitCodeTwoNothingWritten) {
+  const Damage& d = GetParam();
+  fs::path run = FinishedRun("resume-" + d.name);
+  if (d.name == "missing_dir") {
+    run = Scratch() / "no-such-run";
+  } else if (d.name == "empty_dir") {
+    fs::remove_all(run);
+    fs::create_directories(run);
+  } else if (d.name == "other_env") {
+    // the checkpoint of an Acrobot run put into a CartPole run
+    const fs::path other = FinishedRun("resume-other-src", "Acrobot-v1");
+    const fs::path mine = OnlyCheckpoint(run);
+    fs::copy_file(OnlyCheckpoint(other), mine, fs::copy_options::overwrite_existing);
+  } else {
+    const fs::path ckpt = OnlyCheckpoint(run);
+    std::string bytes = Slurp(ckpt);
+    if (d.name == "truncated") bytes.resize(bytes.size() / 2);
+    if (d.name == "flipped") bytes[bytes.size() / 2] ^= 0x10;
+    if (d.name == "wrong_magic") bytes[1] = 'Z';
+    if (d.name == "newer_format") bytes[8] = 9;
+    std::ofstream(ckpt, std::ios::binary | std::ios::trunc) << bytes;
+  }
+  const std::string before = fs::exists(run) ? Listing(run) : "";
+  const Outcome o = RunCli("resume " + run.string() + " --quiet");
+  EXPECT_EQ(o.code, 2) << o.out << o.err;
+  EXPECT_NE(o.err.find(d.expected), std::string::npos) << "stderr was: " << o.err;
+  EXPECT_LE(std::count(o.err.begin(), o.err.end(), '\n'), 3) << o.err;  // banner, skipped file, the error
+  EXPECT_EQ(fs::exists(run) ? Listing(run) : "", before) << "resume changed the run directory";
+}
+
+INSTANTIATE_TEST_SUITE_P(Cli, ResumeBadInput,
+                         ::testing::Values(Damage{"missing_dir", "does not exist"}, Damage{"empty_dir", "is empty"},
+                                           Damage{"truncated", "no valid checkpoint"},
+                                           Damage{"flipped", "fails its CRC-32"},
+                                           Damage{"wrong_magic", "wrong magic"},
+                                           Damage{"newer_format", "newer asyncrl (format 9"},
+                                           Damage{"other_env", "env.id"}),
+                         [](const auto& info) { return info.param.name; });
+
+// Ctrl-C: a checkpoint, the resume command, exit code 130; the resumed run reaches the target.
+TEST(Cli, InterruptWritesACheckpointAndTheResumedRunSolves) {
+  const fs::path run = Scratch() / "interrupted";
+  fs::remove_all(run);
+  const std::string config = std::string(ASYNCRL_SOURCE_DIR) + "/configs/cartpole_a3c.yaml";
+  const Outcome o = RunCli("train " + config + " --threads 2 --plain --run-dir " + run.string() +
+                           " --set runtime.stop_on_target=false & p=$!; sleep 1.5; kill -INT $p; wait $p");
+  EXPECT_EQ(o.code, 130) << o.err;
+  EXPECT_NE(o.out.find("to continue: asyncrl resume " + run.string()), std::string::npos) << o.out;
+  EXPECT_NE(o.out.find("checkpoint: " + run.string() + "/checkpoints/ckpt-"), std::string::npos) << o.out;
+  const Outcome r = RunCli("resume " + run.string() + " --quiet --target-return 475");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("solved"), std::string::npos) << r.out;
+  EXPECT_NE(Slurp(run / "summary.json").find("\"resumed\": true"), std::string::npos);
 }
 
 }  // namespace

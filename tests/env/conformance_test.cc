@@ -75,10 +75,26 @@ TEST_P(Conformance, AnotherSeedDiffers) {
   EXPECT_NE(o2, o3);
 }
 
+// Observation elements whose declared bounds are Gymnasium's nominal ones, which the
+// physics can leave. LunarLander's angle (element 4) is not wrapped, so a lander that spins
+// past a full turn leaves [-2 pi, 2 pi] (about 1 % of random-play episodes), exactly as in
+// Gymnasium; those elements are only checked to be finite.
+std::vector<int> NominalBoundElements(const std::string& id) {
+  if (id == "LunarLander-v3" || id == "LunarLanderContinuous-v3") return {4};
+  return {};
+}
+
 TEST_P(Conformance, ObservationsStayInBounds) {
   const uint64_t seed = TestSeed(77);
   const std::unique_ptr<Env> env = MakeEnv();
   const Space& space = env->observation_space();
+  const std::vector<int> nominal = NominalBoundElements(GetParam());
+  auto inside = [&](std::vector<float> o) {
+    for (int i : nominal) {
+      if (std::isfinite(o[static_cast<std::size_t>(i)])) o[static_cast<std::size_t>(i)] = space.low[i];
+    }
+    return space.Contains(o);
+  };
   std::vector<float> obs = ObsBuffer(*env);
   env->Reset(seed, obs);
   ASSERT_TRUE(space.Contains(obs));
@@ -87,7 +103,7 @@ TEST_P(Conformance, ObservationsStayInBounds) {
   for (std::size_t t = 0; t < r.steps.size(); ++t) {
     const std::vector<float>& o = r.steps[t].obs;
     ASSERT_TRUE(std::all_of(o.begin(), o.end(), [](float v) { return std::isfinite(v); })) << "step " << t;
-    ASSERT_TRUE(space.Contains(o)) << "step " << t;
+    ASSERT_TRUE(inside(o)) << "step " << t;
     if (!r.reset_obs[t].empty()) {
       ASSERT_TRUE(space.Contains(r.reset_obs[t])) << "reset after step " << t;
     }

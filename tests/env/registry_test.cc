@@ -9,7 +9,8 @@ namespace asyncrl::env {
 namespace {
 
 TEST(Registry, ListsTheRegisteredEnvs) {
-  EXPECT_EQ(RegisteredIds(), (std::vector<std::string>{"CartPole-v1", "Acrobot-v1", "MountainCar-v0"}));
+  EXPECT_EQ(RegisteredIds(), (std::vector<std::string>{"CartPole-v1", "Acrobot-v1", "MountainCar-v0", "LunarLander-v3",
+                                                       "LunarLanderContinuous-v3"}));
 }
 
 TEST(Registry, SpecOfGivesLimitsAndThresholds) {
@@ -21,6 +22,10 @@ TEST(Registry, SpecOfGivesLimitsAndThresholds) {
   EXPECT_EQ(SpecOf("Acrobot-v1").reward_threshold, -100.0);
   EXPECT_EQ(SpecOf("MountainCar-v0").max_episode_steps, 200);
   EXPECT_EQ(SpecOf("MountainCar-v0").reward_threshold, -110.0);
+  for (const char* id : {"LunarLander-v3", "LunarLanderContinuous-v3"}) {
+    EXPECT_EQ(SpecOf(id).max_episode_steps, 1000) << id;
+    EXPECT_EQ(SpecOf(id).reward_threshold, 200.0) << id;
+  }
 }
 
 TEST(Registry, MakeWrapsInTimeLimit) {
@@ -45,14 +50,15 @@ TEST(Registry, UnknownIdNamesTheNearestAndAll) {
   } catch (const InputError& e) {
     EXPECT_STREQ(e.what(),
                  "unknown env id 'CartPol-v1' (did you mean CartPole-v1?); registered: CartPole-v1, "
-                 "Acrobot-v1, MountainCar-v0");
+                 "Acrobot-v1, MountainCar-v0, LunarLander-v3, LunarLanderContinuous-v3");
   }
   try {
     SpecOf("Pong-v5");
     FAIL() << "expected InputError";
   } catch (const InputError& e) {
     EXPECT_STREQ(e.what(),
-                 "unknown env id 'Pong-v5'; registered: CartPole-v1, Acrobot-v1, MountainCar-v0");
+                 "unknown env id 'Pong-v5'; registered: CartPole-v1, Acrobot-v1, MountainCar-v0, LunarLander-v3, "
+                 "LunarLanderContinuous-v3");
   }
   EXPECT_THROW(MakeUnwrapped("acrobot"), InputError);
 }

@@ -93,7 +93,7 @@ TEST(ConfigDefaults, KeysListEveryFieldOnceInOrder) {
   const std::vector<std::string> keys = ConfigKeys();
   ASSERT_FALSE(keys.empty());
   EXPECT_EQ(keys.front(), "algo");
-  EXPECT_EQ(keys.back(), "runtime.max_nonfinite");
+  EXPECT_EQ(keys.back(), "checkpoint.include_replay");
   std::map<std::string, int> count;
   for (const std::string& k : keys) ++count[k];
   for (const auto& [k, n] : count) EXPECT_EQ(n, 1) << k;
@@ -128,6 +128,7 @@ TEST(ConfigDefaults, TableCoversEveryStructMember) {
   EXPECT_EQ(KeysIn("a3c"), MemberCount<A3CConfig>());
   EXPECT_EQ(KeysIn("optim"), MemberCount<OptimConfig>());
   EXPECT_EQ(KeysIn("runtime"), MemberCount<RuntimeConfig>());
+  EXPECT_EQ(KeysIn("checkpoint"), MemberCount<CheckpointConfig>());
   std::map<std::string, int> top_level;  // sections and top-level keys
   for (const std::string& k : ConfigKeys()) top_level[k.substr(0, k.find('.'))] = 1;
   EXPECT_EQ(top_level.size(), MemberCount<Config>());

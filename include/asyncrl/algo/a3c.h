@@ -42,25 +42,45 @@ void NStepReturns(std::span<const float> rewards, double bootstrap, double gamma
 LossStats A3CLossAndGrad(const nn::Matrix& output, int num_actions, std::span<const int> actions,
                          std::span<const float> returns, double entropy_beta, double value_coef, nn::Matrix& grad);
 
+// The Gaussian-policy A3C loss for continuous actions (Mnih et al. 2016, §5 MuJoCo; the
+// paper's differential entropy) over the first T columns of a kGaussianValue output
+// (2A + 1 rows: mean, log_std, value) with actions an (A x T) matrix of the sampled,
+// unclipped actions:
+//   log pi(a|s) = sum_i [ -0.5 ((a_i - mu_i) / sigma_i)^2 - log sigma_i - 0.5 log(2 pi) ]
+//   H(pi(.|s))  = sum_i [ log sigma_i + 0.5 log(2 pi e) ]
+// with the same policy, entropy and value terms as the discrete loss.
+LossStats GaussianA3CLossAndGrad(const nn::Matrix& output, int action_dims, const nn::Matrix& actions,
+                                 std::span<const float> returns, double entropy_beta, double value_coef,
+                                 nn::Matrix& grad);
+
+// The head A3C needs for an env's action space.
+nn::HeadKind HeadFor(const env::Space& action_space);
+
 class A3CWorker : public Worker {
  public:
   // Takes ownership of env; seeds the first Reset with env_seed and draws actions from rng.
+  // A Discrete(n) env needs a kPolicyValue head, a Box(d) env a kGaussianValue head
+  // (ModelSpec::head is set accordingly by HeadFor).
   A3CWorker(const A3COptions& options, const nn::ModelSpec& model_spec, std::unique_ptr<env::Env> env,
             uint64_t env_seed, uint64_t rng_seed);
 
   void RunIteration(WorkerContext& ctx) override;
   size_t num_params() const override { return model_.num_params(); }
+  void SaveState(ByteWriter& w) const override;
+  void RestoreState(ByteReader& r) override;
 
   nn::Model& model() { return model_; }
 
  private:
   int SampleAction(const float* logits);
+  void SampleGaussian(const float* mean, const float* log_std, float* out);
 
   A3COptions options_;
   std::unique_ptr<env::Env> env_;
   nn::Model model_;
   Rng rng_;
-  int num_actions_;
+  bool continuous_;
+  int num_actions_;  // Discrete: n; Box: action dimensions
   // the running episode
   nn::Vector obs_;
   nn::Vector next_obs_;
@@ -72,6 +92,9 @@ class A3CWorker : public Worker {
   nn::Matrix rollout_obs_;  // obs_size x (t_max + 1): the last column is the bootstrap state
   std::vector<uint8_t> rollout_starts_;
   std::vector<int> actions_;
+  nn::Matrix continuous_actions_;  // A x t_max, unclipped samples
+  std::vector<float> env_action_;  // the clipped action sent to the env
+  std::vector<float> action_low_, action_high_;
   std::vector<float> rewards_;
   std::vector<float> returns_;
   nn::Matrix grad_out_;

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "asyncrl/util/byte_io.h"
+
 namespace asyncrl::algo {
 
 // Losses of one gradient, summed over its samples; the runtime averages them per log
@@ -40,6 +42,12 @@ class Worker {
   // One unit of work: collect experience, compute and submit one or more gradients.
   virtual void RunIteration(WorkerContext& ctx) = 0;
   virtual size_t num_params() const = 0;
+
+  // Everything the worker carries from one iteration to the next (RNG, env state, the
+  // running episode, recurrent state), for checkpoints. Called between iterations only.
+  // RestoreState throws InputError when the bytes do not fit this worker.
+  virtual void SaveState(ByteWriter& w) const = 0;
+  virtual void RestoreState(ByteReader& r) = 0;
 };
 
 }  // namespace asyncrl::algo

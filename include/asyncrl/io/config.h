@@ -23,6 +23,7 @@ struct ModelConfig {
   std::string init = "orthogonal";  // orthogonal | xavier | he
   float policy_gain = 0.01f;
   float value_gain = 1.0f;
+  float log_std_init = 0.0f;  // Gaussian policies (continuous actions)
 };
 
 struct A3CConfig {
@@ -53,6 +54,13 @@ struct RuntimeConfig {
   int max_nonfinite = 100;     // consecutive non-finite updates before the run stops
 };
 
+struct CheckpointConfig {
+  double every_seconds = 300.0;  // 0: no time trigger
+  int64_t every_steps = 0;       // 0: no step trigger
+  int keep = 3;
+  bool include_replay = true;
+};
+
 struct Config {
   std::string algo = "a3c";
   EnvConfig env;
@@ -60,6 +68,7 @@ struct Config {
   A3CConfig a3c;
   OptimConfig optim;
   RuntimeConfig runtime;
+  CheckpointConfig checkpoint;
 };
 
 // Parses YAML text (source names the file in messages), then applies "key.path=value"
@@ -76,11 +85,13 @@ void ApplyOverride(Config& config, const std::string& assignment);
 void Validate(const Config& config);
 // The fully resolved config as YAML, every key present; ParseConfig(ToYaml(c)) == c.
 std::string ToYaml(const Config& config);
+// The keys (full paths) whose values differ between a and b, in table order.
+std::vector<std::string> DifferingKeys(const Config& a, const Config& b);
 // Markdown reference of every key: path, type, default, allowed values, description.
 std::string ConfigReferenceMarkdown();
 // The same reference as plain text, one key per line, for --help.
 std::string ConfigReferenceText();
-// Every key path ("algo", "env.id", ..., "runtime.max_nonfinite"), in ToYaml order.
+// Every key path ("algo", "env.id", ..., "checkpoint.include_replay"), in ToYaml order.
 std::vector<std::string> ConfigKeys();
 
 // Field-by-field equality over every key; NaN equals NaN (target_return "auto").

@@ -26,18 +26,28 @@ std::string ReadFile(const std::string& path);
 // An append-only CSV file with a fixed header; rows are flushed by Flush().
 class CsvWriter {
  public:
-  CsvWriter(const std::string& path, const std::vector<std::string>& header);
+  // append = false: creates the file and writes the header; true: appends rows to an
+  // existing file (whose header the caller has checked, see TruncateCsv).
+  CsvWriter(const std::string& path, const std::vector<std::string>& header, bool append = false);
   ~CsvWriter();
   CsvWriter(const CsvWriter&) = delete;
   CsvWriter& operator=(const CsvWriter&) = delete;
   void Row(const std::vector<std::string>& cells);
   void Flush();
+  // Flush and fsync: the rows survive a crash of the machine, not only of the process.
+  void Sync();
+  int64_t rows() const { return rows_; }
 
  private:
   std::string path_;
+  int64_t rows_ = 0;
   std::FILE* file_ = nullptr;
   size_t columns_;
 };
+
+// Cuts a CSV file back to its header and first `rows` rows (atomically); throws
+// InputError if the header differs. Returns the rows kept (fewer if the file had fewer).
+int64_t TruncateCsv(const std::string& path, const std::vector<std::string>& header, int64_t rows);
 
 // Shortest text that reads back as the same double ("nan"/"inf" spelt as JSON null).
 std::string FormatDouble(double value);

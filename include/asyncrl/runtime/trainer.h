@@ -10,7 +10,9 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "asyncrl/io/config.h"
 
@@ -39,6 +41,22 @@ struct TrainResult {
   std::string stop_reason;  // max_steps | max_seconds | target_return | signal | nonfinite | error
   std::string params_sha256;
   std::string error;        // for stop_reason nonfinite / error
+  std::string last_checkpoint;   // path of the checkpoint written at the end
+  int checkpoints_written = 0;   // this session
+  double max_pause_ms = 0.0;     // longest worker pause for a checkpoint snapshot
+  std::vector<std::string> notes;  // what a resume changed (threads, fallbacks)
+};
+
+// `asyncrl resume`: the run-length keys that may change, everything else comes from
+// the checkpoint.
+struct ResumeOptions {
+  std::string run_dir;
+  std::optional<int64_t> max_steps;
+  std::optional<double> max_seconds;
+  std::optional<double> target_return;
+  std::optional<int> threads;
+  TrainOptions::Console console = TrainOptions::Console::kAuto;
+  bool handle_signals = true;
 };
 
 // Everything that can be checked without starting: the env id, the model against the
@@ -52,6 +70,15 @@ io::Config Resolve(const io::Config& config);
 
 // Trains to a stop condition. Throws InputError for bad input (before creating anything).
 TrainResult Train(const io::Config& config, const TrainOptions& options);
+
+// Continues a run from its newest valid checkpoint: counters, schedule, RNG and env
+// states continue; metrics.csv and episodes.csv are cut back to the checkpoint and
+// appended to. Throws InputError for a missing/empty run directory, no valid checkpoint,
+// or a config.yaml that differs from the checkpoint in other than run-length keys.
+TrainResult Resume(const ResumeOptions& options);
+
+// Keys that may differ between a run's saved config and the config it resumes with.
+bool IsRunLengthKey(const std::string& key);
 
 // Exit code of a finished run: 0, 130 for a signal, 1 for nonfinite/error.
 int ExitCode(const TrainResult& result);

@@ -1,0 +1,13 @@
+// `asyncrl bench env`: single-thread environment throughput. Every registered env (with
+// its TimeLimit, as Make builds it) is stepped with uniformly random actions, resetting
+// at episode ends, for `seconds_per_case`; LunarLander-v3 is timed once more with a
+// Render() after every step. One line per case: id, steps/s, steps, episodes, seconds.
+#pragma once
+
+#include <ostream>
+
+namespace asyncrl::env {
+
+void RunEnvBenchmark(std::ostream& out, double seconds_per_case = 1.0);
+
+}  // namespace asyncrl::env

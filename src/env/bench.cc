@@ -1,0 +1,77 @@
+#include "asyncrl/env/bench.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "asyncrl/env/env.h"
+#include "asyncrl/util/rng.h"
+
+namespace asyncrl::env {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Throughput {
+  int64_t steps = 0;
+  int64_t episodes = 0;
+  double seconds = 0.0;
+};
+
+// Steps `id` with random actions for about `seconds`, rendering after each step if asked.
+Throughput Measure(const std::string& id, double seconds, bool render) {
+  const std::unique_ptr<Env> env = Make(id);
+  const Space& actions = env->action_space();
+  std::vector<float> obs(static_cast<std::size_t>(env->observation_space().Size()));
+  std::vector<float> values(static_cast<std::size_t>(actions.Size()));
+  Rng rng(DeriveSeed(1, 0));
+  env->Reset(1, obs);
+  Throughput t;
+  const auto start = Clock::now();
+  const auto end = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
+  for (auto now = start; now < end; now = Clock::now()) {
+    for (int i = 0; i < 64; ++i) {  // read the clock once per 64 steps
+      Action a;
+      if (actions.discrete()) {
+        a.index = static_cast<int>(rng.Below(static_cast<uint64_t>(actions.n)));
+      } else {
+        for (std::size_t k = 0; k < values.size(); ++k) {
+          const bool finite = std::isfinite(actions.low[k]) && std::isfinite(actions.high[k]);
+          values[k] = static_cast<float>(finite ? rng.Uniform(actions.low[k], actions.high[k]) : rng.Uniform(-1, 1));
+        }
+        a.values = values;
+      }
+      const StepResult r = env->Step(a, obs);
+      ++t.steps;
+      if (render) env->Render();  // a virtual call into OpenCV: not optimised away
+      if (r.done()) {
+        env->Reset(std::nullopt, obs);
+        ++t.episodes;
+      }
+    }
+  }
+  t.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  return t;
+}
+
+void Report(std::ostream& out, const std::string& name, const Throughput& t) {
+  char line[256];
+  std::snprintf(line, sizeof line, "%-34s %12.0f steps/s  %10lld steps  %7lld episodes  %.2f s\n", name.c_str(),
+                static_cast<double>(t.steps) / t.seconds, static_cast<long long>(t.steps),
+                static_cast<long long>(t.episodes), t.seconds);
+  out << line;
+}
+
+}  // namespace
+
+void RunEnvBenchmark(std::ostream& out, double seconds_per_case) {
+  out << "env steps per second, 1 thread, random actions, reset at episode ends\n";
+  for (const std::string& id : RegisteredIds()) Report(out, id, Measure(id, seconds_per_case, false));
+  Report(out, "LunarLander-v3 + Render()", Measure("LunarLander-v3", seconds_per_case, true));
+}
+
+}  // namespace asyncrl::env

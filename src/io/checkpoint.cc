@@ -1,0 +1,217 @@
+#include "asyncrl/io/checkpoint.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "asyncrl/io/run_dir.h"
+#include "asyncrl/util/byte_io.h"
+#include "asyncrl/util/crc32.h"
+#include "asyncrl/util/error.h"
+
+namespace fs = std::filesystem;
+
+namespace asyncrl::io {
+namespace {
+
+constexpr char kMagic[8] = {'A', 'S', 'Y', 'N', 'C', 'R', 'L', 0x1a};
+constexpr uint32_t kMaxSections = 1u << 16;
+constexpr uint64_t kMaxNameLength = 256;
+constexpr uint64_t kMaxFileBytes = uint64_t{64} << 30;  // 64 GiB: far above any real run
+
+void WriteHeader(ByteWriter& w, const CheckpointHeader& h) {
+  w.WriteString(h.config_yaml);
+  w.WriteString(h.algo);
+  w.WriteString(h.env_id);
+  w.WriteString(h.model_signature);
+  w.WriteU64(h.num_params);
+  w.WriteI64(h.global_steps);
+  w.WriteI64(h.updates);
+  w.WriteI64(h.episodes);
+  w.WriteF64(h.wall_s);
+  w.WriteI32(h.threads);
+  w.WriteI64(h.metrics_rows);
+  w.WriteI64(h.episode_rows);
+}
+
+CheckpointHeader ReadHeader(ByteReader& r) {
+  CheckpointHeader h;
+  h.config_yaml = r.ReadString();
+  h.algo = r.ReadString();
+  h.env_id = r.ReadString();
+  h.model_signature = r.ReadString();
+  h.num_params = r.ReadU64();
+  h.global_steps = r.ReadI64();
+  h.updates = r.ReadI64();
+  h.episodes = r.ReadI64();
+  h.wall_s = r.ReadF64();
+  h.threads = r.ReadI32();
+  h.metrics_rows = r.ReadI64();
+  h.episode_rows = r.ReadI64();
+  r.ExpectEnd();
+  if (h.global_steps < 0 || h.updates < 0 || h.episodes < 0 || h.threads < 1 || h.threads > 1024 ||
+      h.metrics_rows < 0 || h.episode_rows < 0 || !(h.wall_s >= 0.0) || h.num_params == 0) {
+    r.Fail("header counters out of range");
+  }
+  return h;
+}
+
+void AddSection(ByteWriter& w, const std::string& name, std::span<const uint8_t> payload) {
+  w.WriteString(name);
+  w.WriteU64(payload.size());
+  w.WriteU32(Crc32(payload.data(), payload.size()));
+  w.WriteRaw(payload);
+}
+
+}  // namespace
+
+const std::vector<uint8_t>& Checkpoint::Section(const std::string& name, const std::string& what) const {
+  for (const auto& s : sections) {
+    if (s.first == name) return s.second;
+  }
+  throw InputError(what + ": section '" + name + "' is missing");
+}
+
+bool Checkpoint::Has(const std::string& name) const {
+  return std::any_of(sections.begin(), sections.end(), [&](const auto& s) { return s.first == name; });
+}
+
+std::vector<uint8_t> EncodeCheckpoint(const Checkpoint& c) {
+  size_t total = 64 + c.header.config_yaml.size();
+  for (const auto& s : c.sections) total += s.first.size() + s.second.size() + 32;
+  ByteWriter w(total);
+  w.WriteRaw(std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(kMagic), sizeof kMagic));
+  w.WriteU32(kCheckpointFormat);
+  w.WriteU32(static_cast<uint32_t>(c.sections.size() + 1));
+  ByteWriter header;
+  WriteHeader(header, c.header);
+  AddSection(w, "header", header.bytes());
+  for (const auto& s : c.sections) AddSection(w, s.first, s.second);
+  return w.Take();
+}
+
+Checkpoint DecodeCheckpoint(std::span<const uint8_t> bytes, const std::string& what) {
+  ByteReader r(bytes, what);
+  if (bytes.size() < sizeof kMagic + 8) throw InputError(what + ": too short to be a checkpoint (" +
+                                                         std::to_string(bytes.size()) + " bytes)");
+  const auto magic = r.ReadRaw(sizeof kMagic);
+  if (!std::equal(magic.begin(), magic.end(), reinterpret_cast<const uint8_t*>(kMagic))) {
+    throw InputError(what + ": not an asyncrl checkpoint (wrong magic)");
+  }
+  const uint32_t format = r.ReadU32();
+  if (format > kCheckpointFormat) {
+    throw InputError(Format(what, ": written by a newer asyncrl (format ", format, "; this build reads up to ",
+                            kCheckpointFormat, ")"));
+  }
+  if (format == 0) throw InputError(what + ": invalid format version 0");
+  const uint32_t count = r.ReadU32();
+  if (count == 0 || count > kMaxSections) r.Fail(Format("implausible section count ", count));
+  Checkpoint c;
+  for (uint32_t i = 0; i < count; ++i) {
+    const uint64_t name_length = r.ReadU64();
+    if (name_length == 0 || name_length > kMaxNameLength) r.Fail(Format("implausible section name length ", name_length));
+    const auto name_bytes = r.ReadRaw(name_length);
+    std::string name(name_bytes.begin(), name_bytes.end());
+    const uint64_t length = r.ReadU64();
+    const uint32_t crc = r.ReadU32();
+    if (length > r.remaining()) {
+      r.Fail(Format("section '", name, "' claims ", length, " bytes but only ", r.remaining(), " remain"));
+    }
+    const auto payload = r.ReadRaw(length);
+    if (Crc32(payload.data(), payload.size()) != crc) r.Fail("section '" + name + "' fails its CRC-32");
+    if (i == 0) {
+      if (name != "header") r.Fail("the first section is '" + name + "', not 'header'");
+      ByteReader hr(payload, what + " (header)");
+      c.header = ReadHeader(hr);
+    } else {
+      if (name == "header" || c.Has(name)) r.Fail("duplicate section '" + name + "'");
+      c.sections.emplace_back(std::move(name), std::vector<uint8_t>(payload.begin(), payload.end()));
+    }
+  }
+  r.ExpectEnd();
+  return c;
+}
+
+Checkpoint ReadCheckpointFile(const std::string& path) {
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  if (ec) throw InputError("cannot read checkpoint '" + path + "': " + ec.message());
+  if (size > kMaxFileBytes) throw InputError(Format("checkpoint '", path, "': implausible size ", size, " bytes"));
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError("cannot read checkpoint '" + path + "': " + std::strerror(errno));
+  std::vector<uint8_t> bytes(size);
+  in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(size));
+  if (static_cast<uint64_t>(in.gcount()) != size) throw InputError("cannot read checkpoint '" + path + "': short read");
+  return DecodeCheckpoint(bytes, "checkpoint " + path);
+}
+
+namespace {
+// ckpt-<steps>.bin -> steps, or -1
+int64_t StepsOf(const std::string& filename) {
+  if (filename.rfind("ckpt-", 0) != 0 || filename.size() < 10 || filename.substr(filename.size() - 4) != ".bin") return -1;
+  const std::string digits = filename.substr(5, filename.size() - 9);
+  if (digits.empty() || !std::all_of(digits.begin(), digits.end(), [](char ch) { return ch >= '0' && ch <= '9'; })) {
+    return -1;
+  }
+  return digits.size() > 18 ? -1 : std::stoll(digits);
+}
+}  // namespace
+
+std::vector<std::string> ListCheckpoints(const std::string& dir) {
+  std::vector<std::pair<int64_t, std::string>> found;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const int64_t steps = StepsOf(e.path().filename().string());
+    if (steps >= 0 && e.is_regular_file(ec)) found.emplace_back(steps, e.path().string());
+  }
+  std::sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::vector<std::string> paths;
+  for (auto& f : found) paths.push_back(std::move(f.second));
+  return paths;
+}
+
+std::string WriteCheckpointFile(const std::string& dir, const Checkpoint& checkpoint, int keep) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw std::runtime_error("cannot create '" + dir + "': " + ec.message());
+  const std::string name = "ckpt-" + std::to_string(checkpoint.header.global_steps) + ".bin";
+  const std::string path = (fs::path(dir) / name).string();
+  const std::vector<uint8_t> bytes = EncodeCheckpoint(checkpoint);
+  WriteFileAtomic(path, std::string(bytes.begin(), bytes.end()));
+  WriteFileAtomic((fs::path(dir) / "latest").string(), name + "\n");
+  const std::vector<std::string> all = ListCheckpoints(dir);
+  for (size_t i = static_cast<size_t>(std::max(keep, 1)); i < all.size(); ++i) fs::remove(all[i], ec);
+  return path;
+}
+
+Checkpoint LoadNewestCheckpoint(const std::string& dir, std::string* loaded_path, std::vector<std::string>* skipped) {
+  std::vector<std::string> order;
+  std::error_code ec;
+  const fs::path latest = fs::path(dir) / "latest";
+  if (fs::exists(latest, ec)) {
+    std::ifstream in(latest);
+    std::string name;
+    std::getline(in, name);
+    if (StepsOf(name) >= 0) order.push_back((fs::path(dir) / name).string());
+  }
+  for (const auto& p : ListCheckpoints(dir)) {
+    if (std::find(order.begin(), order.end(), p) == order.end()) order.push_back(p);
+  }
+  if (order.empty()) throw InputError("no checkpoint in '" + dir + "'");
+  std::string reasons;
+  for (const auto& path : order) {
+    try {
+      Checkpoint c = ReadCheckpointFile(path);
+      if (loaded_path != nullptr) *loaded_path = path;
+      return c;
+    } catch (const InputError& e) {
+      if (skipped != nullptr) skipped->push_back(e.what());
+      reasons += std::string(reasons.empty() ? "" : "; ") + e.what();
+    }
+  }
+  throw InputError("no valid checkpoint in '" + dir + "': " + reasons);
+}
+
+}  // namespace asyncrl::io

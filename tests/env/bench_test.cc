@@ -1,0 +1,30 @@
+#include "asyncrl/env/bench.h"
+
+#include <gtest/gtest.h>
+
+#include <sstream>
+#include <string>
+
+#include "asyncrl/env/env.h"
+
+namespace asyncrl::env {
+namespace {
+
+TEST(EnvBenchmark, OneLinePerRegisteredEnvAndTheRenderCase) {
+  std::ostringstream out;
+  RunEnvBenchmark(out, 0.01);
+  std::istringstream lines(out.str());
+  std::string line;
+  std::getline(lines, line);  // the title
+  for (const std::string& id : RegisteredIds()) {
+    ASSERT_TRUE(std::getline(lines, line));
+    EXPECT_EQ(line.rfind(id + " ", 0), 0u) << line;
+    EXPECT_NE(line.find(" steps/s"), std::string::npos) << line;
+  }
+  ASSERT_TRUE(std::getline(lines, line));
+  EXPECT_EQ(line.rfind("LunarLander-v3 + Render()", 0), 0u) << line;
+  EXPECT_FALSE(std::getline(lines, line)) << "unexpected line: " << line;
+}
+
+}  // namespace
+}  // namespace asyncrl::env

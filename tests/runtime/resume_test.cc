@@ -1,0 +1,134 @@
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "asyncrl/io/config.h"
+#include "asyncrl/io/run_dir.h"
+#include "asyncrl/runtime/trainer.h"
+#include "asyncrl/util/error.h"
+
+namespace asyncrl::runtime {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string TempRunDir(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("asyncrl-resume-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(p);
+  return p.string();
+}
+
+io::Config Small(int64_t max_steps) {
+  io::Config c;
+  c.env.id = "CartPole-v1";
+  c.model.hidden = {32};
+  c.a3c.t_max = 20;
+  c.optim.lr = 2e-3;
+  c.runtime.threads = 1;
+  c.runtime.seed = 3;
+  c.runtime.max_steps = max_steps;
+  c.runtime.stop_on_target = false;
+  c.runtime.log_every_s = 0.05;
+  c.checkpoint.every_seconds = 0;
+  return c;
+}
+
+TrainOptions Quiet(const std::string& dir) {
+  TrainOptions o;
+  o.run_dir = dir;
+  o.console = TrainOptions::Console::kQuiet;
+  o.handle_signals = false;
+  return o;
+}
+
+ResumeOptions QuietResume(const std::string& dir) {
+  ResumeOptions o;
+  o.run_dir = dir;
+  o.console = TrainOptions::Console::kQuiet;
+  o.handle_signals = false;
+  return o;
+}
+
+// episodes.csv rows without the wall-clock column
+std::vector<std::string> EpisodeRows(const std::string& dir) {
+  std::ifstream in(fs::path(dir) / "episodes.csv");
+  std::vector<std::string> rows;
+  std::string line;
+  while (std::getline(in, line)) rows.push_back(line.substr(line.find(',') + 1));
+  return rows;
+}
+
+// The design's promise: with one thread, training to N in one go and training to N/2,
+// stopping and resuming to N give the same parameters and the same episodes.
+TEST(Resume, StopAndResumeIsBitForBitTheSameRun) {
+  const int64_t n = 60000;
+  const std::string once = TempRunDir("once"), split = TempRunDir("split");
+  const TrainResult a = Train(Small(n), Quiet(once));
+  const TrainResult half = Train(Small(n / 2), Quiet(split));
+  ASSERT_EQ(half.stop_reason, "max_steps");
+  ASSERT_NE(half.params_sha256, a.params_sha256);
+  ResumeOptions r = QuietResume(split);
+  r.max_steps = n;
+  const TrainResult b = Resume(r);
+  EXPECT_EQ(b.stop_reason, "max_steps");
+  EXPECT_EQ(b.global_steps, a.global_steps);
+  EXPECT_EQ(b.updates, a.updates);
+  EXPECT_EQ(b.episodes, a.episodes);
+  EXPECT_EQ(b.params_sha256, a.params_sha256);
+  const auto rows_a = EpisodeRows(once), rows_b = EpisodeRows(split);
+  EXPECT_EQ(rows_a.size(), static_cast<size_t>(a.episodes) + 1);
+  EXPECT_EQ(rows_a, rows_b);
+  fs::remove_all(once);
+  fs::remove_all(split);
+}
+
+TEST(Resume, RefusesChangedKeysButAcceptsRunLengthOnes) {
+  const std::string dir = TempRunDir("keys");
+  Train(Small(2000), Quiet(dir));
+  const std::string yaml = (fs::path(dir) / "config.yaml").string();
+  const std::string original = io::ReadFile(yaml);
+  io::Config edited = io::ParseConfig(original, yaml);
+  edited.a3c.gamma = 0.5;
+  edited.optim.lr = 0.1;
+  io::WriteFileAtomic(yaml, io::ToYaml(edited));
+  try {
+    Resume(QuietResume(dir));
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("a3c.gamma, optim.lr"), std::string::npos) << e.what();
+  }
+  io::Config longer = io::ParseConfig(original, yaml);
+  longer.runtime.max_steps = 4000;
+  longer.runtime.threads = 3;
+  io::WriteFileAtomic(yaml, io::ToYaml(longer));
+  const TrainResult r = Resume(QuietResume(dir));
+  EXPECT_EQ(r.stop_reason, "max_steps");
+  EXPECT_GE(r.global_steps, 4000);
+  EXPECT_EQ(r.threads, 3);
+  ASSERT_FALSE(r.notes.empty());
+  EXPECT_NE(r.notes[0].find("workers 1..2 start fresh"), std::string::npos) << r.notes[0];
+  fs::remove_all(dir);
+}
+
+TEST(Resume, MissingEmptyOrCheckpointlessRunDirectoriesAreBadInput) {
+  const std::string dir = TempRunDir("missing");
+  EXPECT_THROW(Resume(QuietResume(dir)), InputError);
+  fs::create_directories(dir);
+  EXPECT_THROW(Resume(QuietResume(dir)), InputError);
+  std::ofstream(fs::path(dir) / "config.yaml") << "algo: a3c\n";
+  try {
+    Resume(QuietResume(dir));
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("no checkpoint"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace asyncrl::runtime
