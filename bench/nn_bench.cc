@@ -27,22 +27,23 @@ void Run(benchmark::State& state, bool backward) {
   Rng rng(2);
   const Matrix obs = Random(c.obs_shape.Size(), c.batch, rng);
   const Matrix grad = Random(model.output_rows(), c.batch, rng);
+  // warm-up: the first pass sizes the scratch buffers and packing space
+  model.Forward(obs);
+  if (backward) model.Backward(grad);
   for (auto _ : state) {
     benchmark::DoNotOptimize(model.Forward(obs).data());
     if (backward) model.Backward(grad);
     benchmark::ClobberMemory();
   }
-  const double flops =
-      model.ForwardFlops(c.batch) + (backward ? model.BackwardFlops(c.batch) : 0.0);
-  state.counters["GFLOP"] =
-      benchmark::Counter(flops * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+  const double flops = model.ForwardFlops(c.batch) + (backward ? model.BackwardFlops(c.batch) : 0.0);
+  state.counters["GFLOP"] = benchmark::Counter(flops * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
   state.SetLabel(c.name + " batch " + std::to_string(c.batch));
 }
 
-void BM_Forward(benchmark::State& state) { Run(state, false); }
-void BM_ForwardBackward(benchmark::State& state) { Run(state, true); }
+void NnForward(benchmark::State& state) { Run(state, false); }
+void NnForwardBackward(benchmark::State& state) { Run(state, true); }
 
-void BM_Sgemm(benchmark::State& state) {
+void Sgemm(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   Rng rng(3);
   const Matrix a = Random(n, n, rng), b = Random(n, n, rng);
@@ -52,16 +53,16 @@ void BM_Sgemm(benchmark::State& state) {
     benchmark::DoNotOptimize(c.data());
     benchmark::ClobberMemory();
   }
-  state.counters["GFLOP"] = benchmark::Counter(2.0 * n * n * static_cast<double>(n) * 1e-9,
-                                                 benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["GFLOP"] =
+      benchmark::Counter(2.0 * n * n * static_cast<double>(n) * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
 }
 
-const int kCases = static_cast<int>(NnBenchCases().size());
+const int num_cases = static_cast<int>(NnBenchCases().size());
 
 }  // namespace
 
-BENCHMARK(BM_Forward)->DenseRange(0, kCases - 1)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_ForwardBackward)->DenseRange(0, kCases - 1)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Sgemm)->Arg(512)->Unit(benchmark::kMillisecond);
+BENCHMARK(NnForward)->DenseRange(0, num_cases - 1)->Unit(benchmark::kMillisecond);
+BENCHMARK(NnForwardBackward)->DenseRange(0, num_cases - 1)->Unit(benchmark::kMillisecond);
+BENCHMARK(Sgemm)->Arg(512)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

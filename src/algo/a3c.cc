@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "asyncrl/env/pixels.h"
 #include "asyncrl/env/state_io.h"
 #include "asyncrl/nn/functional.h"
 #include "asyncrl/util/error.h"
@@ -187,7 +188,7 @@ void A3CWorker::RunIteration(WorkerContext& ctx) {
     }
     const env::StepResult res = env_->Step(act, obs_span(next_obs_));
     rewards_.push_back(static_cast<float>(res.reward));
-    episode_return_ += res.reward;
+    episode_return_ += env::RawReward(*env_, res);  // logged unclipped; trained on res.reward
     ++episode_length_;
     ++T;
     if (res.done()) {

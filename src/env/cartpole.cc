@@ -98,6 +98,12 @@ StepResult CartPole::Step(const Action& action, std::span<float> obs) {
 }
 
 cv::Mat CartPole::Render() const {
+  cv::Mat image;
+  RenderInto(image);
+  return image;
+}
+
+void CartPole::RenderInto(cv::Mat& out) const {
   // Gymnasium's drawing: 600x400, 125 px per metre, cart 50x30 with its top at y=100
   constexpr int kWidth = 600;
   constexpr int kHeight = 400;
@@ -109,7 +115,7 @@ cv::Mat CartPole::Render() const {
   constexpr double kCartY = 100.0;
   constexpr double kAxleOffset = kCartHeight / 4.0;
 
-  detail::Canvas canvas(kWidth, kHeight);
+  detail::Canvas canvas(out, kWidth, kHeight);
   const double cart_x = state_.x * kScale + kWidth / 2.0;
   const double l = -kCartWidth / 2, r = kCartWidth / 2, t = kCartHeight / 2, b = -kCartHeight / 2;
   const cv::Point2d cart[] = {
@@ -128,7 +134,6 @@ cv::Mat CartPole::Render() const {
   canvas.FillPolygon(pole, cv::Scalar(202, 152, 101));
   canvas.FillCircle({cart_x, axle_y}, kPoleWidth / 2, cv::Scalar(129, 132, 203));
   canvas.Line({0, kCartY}, {kWidth, kCartY}, cv::Scalar(0, 0, 0));
-  return canvas.Finish();
 }
 
 std::vector<uint8_t> CartPole::SaveState() const {

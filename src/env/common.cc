@@ -1,6 +1,7 @@
 #include "common.h"
 
 #include <cmath>
+#include <cstring>
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
@@ -30,6 +31,13 @@ constexpr double kSubpixel = 1 << kShift;
 }  // namespace
 
 Canvas::Canvas(int width, int height) : image_(height, width, CV_8UC3, cv::Scalar(255, 255, 255)) {}
+
+Canvas::Canvas(cv::Mat& target, int width, int height) {
+  target.create(height, width, CV_8UC3);
+  // white is all bytes 255 (setTo would take a heap buffer for the pattern)
+  for (int y = 0; y < height; ++y) std::memset(target.ptr(y), 255, static_cast<std::size_t>(width) * 3);
+  image_ = target;
+}
 
 cv::Point Canvas::ToPixel(cv::Point2d p) const {
   // pygame draws at pixel (x, y) then flips rows: y-up pixel y lands in row height-1-y

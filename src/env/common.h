@@ -48,6 +48,9 @@ inline void CheckObsBuffer(std::span<float> obs, std::size_t expected, const Env
 class Canvas {
  public:
   Canvas(int width, int height);  // white
+  // Draws into `target`, made height x width RGB (its buffer reused when it already is)
+  // and cleared to white.
+  Canvas(cv::Mat& target, int width, int height);
   void FillPolygon(std::span<const cv::Point2d> points, const cv::Scalar& rgb);
   void FillCircle(cv::Point2d center, double radius, const cv::Scalar& rgb);
   void Line(cv::Point2d a, cv::Point2d b, const cv::Scalar& rgb);

@@ -132,6 +132,22 @@ std::vector<Field> EnvFields() {
              "Step limit per episode; an episode that reaches it is truncated (the return "
              "bootstraps from V(s')), not terminated. 0: the registry's limit for the id "
              "(500 for CartPole-v1)."),
+      Flag("pixels", S::At<&EnvConfig::pixels>,
+           "Learn from the rendered screen instead of the state vector: grayscale "
+           "(cv::COLOR_RGB2GRAY), resized with INTER_AREA, action repeat with a max over the "
+           "last two frames, frame stack (Mnih et al. 2015). Use with a CNN torso."),
+      Number("pixel_size", S::At<&EnvConfig::pixel_size>, Closed(8, 1024),
+             "Pixels: side of the square observation frame (84 in the DQN and A3C papers)."),
+      Number("action_repeat", S::At<&EnvConfig::action_repeat>, Closed(1, 64),
+             "Pixels: env steps per agent step, rewards summed (4 in the papers; 1: off)."),
+      Number("frame_stack", S::At<&EnvConfig::frame_stack>, Closed(1, 64),
+             "Pixels: frames stacked into one observation (4 in the papers; 1: off)."),
+      Flag("clip_reward", S::At<&EnvConfig::clip_reward>,
+           "Pixels: train on the sign of the reward (episode returns are logged unclipped)."),
+      Number("noop_max", S::At<&EnvConfig::noop_max>, Closed(0, 1000),
+             "Pixels: up to this many no-op steps after reset, for envs with a no-op action (30)."),
+      Number("sticky_actions", S::At<&EnvConfig::sticky_actions>, RightOpen(0, 1),
+             "Pixels: probability of repeating the previous action (Machado et al. 2018 use 0.25)."),
   };
 }
 

@@ -88,27 +88,25 @@ NnCaseTimings TimeNnCase(const NnBenchCase& c, double min_seconds) {
 
 std::string RatioLine(double nature_gflops, double sgemm_gflops) {
   char line[128];
-  std::snprintf(line, sizeof line, "nature_cnn fwd+bwd batch 32: %.1f GFLOP/s = %.2f of SGEMM",
-                nature_gflops, nature_gflops / sgemm_gflops);
+  std::snprintf(line, sizeof line, "nature_cnn fwd+bwd batch 32: %.1f GFLOP/s = %.2f of SGEMM", nature_gflops,
+                nature_gflops / sgemm_gflops);
   return line;
 }
 
 void RunNnBenchmark(std::ostream& out, double min_seconds_per_case) {
   char line[160];
-  out << "nn benchmark: single thread, Eigen " << EIGEN_WORLD_VERSION << "."
-      << EIGEN_MAJOR_VERSION << "." << EIGEN_MINOR_VERSION << " ("
-      << Eigen::SimdInstructionSetsInUse() << "); ms/iter: fastest of " << kSlices
+  out << "nn benchmark: single thread, Eigen " << EIGEN_WORLD_VERSION << "." << EIGEN_MAJOR_VERSION << "."
+      << EIGEN_MINOR_VERSION << " (" << Eigen::SimdInstructionSetsInUse() << "); ms/iter: fastest of " << kSlices
       << " slices; GFLOP/s: counted flops (Model::ForwardFlops, BackwardFlops)\n";
-  std::snprintf(line, sizeof line, "%-12s %5s %12s %12s %16s %16s\n", "case", "batch",
-                "fwd ms/iter", "fwd GFLOP/s", "fwd+bwd ms/iter", "fwd+bwd GFLOP/s");
+  std::snprintf(line, sizeof line, "%-12s %5s %12s %12s %16s %16s\n", "case", "batch", "fwd ms/iter", "fwd GFLOP/s",
+                "fwd+bwd ms/iter", "fwd+bwd GFLOP/s");
   out << line;
   for (const NnBenchCase& c : NnBenchCases()) {
     const NnCaseTimings t = TimeNnCase(c, min_seconds_per_case);
     const NnTiming& f = t.forward;
     const NnTiming& fb = t.forward_backward;
-    std::snprintf(line, sizeof line, "%-12s %5d %12.3f %12.1f %16.3f %16.1f\n", c.name.c_str(),
-                  c.batch, f.seconds_per_iter * 1e3, f.gflops(), fb.seconds_per_iter * 1e3,
-                  fb.gflops());
+    std::snprintf(line, sizeof line, "%-12s %5d %12.3f %12.1f %16.3f %16.1f\n", c.name.c_str(), c.batch,
+                  f.seconds_per_iter * 1e3, f.gflops(), fb.seconds_per_iter * 1e3, fb.gflops());
     out << line << std::flush;
   }
 

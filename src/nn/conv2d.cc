@@ -9,9 +9,7 @@ namespace asyncrl::nn {
 
 namespace {
 
-std::string KernelString(const char* tag, int h, int w) {
-  return h == w ? Format(tag, h) : Format(tag, h, "x", w);
-}
+std::string KernelString(const char* tag, int h, int w) { return h == w ? Format(tag, h) : Format(tag, h, "x", w); }
 
 // Runs of N floats (N > 0: known at compile time, so the copy is a few vector moves;
 // N = 0: n at run time). Plain loops the compiler vectorises.
@@ -35,73 +33,73 @@ inline void ZeroRun(float* dst, int n) {
   for (int i = 0; i < n; ++i) dst[i] = 0.0f;
 }
 
-// im2col (kAdd = false: col <- patches of in) or its adjoint col2im (kAdd = true:
-// in += scatter of col, in zeroed by the caller), for one input layout. KW > 0 fixes the
-// kernel width at compile time (CHW runs are kernel_w floats long; HWC runs are
-// kernel_w * in_c floats and need no specialisation).
+// im2col reads the image and writes col; col2im reads col and adds into the image.
 template <bool kAdd>
 using ImagePtr = std::conditional_t<kAdd, float*, const float*>;
 template <bool kAdd>
 using ColPtr = std::conditional_t<kAdd, const float*, float*>;
 
+// im2col (kAdd = false: col <- patches of in) or its adjoint col2im (kAdd = true:
+// in += scatter of col, in zeroed by the caller), for one input layout. KW > 0 fixes the
+// kernel width at compile time (CHW runs are kernel_w floats long; HWC runs are
+// kernel_w * in_c floats and need no specialisation).
 template <bool kAdd, ImageLayout kLayout, int KW>
-void Patches(const Conv2dShape& s, ImagePtr<kAdd> img_base, Eigen::Index img_stride, int batch,
-             ColPtr<kAdd> col) {
-  const int C = s.in_c, H = s.in_h, W = s.in_w, KH = s.kernel_h;
+void Patches(const Conv2dShape& s, ImagePtr<kAdd> img_base, Eigen::Index img_stride, int batch, ColPtr<kAdd> col) {
+  const int cin = s.in_c, ih = s.in_h, iw = s.in_w, kh = s.kernel_h;
   const int kw = KW > 0 ? KW : s.kernel_w;
-  const int OH = s.out_h(), OW = s.out_w();
-  const int K = s.patch_size();
+  const int oh = s.out_h(), ow = s.out_w();
+  const int patch = s.patch_size();
   constexpr bool kChw = kLayout == ImageLayout::kCHW;
-  // CHW: one run per (c, ky) of kw floats; HWC: one run per ky of kw * C floats
-  const int run = kChw ? kw : kw * C;
-  const size_t plane = static_cast<size_t>(H) * W;
+  // CHW: one run per (c, ky) of kw floats; HWC: one run per ky of kw * cin floats
+  const int run = kChw ? kw : kw * cin;
+  const size_t plane = static_cast<size_t>(ih) * iw;
   ColPtr<kAdd> c_ptr = col;
   for (int b = 0; b < batch; ++b) {
     ImagePtr<kAdd> img = img_base + b * img_stride;
-    for (int oy = 0; oy < OH; ++oy) {
+    for (int oy = 0; oy < oh; ++oy) {
       const int iy0 = oy * s.stride_h - s.pad_h;
-      for (int ox = 0; ox < OW; ++ox, c_ptr += K) {
+      for (int ox = 0; ox < ow; ++ox, c_ptr += patch) {
         const int ix0 = ox * s.stride_w - s.pad_w;
         ColPtr<kAdd> d = c_ptr;
-        if (ix0 >= 0 && ix0 + kw <= W && iy0 >= 0 && iy0 + KH <= H) {
+        if (ix0 >= 0 && ix0 + kw <= iw && iy0 >= 0 && iy0 + kh <= ih) {
           // inside the image: no bounds checks
           if constexpr (kChw) {
-            ImagePtr<kAdd> base = img + static_cast<size_t>(iy0) * W + ix0;
-            for (int c = 0; c < C; ++c, base += plane) {
-              for (int ky = 0; ky < KH; ++ky, d += kw) {
+            ImagePtr<kAdd> base = img + static_cast<size_t>(iy0) * iw + ix0;
+            for (int c = 0; c < cin; ++c, base += plane) {
+              for (int ky = 0; ky < kh; ++ky, d += kw) {
                 if constexpr (kAdd) {
-                  AddRun<KW>(d, base + ky * W, kw);
+                  AddRun<KW>(d, base + ky * iw, kw);
                 } else {
-                  CopyRun<KW>(base + ky * W, d, kw);
+                  CopyRun<KW>(base + ky * iw, d, kw);
                 }
               }
             }
           } else {
-            ImagePtr<kAdd> base = img + (static_cast<size_t>(iy0) * W + ix0) * C;
-            for (int ky = 0; ky < KH; ++ky, d += run) {
+            ImagePtr<kAdd> base = img + (static_cast<size_t>(iy0) * iw + ix0) * cin;
+            for (int ky = 0; ky < kh; ++ky, d += run) {
               if constexpr (kAdd) {
-                AddRun<0>(d, base + static_cast<size_t>(ky) * W * C, run);
+                AddRun<0>(d, base + static_cast<size_t>(ky) * iw * cin, run);
               } else {
-                CopyRun<0>(base + static_cast<size_t>(ky) * W * C, d, run);
+                CopyRun<0>(base + static_cast<size_t>(ky) * iw * cin, d, run);
               }
             }
           }
           continue;
         }
         // at the border: padding reads as zero, and receives nothing
-        for (int c = 0; c < (kChw ? C : 1); ++c) {
-          for (int ky = 0; ky < KH; ++ky, d += run) {
+        for (int c = 0; c < (kChw ? cin : 1); ++c) {
+          for (int ky = 0; ky < kh; ++ky, d += run) {
             const int iy = iy0 + ky;
-            if (iy < 0 || iy >= H) {
+            if (iy < 0 || iy >= ih) {
               if constexpr (!kAdd) ZeroRun(d, run);
               continue;
             }
             for (int kx = 0; kx < kw; ++kx) {
               const int ix = ix0 + kx;
-              const int n = kChw ? 1 : C;
-              ImagePtr<kAdd> src = kChw ? img + c * plane + static_cast<size_t>(iy) * W + ix
-                                : img + (static_cast<size_t>(iy) * W + ix) * C;
-              if (ix < 0 || ix >= W) {
+              const int n = kChw ? 1 : cin;
+              ImagePtr<kAdd> src = kChw ? img + c * plane + static_cast<size_t>(iy) * iw + ix
+                                        : img + (static_cast<size_t>(iy) * iw + ix) * cin;
+              if (ix < 0 || ix >= iw) {
                 if constexpr (!kAdd) ZeroRun(d + kx * n, n);
               } else if constexpr (kAdd) {
                 AddRun<0>(d + kx * n, src, n);
@@ -117,8 +115,8 @@ void Patches(const Conv2dShape& s, ImagePtr<kAdd> img_base, Eigen::Index img_str
 }
 
 template <bool kAdd>
-void PatchesDispatch(const Conv2dShape& s, ImageLayout layout, ImagePtr<kAdd> img,
-                     Eigen::Index stride, int batch, ColPtr<kAdd> col) {
+void PatchesDispatch(const Conv2dShape& s, ImageLayout layout, ImagePtr<kAdd> img, Eigen::Index stride, int batch,
+                     ColPtr<kAdd> col) {
   if (layout == ImageLayout::kHWC) return Patches<kAdd, ImageLayout::kHWC, 0>(s, img, stride, batch, col);
   switch (s.kernel_w) {
     case 3:
@@ -137,9 +135,8 @@ void PatchesDispatch(const Conv2dShape& s, ImageLayout layout, ImagePtr<kAdd> im
 }  // namespace
 
 bool Conv2dShape::Valid() const {
-  return in_c > 0 && in_h > 0 && in_w > 0 && out_c > 0 && kernel_h > 0 && kernel_w > 0 &&
-         stride_h > 0 && stride_w > 0 && pad_h >= 0 && pad_w >= 0 &&
-         in_h + 2 * pad_h >= kernel_h && in_w + 2 * pad_w >= kernel_w;
+  return in_c > 0 && in_h > 0 && in_w > 0 && out_c > 0 && kernel_h > 0 && kernel_w > 0 && stride_h > 0 &&
+         stride_w > 0 && pad_h >= 0 && pad_w >= 0 && in_h + 2 * pad_h >= kernel_h && in_w + 2 * pad_w >= kernel_w;
 }
 
 Conv2d::Conv2d(const Conv2dShape& shape, ImageLayout input_layout, InitKind init, float gain)
@@ -148,16 +145,12 @@ Conv2d::Conv2d(const Conv2dShape& shape, ImageLayout input_layout, InitKind init
 }
 
 std::string Conv2d::Describe() const {
-  return Format(layout_ == ImageLayout::kHWC ? "conv(hwc) " : "conv ", s_.in_c, "x", s_.in_h,
-                "x", s_.in_w, "->", s_.out_c, "x", s_.out_h(), "x", s_.out_w(), " ",
-                KernelString("k", s_.kernel_h, s_.kernel_w), " ",
-                KernelString("s", s_.stride_h, s_.stride_w), " ",
-                KernelString("p", s_.pad_h, s_.pad_w));
+  return Format(layout_ == ImageLayout::kHWC ? "conv(hwc) " : "conv ", s_.in_c, "x", s_.in_h, "x", s_.in_w, "->",
+                s_.out_c, "x", s_.out_h(), "x", s_.out_w(), " ", KernelString("k", s_.kernel_h, s_.kernel_w), " ",
+                KernelString("s", s_.stride_h, s_.stride_w), " ", KernelString("p", s_.pad_h, s_.pad_w));
 }
 
-size_t Conv2d::num_params() const {
-  return static_cast<size_t>(s_.out_c) * s_.patch_size() + s_.out_c;
-}
+size_t Conv2d::num_params() const { return static_cast<size_t>(s_.out_c) * s_.patch_size() + s_.out_c; }
 
 void Conv2d::Bind(float* params, float* grads) {
   const size_t nw = static_cast<size_t>(s_.out_c) * s_.patch_size();

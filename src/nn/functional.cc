@@ -27,8 +27,8 @@ void Softmax(const Eigen::Ref<const Matrix>& logits, Matrix& out) {
   }
 }
 
-void LogSoftmaxBackward(const Eigen::Ref<const Matrix>& logits,
-                        const Eigen::Ref<const Matrix>& grad_log_probs, Matrix& grad_logits) {
+void LogSoftmaxBackward(const Eigen::Ref<const Matrix>& logits, const Eigen::Ref<const Matrix>& grad_log_probs,
+                        Matrix& grad_logits) {
   Softmax(logits, grad_logits);
   for (Eigen::Index j = 0; j < logits.cols(); ++j) {
     const float total = grad_log_probs.col(j).sum();

@@ -12,19 +12,16 @@ using CMap = Eigen::Map<const Matrix, Eigen::Unaligned, Stride>;
 using MMap = Eigen::Map<Matrix, Eigen::Unaligned, Stride>;
 
 template <int OrderA, int OrderB>
-void Kernel(Index m, Index n, Index k, const float* a, Index lda, const float* b, Index ldb,
-            float* c, Index ldc, Eigen::internal::level3_blocking<float, float>& blocking) {
-  Eigen::internal::general_matrix_matrix_product<Index, float, OrderA, false, float, OrderB,
-                                                 false, Eigen::ColMajor, 1>::run(m, n, k, a, lda,
-                                                                                 b, ldb, c, 1, ldc,
-                                                                                 1.0f, blocking,
-                                                                                 nullptr);
+void Kernel(Index m, Index n, Index k, const float* a, Index lda, const float* b, Index ldb, float* c, Index ldc,
+            Eigen::internal::level3_blocking<float, float>& blocking) {
+  Eigen::internal::general_matrix_matrix_product<Index, float, OrderA, false, float, OrderB, false, Eigen::ColMajor,
+                                                 1>::run(m, n, k, a, lda, b, ldb, c, 1, ldc, 1.0f, blocking, nullptr);
 }
 
 }  // namespace
 
-void Gemm::Run(bool trans_a, bool trans_b, Index m, Index n, Index k, const float* a, Index lda,
-               const float* b, Index ldb, float* c, Index ldc) {
+void Gemm::Run(bool trans_a, bool trans_b, Index m, Index n, Index k, const float* a, Index lda, const float* b,
+               Index ldb, float* c, Index ldc) {
   if (m == 0 || n == 0 || k == 0) return;
   if (n == 1 || m == 1) {
     // a vector result: Eigen's GEMV (no packing buffers)

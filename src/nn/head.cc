@@ -28,8 +28,8 @@ bool Identity(HeadKind kind) {
 
 }  // namespace
 
-Head::Head(HeadKind kind, int in, int num_actions, InitKind init, float policy_gain,
-           float value_gain, float log_std_init)
+Head::Head(HeadKind kind, int in, int num_actions, InitKind init, float policy_gain, float value_gain,
+           float log_std_init)
     : kind_(kind),
       in_(in),
       actions_(num_actions),
@@ -44,8 +44,7 @@ Head::Head(HeadKind kind, int in, int num_actions, InitKind init, float policy_g
 std::string Head::Describe() const { return Format(HeadName(kind_), "(", actions_, ")"); }
 
 size_t Head::num_params() const {
-  return static_cast<size_t>(rows_) * in_ + rows_ +
-         (kind_ == HeadKind::kGaussianValue ? actions_ : 0);
+  return static_cast<size_t>(rows_) * in_ + rows_ + (kind_ == HeadKind::kGaussianValue ? actions_ : 0);
 }
 
 void Head::Bind(float* params, float* grads) {
@@ -62,9 +61,7 @@ void Head::Bind(float* params, float* grads) {
 void Head::Init(uint64_t seed) {
   Rng rng(seed);
   const int a = actions_;
-  auto block = [&](int row, int n, float gain) {
-    InitWeight(init_, w_.middleRows(row, n), gain, in_, n, rng);
-  };
+  auto block = [&](int row, int n, float gain) { InitWeight(init_, w_.middleRows(row, n), gain, in_, n, rng); };
   switch (kind_) {
     case HeadKind::kPolicyValue:
     case HeadKind::kDuelingQ:
@@ -87,7 +84,7 @@ void Head::Init(uint64_t seed) {
 ConstView Head::Forward(ConstView in) {
   ASYNCRL_DCHECK(in.rows() == in_);
   const Eigen::Index batch = in.cols();
-  const int a = actions_;
+  const Eigen::Index a = actions_;
   Rebind(x_, in);
   z_.resize(rows_, batch);
   z_.colwise() = b_;
@@ -116,7 +113,7 @@ ConstView Head::Forward(ConstView in) {
 
 ConstView Head::Backward(ConstView grad_out, bool want_input_grad) {
   const Eigen::Index batch = grad_out.cols();
-  const int a = actions_;
+  const Eigen::Index a = actions_;
   ASYNCRL_DCHECK(grad_out.rows() == output_rows() && batch == x_.cols());
   ConstView dz = grad_out;
   if (!Identity(kind_)) {

@@ -41,8 +41,8 @@ void InitHeNormal(Eigen::Ref<Matrix> w, float gain, int fan_in, Rng& rng) {
     for (Eigen::Index i = 0; i < w.rows(); ++i) w(i, j) = static_cast<float>(std * rng.Normal());
 }
 
-void InitWeight(InitKind kind, Eigen::Ref<Matrix> w, float gain, int fan_in, int fan_out,
-                Rng& rng) {
+// NOLINTNEXTLINE(performance-unnecessary-value-param): a writable Ref goes by value (Eigen's idiom)
+void InitWeight(InitKind kind, Eigen::Ref<Matrix> w, float gain, int fan_in, int fan_out, Rng& rng) {
   switch (kind) {
     case InitKind::kOrthogonal:
       InitOrthogonal(w, gain, rng);

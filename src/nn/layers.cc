@@ -7,8 +7,7 @@ namespace asyncrl::nn {
 
 // ---- Linear ----
 
-Linear::Linear(int in, int out, InitKind init, float gain)
-    : in_(in), out_(out), init_(init), gain_(gain) {
+Linear::Linear(int in, int out, InitKind init, float gain) : in_(in), out_(out), init_(init), gain_(gain) {
   ASYNCRL_CHECK(in > 0 && out > 0, "Linear ", in, "->", out);
 }
 
@@ -46,9 +45,7 @@ ConstView Linear::Backward(ConstView grad_out, bool want_input_grad) {
   return View(dx_);
 }
 
-double Linear::ForwardFlops(int batch) const {
-  return (2.0 * in_ * out_ + out_) * batch;
-}
+double Linear::ForwardFlops(int batch) const { return (2.0 * in_ * out_ + out_) * batch; }
 
 double Linear::BackwardFlops(int batch, bool input_grad) const {
   return (2.0 * in_ * out_ + out_ + (input_grad ? 2.0 * in_ * out_ : 0.0)) * batch;

@@ -29,40 +29,40 @@ void LSTMCell::Bind(float* params, float* grads) {
 void LSTMCell::Init(uint64_t seed) {
   Rng rng(seed);
   // each gate's block on its own, so that every gate starts well conditioned
-  const int H = hidden_;
+  const Eigen::Index h = hidden_;
   for (int gate = 0; gate < 4; ++gate) {
-    InitWeight(init_, wx_.middleRows(gate * H, H), 1.0f, in_, H, rng);
-    InitWeight(init_, wh_.middleRows(gate * H, H), 1.0f, H, H, rng);
+    InitWeight(init_, wx_.middleRows(gate * h, h), 1.0f, in_, hidden_, rng);
+    InitWeight(init_, wh_.middleRows(gate * h, h), 1.0f, hidden_, hidden_, rng);
   }
   b_.setZero();
-  b_.segment(H, H).setOnes();  // forget gate
+  b_.segment(h, h).setOnes();  // forget gate
 }
 
-ConstView LSTMCell::Forward(ConstView in, RecurrentState* state, const uint8_t* episode_start) {
+ConstView LSTMCell::Forward(const ConstView& in, RecurrentState* state, const uint8_t* episode_start) {
   ASYNCRL_DCHECK(in.rows() == in_);
-  const int H = hidden_;
-  const Eigen::Index T = in.cols();
+  const Eigen::Index h = hidden_;
+  const Eigen::Index steps = in.cols();
   Rebind(x_, in);
-  gates_.resize(4 * H, T);
-  h_prev_.resize(H, T);
-  c_prev_.resize(H, T);
-  tanh_c_.resize(H, T);
-  h_.resize(H, T);
-  reset_.assign(static_cast<size_t>(T), 0);
+  gates_.resize(4 * h, steps);
+  h_prev_.resize(h, steps);
+  c_prev_.resize(h, steps);
+  tanh_c_.resize(h, steps);
+  h_.resize(h, steps);
+  reset_.assign(static_cast<size_t>(steps), 0);
 
   // the input part of every step at once: one GEMM
   gates_.colwise() = b_;
   gemm_gates_.AddProduct(wx_, false, in, false, gates_);
 
-  if (state != nullptr && state->h.size() == H) {
-    ASYNCRL_CHECK_EQ(state->c.size(), H);
+  if (state != nullptr && state->h.size() == h) {
+    ASYNCRL_CHECK_EQ(state->c.size(), h);
     h_cur_ = state->h;
     c_cur_ = state->c;
   } else {
-    h_cur_.setZero(H);
-    c_cur_.setZero(H);
+    h_cur_.setZero(h);
+    c_cur_.setZero(h);
   }
-  for (Eigen::Index t = 0; t < T; ++t) {
+  for (Eigen::Index t = 0; t < steps; ++t) {
     if (episode_start != nullptr && episode_start[t] != 0) {
       h_cur_.setZero();
       c_cur_.setZero();
@@ -72,13 +72,12 @@ ConstView LSTMCell::Forward(ConstView in, RecurrentState* state, const uint8_t* 
     c_prev_.col(t) = c_cur_;
     auto z = gates_.col(t);
     z.noalias() += wh_ * h_cur_;
-    z.head(2 * H).array() = z.head(2 * H).array().logistic();
-    z.segment(2 * H, H).array() = z.segment(2 * H, H).array().tanh();
-    z.tail(H).array() = z.tail(H).array().logistic();
-    c_cur_.array() = z.segment(H, H).array() * c_cur_.array() +
-                     z.head(H).array() * z.segment(2 * H, H).array();
+    z.head(2 * h).array() = z.head(2 * h).array().logistic();
+    z.segment(2 * h, h).array() = z.segment(2 * h, h).array().tanh();
+    z.tail(h).array() = z.tail(h).array().logistic();
+    c_cur_.array() = z.segment(h, h).array() * c_cur_.array() + z.head(h).array() * z.segment(2 * h, h).array();
     tanh_c_.col(t).array() = c_cur_.array().tanh();
-    h_cur_.array() = z.tail(H).array() * tanh_c_.col(t).array();
+    h_cur_.array() = z.tail(h).array() * tanh_c_.col(t).array();
     h_.col(t) = h_cur_;
   }
   if (state != nullptr) {
@@ -89,27 +88,27 @@ ConstView LSTMCell::Forward(ConstView in, RecurrentState* state, const uint8_t* 
 }
 
 ConstView LSTMCell::Backward(ConstView grad_out, bool want_input_grad) {
-  const int H = hidden_;
-  const Eigen::Index T = grad_out.cols();
-  ASYNCRL_DCHECK(grad_out.rows() == H && T == h_.cols());
-  dgates_.resize(4 * H, T);
-  dh_next_.setZero(H);
-  dc_next_.setZero(H);
-  for (Eigen::Index t = T - 1; t >= 0; --t) {
+  const Eigen::Index h = hidden_;
+  const Eigen::Index steps = grad_out.cols();
+  ASYNCRL_DCHECK(grad_out.rows() == h && steps == h_.cols());
+  dgates_.resize(4 * h, steps);
+  dh_next_.setZero(h);
+  dc_next_.setZero(h);
+  for (Eigen::Index t = steps - 1; t >= 0; --t) {
     const auto z = gates_.col(t);
-    const auto i = z.head(H).array();
-    const auto f = z.segment(H, H).array();
-    const auto g = z.segment(2 * H, H).array();
-    const auto o = z.tail(H).array();
+    const auto i = z.head(h).array();
+    const auto f = z.segment(h, h).array();
+    const auto g = z.segment(2 * h, h).array();
+    const auto o = z.tail(h).array();
     const auto tc = tanh_c_.col(t).array();
     auto dz = dgates_.col(t);
     // dh = dL/dh_t (output and the step after); dc = dL/dc_t
     dh_next_.array() += grad_out.col(t).array();
     dc_next_.array() += dh_next_.array() * o * (1.0f - tc.square());
-    dz.head(H).array() = dc_next_.array() * g * i * (1.0f - i);
-    dz.segment(H, H).array() = dc_next_.array() * c_prev_.col(t).array() * f * (1.0f - f);
-    dz.segment(2 * H, H).array() = dc_next_.array() * i * (1.0f - g.square());
-    dz.tail(H).array() = dh_next_.array() * tc * o * (1.0f - o);
+    dz.head(h).array() = dc_next_.array() * g * i * (1.0f - i);
+    dz.segment(h, h).array() = dc_next_.array() * c_prev_.col(t).array() * f * (1.0f - f);
+    dz.segment(2 * h, h).array() = dc_next_.array() * i * (1.0f - g.square());
+    dz.tail(h).array() = dh_next_.array() * tc * o * (1.0f - o);
     if (reset_[t] != 0 || t == 0) {
       // the state entering step t was zero (or outside the sequence): no gradient flows back
       dh_next_.setZero();
@@ -123,7 +122,7 @@ ConstView LSTMCell::Backward(ConstView grad_out, bool want_input_grad) {
   gemm_dwh_.AddProduct(dgates_, false, h_prev_, true, dwh_);
   db_.noalias() += dgates_.rowwise().sum();
   if (!want_input_grad) return Empty();
-  dx_.setZero(in_, T);
+  dx_.setZero(in_, steps);
   gemm_dx_.AddProduct(wx_, true, dgates_, false, dx_);
   return View(dx_);
 }
@@ -136,7 +135,7 @@ double LSTMCell::ForwardFlops(int batch) const {
 
 double LSTMCell::BackwardFlops(int batch, bool input_grad) const {
   const double g = 4.0 * hidden_;
-  // ~20 element-wise ops per cell and step, Wh^T dz per step, dWx, dWh, db, dx
+  // ~20 element-wise ops per cell and step, Wh^steps dz per step, dWx, dWh, db, dx
   return (20.0 * hidden_ + 2.0 * g * hidden_ + 2.0 * g * in_ + 2.0 * g * hidden_ + g +
           (input_grad ? 2.0 * g * in_ : 0.0)) *
          batch;

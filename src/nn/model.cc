@@ -67,24 +67,22 @@ struct Model::Impl {
   std::vector<std::unique_ptr<Layer>> torso;
   std::unique_ptr<LSTMCell> lstm;
   std::unique_ptr<Head> head;
-  std::vector<Layer*> all;         // torso, lstm, head in order
-  std::vector<bool> input_grad;    // per layer of all: whether Backward needs d / d input
-  bool copy_input = false;         // the first computing layer keeps a view of its input
-  Matrix input;                    // the copy of obs when copy_input
-  Eigen::Index batch = 0;          // of the last Forward
+  std::vector<Layer*> all;       // torso, lstm, head in order
+  std::vector<bool> input_grad;  // per layer of all: whether Backward needs d / d input
+  bool copy_input = false;       // the first computing layer keeps a view of its input
+  Matrix input;                  // the copy of obs when copy_input
+  Eigen::Index batch = 0;        // of the last Forward
 };
 
 namespace {
 
 void CheckGain(float gain, const char* field) {
-  if (!std::isfinite(gain))
-    throw InputError(Format("ModelSpec.", field, " = ", gain, " must be finite"));
+  if (!std::isfinite(gain)) throw InputError(Format("ModelSpec.", field, " = ", gain, " must be finite"));
 }
 
 // Appends conv + relu to the torso; (c, h, w) becomes the output shape.
-void AddConv(std::vector<std::unique_ptr<Layer>>& torso, const ModelSpec& spec,
-             const Shape& obs, int& c, int& h, int& w, int out_c, int k, int stride,
-             int index) {
+void AddConv(std::vector<std::unique_ptr<Layer>>& torso, const ModelSpec& spec, const Shape& obs, int& c, int& h,
+             int& w, int out_c, int k, int stride, int index) {
   Conv2dShape s;
   s.in_c = c;
   s.in_h = h;
@@ -93,9 +91,8 @@ void AddConv(std::vector<std::unique_ptr<Layer>>& torso, const ModelSpec& spec,
   s.kernel_h = s.kernel_w = k;
   s.stride_h = s.stride_w = stride;
   if (h < k || w < k) {
-    throw InputError(Format("ModelSpec.torso: observation ", obs.ToString(), " is too small for ",
-                            spec.torso, ": conv", index, " (", k, "x", k, " stride ", stride,
-                            ") gets a ", h, "x", w, " input"));
+    throw InputError(Format("ModelSpec.torso: observation ", obs.ToString(), " is too small for ", spec.torso, ": conv",
+                            index, " (", k, "x", k, " stride ", stride, ") gets a ", h, "x", w, " input"));
   }
   const ImageLayout layout = torso.empty() ? ImageLayout::kCHW : ImageLayout::kHWC;
   torso.push_back(std::make_unique<Conv2d>(s, layout, spec.init, spec.torso_gain));
@@ -112,13 +109,11 @@ Model::Model(const ModelSpec& spec, const Shape& obs_shape, int num_actions)
   if (num_actions <= 0) throw InputError(Format("Model: num_actions = ", num_actions, " must be > 0"));
   if (obs_shape.dims.empty()) throw InputError("Model: the observation shape is empty");
   for (int d : obs_shape.dims) {
-    if (d <= 0)
-      throw InputError(Format("Model: observation shape ", obs_shape.ToString(),
-                              " has a dimension <= 0"));
+    if (d <= 0) throw InputError(Format("Model: observation shape ", obs_shape.ToString(), " has a dimension <= 0"));
   }
   if (spec.activation != "relu" && spec.activation != "tanh") {
-    throw InputError(Format("ModelSpec.activation: unknown activation '", spec.activation,
-                            "' (expected relu or tanh)"));
+    throw InputError(
+        Format("ModelSpec.activation: unknown activation '", spec.activation, "' (expected relu or tanh)"));
   }
   if (spec.lstm < 0) throw InputError(Format("ModelSpec.lstm = ", spec.lstm, " must be >= 0"));
   CheckGain(spec.torso_gain, "torso_gain");
@@ -129,12 +124,10 @@ Model::Model(const ModelSpec& spec, const Shape& obs_shape, int num_actions)
   auto& torso = impl_->torso;
   int features = obs_shape.Size();
   if (spec.torso == "mlp") {
-    if (obs_shape.dims.size() > 1)
-      torso.push_back(std::make_unique<Flatten>(obs_shape.ToString(), features));
+    if (obs_shape.dims.size() > 1) torso.push_back(std::make_unique<Flatten>(obs_shape.ToString(), features));
     for (size_t i = 0; i < spec.hidden.size(); ++i) {
       const int h = spec.hidden[i];
-      if (h <= 0)
-        throw InputError(Format("ModelSpec.hidden[", i, "] = ", h, " must be > 0"));
+      if (h <= 0) throw InputError(Format("ModelSpec.hidden[", i, "] = ", h, " must be > 0"));
       torso.push_back(std::make_unique<Linear>(features, h, spec.init, spec.torso_gain));
       if (spec.activation == "relu") {
         torso.push_back(std::make_unique<ReLU>(h));
@@ -145,8 +138,7 @@ Model::Model(const ModelSpec& spec, const Shape& obs_shape, int num_actions)
     }
   } else if (spec.torso == "nature_cnn" || spec.torso == "a3c_cnn") {
     if (obs_shape.dims.size() != 3) {
-      throw InputError(Format("ModelSpec.torso: ", spec.torso,
-                              " needs an image observation (CxHxW), got shape ",
+      throw InputError(Format("ModelSpec.torso: ", spec.torso, " needs an image observation (CxHxW), got shape ",
                               obs_shape.ToString()));
     }
     int c = obs_shape.dims[0], h = obs_shape.dims[1], w = obs_shape.dims[2];
@@ -167,8 +159,7 @@ Model::Model(const ModelSpec& spec, const Shape& obs_shape, int num_actions)
     torso.push_back(std::make_unique<ReLU>(fc));
     features = fc;
   } else {
-    throw InputError(Format("ModelSpec.torso: unknown torso '", spec.torso,
-                            "' (expected mlp, nature_cnn or a3c_cnn)"));
+    throw InputError(Format("ModelSpec.torso: unknown torso '", spec.torso, "' (expected mlp, nature_cnn or a3c_cnn)"));
   }
 
   for (auto& layer : torso) impl_->all.push_back(layer.get());
@@ -177,8 +168,8 @@ Model::Model(const ModelSpec& spec, const Shape& obs_shape, int num_actions)
     impl_->all.push_back(impl_->lstm.get());
     features = spec.lstm;
   }
-  impl_->head = std::make_unique<Head>(spec.head, features, num_actions, spec.init,
-                                       spec.policy_gain, spec.value_gain, spec.log_std_init);
+  impl_->head = std::make_unique<Head>(spec.head, features, num_actions, spec.init, spec.policy_gain, spec.value_gain,
+                                       spec.log_std_init);
   impl_->all.push_back(impl_->head.get());
 
   // d / d input is needed only downstream of the first layer with parameters
@@ -230,12 +221,11 @@ std::string Model::Signature() const {
   return s;
 }
 
-const Matrix& Model::Forward(const Eigen::Ref<const Matrix>& obs, RecurrentState* state,
-                             const uint8_t* episode_start) {
+const Matrix& Model::Forward(const Eigen::Ref<const Matrix>& obs, RecurrentState* state, const uint8_t* episode_start) {
   const int expected = obs_shape_.Size();
   if (obs.rows() != expected) {
-    throw InputError(Format("Model::Forward: observation has ", obs.rows(), " rows, model expects ",
-                            expected, " (obs shape ", obs_shape_.ToString(), ")"));
+    throw InputError(Format("Model::Forward: observation has ", obs.rows(), " rows, model expects ", expected,
+                            " (obs shape ", obs_shape_.ToString(), ")"));
   }
   if (obs.cols() < 1) throw InputError("Model::Forward: the batch has no columns");
   if (impl_->lstm && state != nullptr) {
@@ -243,8 +233,8 @@ const Matrix& Model::Forward(const Eigen::Ref<const Matrix>& obs, RecurrentState
     if (state->h.size() == 0 && state->c.size() == 0) {
       state->Reset(spec_.lstm);
     } else if (state->h.size() != h || state->c.size() != h) {
-      throw InputError(Format("Model::Forward: recurrent state has h of size ", state->h.size(),
-                              " and c of size ", state->c.size(), ", model expects lstm ", h));
+      throw InputError(Format("Model::Forward: recurrent state has h of size ", state->h.size(), " and c of size ",
+                              state->c.size(), ", model expects lstm ", h));
     }
   }
   ConstView x = View(obs);
@@ -267,15 +257,21 @@ const Matrix& Model::Forward(const Eigen::Ref<const Matrix>& obs, RecurrentState
 void Model::Backward(const Eigen::Ref<const Matrix>& grad_output) {
   if (impl_->batch == 0) throw InternalError("Model::Backward before Forward");
   if (grad_output.rows() != output_rows() || grad_output.cols() != impl_->batch) {
-    throw InputError(Format("Model::Backward: grad_output is ", grad_output.rows(), "x",
-                            grad_output.cols(), ", the last Forward output is ", output_rows(),
-                            "x", impl_->batch));
+    throw InputError(Format("Model::Backward: grad_output is ", grad_output.rows(), "x", grad_output.cols(),
+                            ", the last Forward output is ", output_rows(), "x", impl_->batch));
   }
   ConstView g = View(grad_output);
   for (size_t i = impl_->all.size(); i-- > 0;) {
     Rebind(g, impl_->all[i]->Backward(g, impl_->input_grad[i]));
     if (!impl_->input_grad[i]) break;
   }
+}
+
+size_t Model::num_layers() const { return impl_->all.size(); }
+
+const Layer& Model::layer(size_t i) const {
+  ASYNCRL_CHECK_LT(i, impl_->all.size());
+  return *impl_->all[i];
 }
 
 double Model::ForwardFlops(int batch) const {
@@ -286,8 +282,7 @@ double Model::ForwardFlops(int batch) const {
 
 double Model::BackwardFlops(int batch) const {
   double flops = 0.0;
-  for (size_t i = 0; i < impl_->all.size(); ++i)
-    flops += impl_->all[i]->BackwardFlops(batch, impl_->input_grad[i]);
+  for (size_t i = 0; i < impl_->all.size(); ++i) flops += impl_->all[i]->BackwardFlops(batch, impl_->input_grad[i]);
   return flops;
 }
 

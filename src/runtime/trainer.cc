@@ -18,8 +18,11 @@
 #include <thread>
 #include <vector>
 
+#include <opencv2/core/utility.hpp>
+
 #include "asyncrl/algo/a3c.h"
 #include "asyncrl/env/env.h"
+#include "asyncrl/env/pixels.h"
 #include "asyncrl/io/checkpoint.h"
 #include "asyncrl/io/run_dir.h"
 #include "asyncrl/nn/model.h"
@@ -80,9 +83,23 @@ algo::A3COptions MakeA3COptions(const io::Config& config) {
   return o;
 }
 
+// The env of a worker: the registered env, or its pixel version (env.pixels).
+std::unique_ptr<env::Env> MakeEnv(const io::Config& config) {
+  if (!config.env.pixels) return env::Make(config.env.id, config.env.max_episode_steps);
+  env::PixelOptions o;
+  o.size = config.env.pixel_size;
+  o.action_repeat = config.env.action_repeat;
+  o.frame_stack = config.env.frame_stack;
+  o.clip_reward = config.env.clip_reward;
+  o.noop_max = config.env.noop_max;
+  o.sticky_actions = config.env.sticky_actions;
+  o.max_episode_steps = config.env.max_episode_steps;
+  return env::MakePixelEnv(config.env.id, o);
+}
+
 std::unique_ptr<algo::A3CWorker> MakeWorker(const io::Config& config, const nn::ModelSpec& spec, int i) {
   return std::make_unique<algo::A3CWorker>(MakeA3COptions(config), spec,
-                                           env::Make(config.env.id, config.env.max_episode_steps),
+                                           MakeEnv(config),
                                            DeriveSeed(config.runtime.seed, kStreamEnv + i),
                                            DeriveSeed(config.runtime.seed, kStreamWorker + i));
 }
@@ -397,7 +414,9 @@ StatusLine::Mode ConsoleMode(TrainOptions::Console c) {
 // One training session: a fresh run (resume == nullptr) or the continuation of one.
 TrainResult RunSession(const io::Config& config, const TrainOptions& options, const io::Checkpoint* resume,
                        const std::string& resume_what, std::vector<std::string> notes) {
-  const nn::ModelSpec model_spec = MakeModelSpec(config, env::Make(config.env.id)->action_space());
+  // the workers are the parallelism: OpenCV (pixel preprocessing) runs on the calling thread
+  cv::setNumThreads(0);
+  const nn::ModelSpec model_spec = MakeModelSpec(config, MakeEnv(config)->action_space());
   const int threads = config.runtime.threads;
   const fs::path dir(options.run_dir);
   const std::string ckpt_dir = (dir / "checkpoints").string();
@@ -695,10 +714,11 @@ void CheckRunnable(const io::Config& config) {
   if (config.algo != "a3c") throw InputError("algo: '" + config.algo + "' is not implemented yet (one of: a3c)");
   std::unique_ptr<env::Env> env;
   try {
-    env = env::Make(config.env.id, config.env.max_episode_steps);
+    env::SpecOf(config.env.id);
   } catch (const InputError& e) {
     throw InputError(std::string("env.id: ") + e.what());
   }
+  env = MakeEnv(config);
   const env::Space& actions = env->action_space();
   nn::Model model(MakeModelSpec(config, actions), nn::Shape{env->observation_space().shape},
                   actions.discrete() ? actions.n : actions.Size());

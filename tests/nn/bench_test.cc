@@ -18,8 +18,9 @@ TEST(NnBench, CasesAreTheSpecifiedOnes) {
   EXPECT_NE(got[2].find("policy_value(6)"), std::string::npos) << got[2];
   EXPECT_EQ(got[3].rfind("a3c_cnn 5 a3c_cnn[conv 4x84x84->16x20x20", 0), 0u) << got[3];
   EXPECT_EQ(got[4].rfind("a3c_cnn 20 ", 0), 0u);
-  EXPECT_EQ(got[5], "mlp 1 mlp[linear 4->128, relu, linear 128->128, relu] policy_value(2) "
-                    "params=17539");
+  EXPECT_EQ(got[5],
+            "mlp 1 mlp[linear 4->128, relu, linear 128->128, relu] policy_value(2) "
+            "params=17539");
   EXPECT_EQ(got[6].rfind("mlp 5 ", 0), 0u);
 }
 

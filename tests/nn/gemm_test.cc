@@ -15,8 +15,7 @@ using testing::TestSeed;
 // from vectors to blocked sizes.
 TEST(Gemm, MatchesEigenProduct) {
   Rng rng(TestSeed(801));
-  const int shapes[][3] = {{1, 1, 1}, {5, 1, 7}, {1, 6, 4}, {7, 3, 1},
-                           {33, 17, 9}, {64, 300, 129}, {300, 40, 700}};
+  const int shapes[][3] = {{1, 1, 1}, {5, 1, 7}, {1, 6, 4}, {7, 3, 1}, {33, 17, 9}, {64, 300, 129}, {300, 40, 700}};
   for (const auto& mnk : shapes) {
     const int m = mnk[0], n = mnk[1], k = mnk[2];
     for (bool ta : {false, true}) {

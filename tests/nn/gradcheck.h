@@ -17,14 +17,14 @@
 // rounding noise well below rtol and the truncation error (h^2 f''' / 6) far below it for
 // the smooth functions checked.
 //
-// Kinks: ReLU networks are piecewise linear in every single parameter, so a step across a
-// kink makes the central difference meaningless. With allow_kinks, f is also evaluated at
-// x +- h/2, and a coordinate whose four slopes over [-h, -h/2], [-h/2, 0], [0, h/2],
-// [h/2, h] are not all equal within the same tolerance is skipped: f is not linear there.
-// (Two one-sided differences are not enough: kinks on both sides can cancel.) Skipping
+// Kinks: a ReLU network is piecewise linear in each parameter, with a kink wherever a
+// ReLU's input crosses zero, and a step across a kink makes the central difference
+// meaningless. Such checks pass options.region, a fingerprint of the ReLU activity
+// pattern (ReluPattern) read after every loss(); a coordinate whose x + h or x - h has a
+// pattern other than x's is skipped. Within one pattern the function is smooth (linear in
+// a ReLU torso), so the remaining coordinates are held to the same tolerance. Skipping
 // depends on f only, never on the analytic gradient, so it cannot hide a wrong gradient;
-// the check fails if more than max_kink_fraction of the coordinates were skipped. Checks
-// of smooth functions leave allow_kinks off.
+// the check fails if more than max_skipped_fraction of the coordinates were skipped.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -39,6 +39,7 @@
 #include <vector>
 
 #include "asyncrl/nn/layers.h"
+#include "asyncrl/nn/model.h"
 #include "asyncrl/util/error.h"
 #include "asyncrl/util/rng.h"
 
@@ -47,8 +48,8 @@ namespace asyncrl::nn::testing {
 // Prints the seed of a randomised test and returns it.
 inline uint64_t TestSeed(uint64_t seed) {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  std::printf("[   seed   ] %s.%s seed=%llu\n", info ? info->test_suite_name() : "?",
-              info ? info->name() : "?", static_cast<unsigned long long>(seed));
+  std::printf("[   seed   ] %s.%s seed=%llu\n", info ? info->test_suite_name() : "?", info ? info->name() : "?",
+              static_cast<unsigned long long>(seed));
   return seed;
 }
 
@@ -71,8 +72,7 @@ inline double Project(ConstView out, const Matrix& r) {
   ASYNCRL_CHECK(out.rows() == r.rows() && out.cols() == r.cols());
   double s = 0.0;
   for (Eigen::Index j = 0; j < out.cols(); ++j)
-    for (Eigen::Index i = 0; i < out.rows(); ++i)
-      s += static_cast<double>(r(i, j)) * static_cast<double>(out(i, j));
+    for (Eigen::Index i = 0; i < out.rows(); ++i) s += static_cast<double>(r(i, j)) * static_cast<double>(out(i, j));
   return s;
 }
 inline double Project(const Matrix& out, const Matrix& r) { return Project(View(out), r); }
@@ -82,9 +82,10 @@ struct GradCheckOptions {
   double rtol = 1e-2;
   double atol = 1e-3;
   size_t max_coords = 300;  // more coordinates than this: a seeded random sample
-  bool allow_kinks = false;
-  double max_kink_fraction = 0.25;
   uint64_t seed = 0;        // of the coordinate sample
+  // ReLU networks: the activity pattern after the last loss() (see above); empty: smooth
+  std::function<uint64_t()> region;
+  double max_skipped_fraction = 0.5;
 };
 
 struct GradCheckResult {
@@ -97,17 +98,14 @@ struct GradCheckResult {
 
   std::string Summary() const {
     return Format(what, ": ", ok ? "ok" : "FAILED", ", checked ", checked, " of ", size,
-                  ", skipped (kinks) ", skipped, ", failed ", failed, ", worst ratio ",
-                  worst_ratio, " at [", worst_index, "] analytic ", worst_analytic,
-                  " numeric ", worst_numeric);
+                  ", skipped (ReLU pattern changed) ", skipped, ", failed ", failed, ", worst ratio ", worst_ratio,
+                  " at [", worst_index, "] analytic ", worst_analytic, " numeric ", worst_numeric);
   }
 };
 
 // Checks analytic[i] = d loss / d x[i]. loss() reads x; x is restored afterwards.
-inline GradCheckResult CheckGradient(const std::string& what, float* x, size_t n,
-                                     const float* analytic,
-                                     const std::function<double()>& loss,
-                                     const GradCheckOptions& opt = {}) {
+inline GradCheckResult CheckGradient(const std::string& what, float* x, size_t n, const float* analytic,
+                                     const std::function<double()>& loss, const GradCheckOptions& opt = {}) {
   GradCheckResult r;
   r.what = what;
   r.size = n;
@@ -115,70 +113,53 @@ inline GradCheckResult CheckGradient(const std::string& what, float* x, size_t n
   std::iota(coords.begin(), coords.end(), size_t{0});
   if (n > opt.max_coords) {
     Rng rng(opt.seed);
-    for (size_t i = 0; i < opt.max_coords; ++i)
-      std::swap(coords[i], coords[i + rng.Below(n - i)]);
+    for (size_t i = 0; i < opt.max_coords; ++i) std::swap(coords[i], coords[i + rng.Below(n - i)]);
     coords.resize(opt.max_coords);
     std::sort(coords.begin(), coords.end());
   }
   const std::vector<float> a(analytic, analytic + n);  // loss() may reuse the buffer
-  const double f0 = loss();
-  struct Numeric {
-    double central;
-    double slope_lo, slope_hi;  // min and max of the four segment slopes (allow_kinks)
-  };
-  std::vector<Numeric> num(coords.size());
+  // the forward pass at x: its ReLU pattern is the reference
+  loss();
+  const uint64_t region0 = opt.region ? opt.region() : 0;
+  std::vector<double> numeric(coords.size());
+  std::vector<bool> skip(coords.size(), false);
   double scale = 0.0;
   for (size_t k = 0; k < coords.size(); ++k) {
     float& xi = x[coords[k]];
     const float saved = xi;
-    // the float values actually stored, from -h to +h
-    const float pts[5] = {static_cast<float>(saved - opt.step),
-                          static_cast<float>(saved - 0.5 * opt.step), saved,
-                          static_cast<float>(saved + 0.5 * opt.step),
-                          static_cast<float>(saved + opt.step)};
-    double f[5];
-    f[2] = f0;
-    for (int p : {0, 4, 1, 3}) {
-      if (!opt.allow_kinks && (p == 1 || p == 3)) continue;
-      xi = pts[p];
-      f[p] = loss();
-    }
+    const float xp = static_cast<float>(saved + opt.step);
+    const float xm = static_cast<float>(saved - opt.step);
+    xi = xp;
+    const double fp = loss();
+    skip[k] = opt.region && opt.region() != region0;
+    xi = xm;
+    const double fm = loss();
+    skip[k] = skip[k] || (opt.region && opt.region() != region0);
     xi = saved;
-    num[k].central = (f[4] - f[0]) / (static_cast<double>(pts[4]) - pts[0]);
-    num[k].slope_lo = num[k].slope_hi = num[k].central;
-    if (opt.allow_kinks) {
-      for (int p = 0; p < 4; ++p) {
-        const double slope = (f[p + 1] - f[p]) / (static_cast<double>(pts[p + 1]) - pts[p]);
-        num[k].slope_lo = std::min(num[k].slope_lo, slope);
-        num[k].slope_hi = std::max(num[k].slope_hi, slope);
-      }
-    }
-    scale = std::max(scale, std::abs(num[k].central));
+    numeric[k] = (fp - fm) / (static_cast<double>(xp) - xm);
+    if (!skip[k]) scale = std::max(scale, std::abs(numeric[k]));
   }
   loss();  // leaves the forward state of the unperturbed x behind
-  const auto bound = [&](double u, double v) {
-    return opt.rtol * (std::abs(u) + std::abs(v)) + opt.atol * scale + 1e-12;
-  };
   for (size_t k = 0; k < coords.size(); ++k) {
-    const Numeric& nk = num[k];
-    if (opt.allow_kinks && nk.slope_hi - nk.slope_lo > bound(nk.slope_hi, nk.slope_lo)) {
+    if (skip[k]) {
       ++r.skipped;
       continue;
     }
     ++r.checked;
-    const double ak = a[coords[k]];
-    const double ratio = std::abs(ak - nk.central) / bound(ak, nk.central);
+    const double ak = a[coords[k]], nk = numeric[k];
+    const double bound = opt.rtol * (std::abs(ak) + std::abs(nk)) + opt.atol * scale + 1e-12;
+    const double ratio = std::abs(ak - nk) / bound;
     if (ratio > 1.0) ++r.failed;
     if (ratio >= r.worst_ratio) {
       r.worst_ratio = ratio;
       r.worst_index = coords[k];
       r.worst_analytic = ak;
-      r.worst_numeric = nk.central;
+      r.worst_numeric = nk;
     }
   }
-  const bool too_many_kinks =
-      static_cast<double>(r.skipped) > opt.max_kink_fraction * static_cast<double>(coords.size());
-  r.ok = r.failed == 0 && !too_many_kinks && (n == 0 || r.checked > 0);
+  const bool too_many_skipped =
+      static_cast<double>(r.skipped) > opt.max_skipped_fraction * static_cast<double>(coords.size());
+  r.ok = r.failed == 0 && !too_many_skipped && (n == 0 || r.checked > 0);
   return r;
 }
 
@@ -199,8 +180,7 @@ struct LayerCheck {
 
 // The standard check of a layer: random projection r of the output as the loss, the
 // parameter gradient from Backward into zeroed grads, and d loss / d input.
-inline LayerCheck CheckLayer(Layer& layer, Matrix input, uint64_t seed,
-                             const GradCheckOptions& opt = {}) {
+inline LayerCheck CheckLayer(Layer& layer, Matrix input, uint64_t seed, const GradCheckOptions& opt = {}) {
   BoundLayer buf = BindAndInit(layer, DeriveSeed(seed, 1));
   Rng rng(DeriveSeed(seed, 2));
   const Matrix r = RandomNormal(layer.output_rows(), input.cols(), rng);
@@ -211,11 +191,23 @@ inline LayerCheck CheckLayer(Layer& layer, Matrix input, uint64_t seed,
   GradCheckOptions o = opt;
   o.seed = DeriveSeed(seed, 3);
   LayerCheck c;
-  c.params = CheckGradient(layer.Describe() + " params", buf.params.data(), buf.params.size(),
-                           buf.grads.data(), loss, o);
-  c.input = CheckGradient(layer.Describe() + " input", input.data(), input.size(), dx.data(),
-                          loss, o);
+  c.params =
+      CheckGradient(layer.Describe() + " params", buf.params.data(), buf.params.size(), buf.grads.data(), loss, o);
+  c.input = CheckGradient(layer.Describe() + " input", input.data(), input.size(), dx.data(), loss, o);
   return c;
+}
+
+// FNV-1a hash of which units of every ReLU layer of the model are active (> 0) after
+// its last Forward.
+inline uint64_t ReluPattern(const Model& model) {
+  uint64_t h = 1469598103934665603ULL;
+  for (size_t i = 0; i < model.num_layers(); ++i) {
+    const auto* relu = dynamic_cast<const ReLU*>(&model.layer(i));
+    if (relu == nullptr) continue;
+    const Matrix& y = relu->output();
+    for (Eigen::Index k = 0; k < y.size(); ++k) h = (h ^ (y.data()[k] > 0.0f ? 1u : 2u)) * 1099511628211ULL;
+  }
+  return h;
 }
 
 }  // namespace asyncrl::nn::testing

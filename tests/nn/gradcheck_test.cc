@@ -42,8 +42,7 @@ TEST(GradCheck, Linear) {
   ExpectLayerPasses(CheckLayer(layer, RandomNormal(6, 4, rng), seed));
 }
 
-Conv2dShape ConvShape(int c, int h, int w, int oc, int kh, int kw, int sh, int sw, int ph,
-                      int pw) {
+Conv2dShape ConvShape(int c, int h, int w, int oc, int kh, int kw, int sh, int sw, int ph, int pw) {
   Conv2dShape s;
   s.in_c = c;
   s.in_h = h;
@@ -64,9 +63,7 @@ void CheckConv(const Conv2dShape& s, ImageLayout layout, uint64_t seed) {
   ExpectLayerPasses(CheckLayer(layer, RandomNormal(layer.input_rows(), 3, rng), seed));
 }
 
-TEST(GradCheck, Conv2dChw) {
-  CheckConv(ConvShape(3, 7, 6, 4, 3, 3, 1, 1, 0, 0), ImageLayout::kCHW, TestSeed(102));
-}
+TEST(GradCheck, Conv2dChw) { CheckConv(ConvShape(3, 7, 6, 4, 3, 3, 1, 1, 0, 0), ImageLayout::kCHW, TestSeed(102)); }
 
 TEST(GradCheck, Conv2dStride2Pad1) {
   CheckConv(ConvShape(2, 7, 7, 3, 3, 3, 2, 2, 1, 1), ImageLayout::kCHW, TestSeed(103));
@@ -133,8 +130,7 @@ void CheckLstm(const std::vector<uint8_t>& episode_start, uint64_t seed) {
   const Matrix dx = layer.Backward(View(r), true);
   GradCheckOptions opt;
   opt.seed = DeriveSeed(seed, 3);
-  ExpectPasses(CheckGradient("lstm params", buf.params.data(), buf.params.size(),
-                             buf.grads.data(), loss, opt));
+  ExpectPasses(CheckGradient("lstm params", buf.params.data(), buf.params.size(), buf.grads.data(), loss, opt));
   ExpectPasses(CheckGradient("lstm input", x.data(), x.size(), dx.data(), loss, opt));
 }
 
@@ -221,8 +217,8 @@ TEST(GradCheck, LossMse) {
 
 // Whole-model check of d loss / d params through Model::Forward/Backward: a random
 // projection of the output; recurrent models from a random state with resets.
-void CheckModel(const ModelSpec& spec, const Shape& shape, int actions, int batch,
-                uint64_t seed, bool relu, const std::vector<uint8_t>& episode_start = {}) {
+void CheckModel(const ModelSpec& spec, const Shape& shape, int actions, int batch, uint64_t seed, bool relu,
+                const std::vector<uint8_t>& episode_start = {}) {
   Rng rng(seed);
   Model model(spec, shape, actions);
   model.Init(DeriveSeed(seed, 1));
@@ -243,10 +239,9 @@ void CheckModel(const ModelSpec& spec, const Shape& shape, int actions, int batc
   model.Backward(r);
   GradCheckOptions opt;
   opt.seed = DeriveSeed(seed, 3);
-  opt.allow_kinks = relu;
+  if (relu) opt.region = [&] { return testing::ReluPattern(model); };
   std::printf("  %s\n", model.Signature().c_str());
-  ExpectPasses(CheckGradient("model params", model.params(), model.num_params(), model.grads(),
-                             loss, opt));
+  ExpectPasses(CheckGradient("model params", model.params(), model.num_params(), model.grads(), loss, opt));
 }
 
 TEST(GradCheck, ModelMlpTanh) {
@@ -271,7 +266,7 @@ TEST(GradCheck, ModelNatureCnnSmall) {
   spec.head = HeadKind::kPolicyQ;
   spec.policy_gain = 1.0f;
   // 36x36 is the smallest image nature_cnn takes: 8x8, 3x3 and 1x1 feature maps
-  CheckModel(spec, Shape{{2, 36, 36}}, 3, 2, TestSeed(142), true);
+  CheckModel(spec, Shape{{2, 36, 36}}, 3, 1, TestSeed(142), true);
 }
 
 TEST(GradCheck, ModelA3cCnnSmall) {

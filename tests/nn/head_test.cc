@@ -18,8 +18,8 @@ TEST(Head, OutputRowsPerKind) {
   EXPECT_EQ(OutputRows(HeadKind::kDuelingQ, 4), 4);
   EXPECT_EQ(OutputRows(HeadKind::kPolicyQ, 4), 8);
   EXPECT_EQ(OutputRows(HeadKind::kGaussianValue, 4), 9);
-  for (HeadKind k : {HeadKind::kPolicyValue, HeadKind::kQ, HeadKind::kDuelingQ,
-                     HeadKind::kPolicyQ, HeadKind::kGaussianValue}) {
+  for (HeadKind k :
+       {HeadKind::kPolicyValue, HeadKind::kQ, HeadKind::kDuelingQ, HeadKind::kPolicyQ, HeadKind::kGaussianValue}) {
     Head head(k, 6, 4);
     EXPECT_EQ(head.output_rows(), OutputRows(k, 4)) << HeadName(k);
   }

@@ -28,13 +28,11 @@ TEST(Init, DeterministicPerSeed) {
     Model b(CnnLstmSpec(kind), Shape{{2, 24, 24}}, 3);
     a.Init(seed);
     b.Init(seed);
-    EXPECT_EQ(std::memcmp(a.params(), b.params(), a.num_params() * sizeof(float)), 0)
-        << InitName(kind);
+    EXPECT_EQ(std::memcmp(a.params(), b.params(), a.num_params() * sizeof(float)), 0) << InitName(kind);
     // re-initialising overwrites everything the same way
     a.Init(seed + 1);
     a.Init(seed);
-    EXPECT_EQ(std::memcmp(a.params(), b.params(), a.num_params() * sizeof(float)), 0)
-        << InitName(kind);
+    EXPECT_EQ(std::memcmp(a.params(), b.params(), a.num_params() * sizeof(float)), 0) << InitName(kind);
   }
 }
 
@@ -58,10 +56,10 @@ TEST(Init, LayersGetTheirOwnStreams) {
   spec.hidden = {16, 16, 16};
   Model m(spec, Shape{{16}}, 2);
   m.Init(TestSeed(403));
-  const size_t layer = 16 * 16 + 16;
+  const size_t layer = size_t{16} * 16 + 16;
   const float* w1 = m.params() + layer;
   const float* w2 = m.params() + 2 * layer;
-  EXPECT_NE(std::memcmp(w1, w2, 16 * 16 * sizeof(float)), 0);
+  EXPECT_NE(std::memcmp(w1, w2, sizeof(float) * 16 * 16), 0);  // NOLINT(bugprone-suspicious-memory-comparison)
 }
 
 TEST(Init, OrthogonalWithGain) {
@@ -70,8 +68,7 @@ TEST(Init, OrthogonalWithGain) {
   InitOrthogonal(wide, 2.0f, rng);
   InitOrthogonal(tall, 0.5f, rng);
   EXPECT_LE((wide * wide.transpose() - 4.0f * Matrix::Identity(6, 6)).cwiseAbs().maxCoeff(), 1e-5f);
-  EXPECT_LE((tall.transpose() * tall - 0.25f * Matrix::Identity(6, 6)).cwiseAbs().maxCoeff(),
-            1e-6f);
+  EXPECT_LE((tall.transpose() * tall - 0.25f * Matrix::Identity(6, 6)).cwiseAbs().maxCoeff(), 1e-6f);
   Matrix square(7, 7);
   InitOrthogonal(square, 1.0f, rng);
   EXPECT_LE((square * square.transpose() - Matrix::Identity(7, 7)).cwiseAbs().maxCoeff(), 1e-5f);
@@ -84,25 +81,28 @@ TEST(Init, XavierUniformBound) {
   const float a = 1.5f * std::sqrt(6.0f / 96.0f);
   EXPECT_LE(w.cwiseAbs().maxCoeff(), a);
   EXPECT_GT(w.cwiseAbs().maxCoeff(), 0.95f * a);
-  // variance of U(-a, a) is a^2 / 3
-  const double var = w.squaredNorm() / w.size();
-  EXPECT_NEAR(var, a * a / 3.0, 0.1 * a * a / 3.0);
+  // variance of U(-a, a) is a^2 / 3; its estimate's standard error is about 0.9 var / sqrt(N)
+  const double n = static_cast<double>(w.size());
+  const double var = w.squaredNorm() / n;
+  EXPECT_NEAR(var, a * a / 3.0, 5.0 * 0.9 * (a * a / 3.0) / std::sqrt(n));
 }
 
 TEST(Init, HeNormalStd) {
   Rng rng(TestSeed(406));
   Matrix w(128, 200);
   InitHeNormal(w, std::sqrt(2.0f), 200, rng);
-  const double std = std::sqrt(w.squaredNorm() / w.size());
-  EXPECT_NEAR(std, std::sqrt(2.0 / 200.0), 0.03 * std::sqrt(2.0 / 200.0));
-  EXPECT_NEAR(w.mean(), 0.0, 0.01 * std);
+  const double std = std::sqrt(w.squaredNorm() / static_cast<double>(w.size()));
+  // within 5 standard errors: std / sqrt(2N) for the sample std, std / sqrt(N) for the mean
+  const double n = static_cast<double>(w.size()), expected = std::sqrt(2.0 / 200.0);
+  EXPECT_NEAR(std, expected, 5.0 * expected / std::sqrt(2.0 * n));
+  EXPECT_NEAR(w.mean(), 0.0, 5.0 * expected / std::sqrt(n));
 }
 
-// Biases start at zero, except the LSTM forget gate at 1; log_std at log_std_init.
+// Biases start at zero, except the LSTM forget gate at 1.
 TEST(Init, BiasesZeroForgetGateOne) {
   LSTMCell lstm(3, 4);
   testing::BoundLayer lb = testing::BindAndInit(lstm, TestSeed(407));
-  const float* b = lb.params.data() + 16 * 3 + 16 * 4;
+  const float* b = lb.params.data() + size_t{16} * 3 + size_t{16} * 4;
   for (int i = 0; i < 16; ++i) EXPECT_EQ(b[i], (i >= 4 && i < 8) ? 1.0f : 0.0f) << i;
 
   Linear lin(5, 3);

@@ -29,11 +29,9 @@ Matrix NaiveConv(const Conv2d& conv, const BoundLayer& buf, const Matrix& in) {
                 const int iy = oy * s.stride_h - s.pad_h + ky;
                 const int ix = ox * s.stride_w - s.pad_w + kx;
                 if (iy < 0 || iy >= s.in_h || ix < 0 || ix >= s.in_w) continue;
-                const int idx = conv.input_layout() == ImageLayout::kCHW
-                                    ? (c * s.in_h + iy) * s.in_w + ix
-                                    : (iy * s.in_w + ix) * s.in_c + c;
-                const float w = buf.params[static_cast<size_t>(conv.PatchIndex(c, ky, kx)) *
-                                               s.out_c + oc];
+                const int idx = conv.input_layout() == ImageLayout::kCHW ? (c * s.in_h + iy) * s.in_w + ix
+                                                                         : (iy * s.in_w + ix) * s.in_c + c;
+                const float w = buf.params[static_cast<size_t>(conv.PatchIndex(c, ky, kx)) * s.out_c + oc];
                 acc += static_cast<double>(w) * in(idx, b);
               }
             }
@@ -52,9 +50,8 @@ struct ConvCase {
 
 void ExpectMatchesNaive(ImageLayout layout, uint64_t seed) {
   const ConvCase cases[] = {
-      {3, 7, 6, 4, 3, 3, 1, 1, 0, 0}, {2, 9, 9, 3, 3, 3, 2, 2, 1, 1},
-      {4, 20, 20, 5, 8, 8, 4, 4, 0, 0}, {3, 6, 8, 2, 3, 2, 2, 1, 1, 1},
-      {2, 5, 5, 3, 5, 5, 1, 1, 2, 2}, {1, 4, 4, 2, 1, 1, 1, 1, 0, 0},
+      {3, 7, 6, 4, 3, 3, 1, 1, 0, 0}, {2, 9, 9, 3, 3, 3, 2, 2, 1, 1}, {4, 20, 20, 5, 8, 8, 4, 4, 0, 0},
+      {3, 6, 8, 2, 3, 2, 2, 1, 1, 1}, {2, 5, 5, 3, 5, 5, 1, 1, 2, 2}, {1, 4, 4, 2, 1, 1, 1, 1, 0, 0},
   };
   Rng rng(seed);
   for (const ConvCase& cc : cases) {
@@ -131,7 +128,7 @@ TEST(Linear, ForwardIsAffine) {
   const Matrix expected = (lin.weight() * x).colwise() + lin.bias();
   EXPECT_LE((y - expected).cwiseAbs().maxCoeff(), 1e-6f);
   // parameters are W column-major then b
-  EXPECT_EQ(&lin.weight()(1, 2), buf.params.data() + 2 * 2 + 1);
+  EXPECT_EQ(&lin.weight()(1, 2), buf.params.data() + ptrdiff_t{2} * 2 + 1);
   EXPECT_EQ(lin.bias().data(), buf.params.data() + 6);
 }
 

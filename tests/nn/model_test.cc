@@ -51,8 +51,7 @@ TEST(Model, FlatBuffersAligned64) {
 
 TEST(Model, SignatureMlp) {
   Model m(Mlp({128, 128}), Shape{{4}}, 2);
-  EXPECT_EQ(m.Signature(),
-            "mlp[linear 4->128, relu, linear 128->128, relu] policy_value(2) params=17539");
+  EXPECT_EQ(m.Signature(), "mlp[linear 4->128, relu, linear 128->128, relu] policy_value(2) params=17539");
   EXPECT_EQ(m.num_params(), 17539u);
 }
 
@@ -90,8 +89,8 @@ TEST(Model, SignatureA3cCnnLstmAndHeads) {
 }
 
 TEST(Model, OutputRowsPerHead) {
-  for (HeadKind k : {HeadKind::kPolicyValue, HeadKind::kQ, HeadKind::kDuelingQ,
-                     HeadKind::kPolicyQ, HeadKind::kGaussianValue}) {
+  for (HeadKind k :
+       {HeadKind::kPolicyValue, HeadKind::kQ, HeadKind::kDuelingQ, HeadKind::kPolicyQ, HeadKind::kGaussianValue}) {
     ModelSpec spec = Mlp({8});
     spec.head = k;
     Model m(spec, Shape{{3}}, 4);
@@ -142,9 +141,7 @@ TEST(Model, SpecErrorsNameTheField) {
   const auto error = [](const ModelSpec& spec, const Shape& shape, int actions = 2) {
     return InputErrorOf([&] { Model m(spec, shape, actions); });
   };
-  const auto contains = [](const std::string& s, const char* part) {
-    return s.find(part) != std::string::npos;
-  };
+  const auto contains = [](const std::string& s, const char* part) { return s.find(part) != std::string::npos; };
   const Shape vec{{4}}, image{{4, 84, 84}};
   std::string msg = error(Cnn("resnet"), vec);
   EXPECT_TRUE(contains(msg, "ModelSpec.torso") && contains(msg, "'resnet'")) << msg;
@@ -158,11 +155,9 @@ TEST(Model, SpecErrorsNameTheField) {
   lstm.lstm = -1;
   EXPECT_TRUE(contains(error(lstm, vec), "ModelSpec.lstm = -1"));
   msg = error(Cnn("nature_cnn"), vec);
-  EXPECT_TRUE(contains(msg, "ModelSpec.torso") && contains(msg, "image") && contains(msg, "4"))
-      << msg;
+  EXPECT_TRUE(contains(msg, "ModelSpec.torso") && contains(msg, "image") && contains(msg, "4")) << msg;
   msg = error(Cnn("nature_cnn"), Shape{{4, 30, 30}});
-  EXPECT_TRUE(contains(msg, "too small") && contains(msg, "4x30x30") && contains(msg, "conv3"))
-      << msg;
+  EXPECT_TRUE(contains(msg, "too small") && contains(msg, "4x30x30") && contains(msg, "conv3")) << msg;
   EXPECT_TRUE(contains(error(Mlp({8}), vec, 0), "num_actions = 0"));
   EXPECT_TRUE(contains(error(Mlp({8}), Shape{{4, 0}}), "4x0"));
   ModelSpec gain = Mlp({8});
@@ -179,7 +174,7 @@ TEST(Model, ForwardDeterministicAndColumnsIndependent) {
   Rng rng(seed);
   Model m(Cnn("a3c_cnn"), Shape{{2, 28, 28}}, 3);
   m.Init(seed);
-  const Matrix obs = RandomNormal(2 * 28 * 28, 5, rng);
+  const Matrix obs = RandomNormal(Eigen::Index{2} * 28 * 28, 5, rng);
   const Matrix a = m.Forward(obs);
   const Matrix b = m.Forward(obs);
   EXPECT_EQ(a, b);
@@ -254,12 +249,10 @@ TEST(Model, BackwardAfterObsIsGone) {
 TEST(Model, FlopCounts) {
   Model m(Mlp({128, 128}), Shape{{4}}, 2);
   // linear, relu, linear, relu, head (3 rows); multiply-add = 2
-  const double fwd = (2.0 * 4 * 128 + 128) + 128 + (2.0 * 128 * 128 + 128) + 128 +
-                     (2.0 * 128 * 3 + 3);
+  const double fwd = (2.0 * 4 * 128 + 128) + 128 + (2.0 * 128 * 128 + 128) + 128 + (2.0 * 128 * 3 + 3);
   EXPECT_DOUBLE_EQ(m.ForwardFlops(5), 5 * fwd);
   // backward: no input gradient for the first linear
-  const double bwd = (2.0 * 4 * 128 + 128) + 128 + (4.0 * 128 * 128 + 128) + 128 +
-                     (4.0 * 128 * 3 + 3);
+  const double bwd = (2.0 * 4 * 128 + 128) + 128 + (4.0 * 128 * 128 + 128) + 128 + (4.0 * 128 * 3 + 3);
   EXPECT_DOUBLE_EQ(m.BackwardFlops(5), 5 * bwd);
 }
 

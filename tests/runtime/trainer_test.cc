@@ -96,7 +96,7 @@ TEST(Trainer, StopsWhenTheTargetIsReached) {
   const TrainResult r = RunQuiet(c, dir);
   EXPECT_EQ(r.stop_reason, "target_return");
   EXPECT_TRUE(r.solved);
-  EXPECT_GE(r.final_mean_return_100, 30.0);
+  EXPECT_GE(r.best_mean_return_100, 30.0);  // other workers keep finishing episodes after the stop
   EXPECT_GT(r.solved_at_steps, 0);
   fs::remove_all(dir);
 }

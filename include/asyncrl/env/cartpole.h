@@ -53,6 +53,7 @@ class CartPole final : public Env {
   void Reset(std::optional<uint64_t> seed, std::span<float> obs) override;
   StepResult Step(const Action& action, std::span<float> obs) override;
   cv::Mat Render() const override;
+  void RenderInto(cv::Mat& out) const override;  // draws in place
   std::vector<uint8_t> SaveState() const override;
   void RestoreState(std::span<const uint8_t> bytes) override;
 

@@ -74,6 +74,10 @@ class Env {
 
   // An RGB image (CV_8UC3) of the current state.
   virtual cv::Mat Render() const = 0;
+  // Render() into `out`, reusing its buffer when it already has the size and type. The
+  // default copies Render(); an env that can draw in place overrides it, and a wrapper
+  // forwards it, so that rendering every step does not allocate.
+  virtual void RenderInto(cv::Mat& out) const { Render().copyTo(out); }
 
   // The full internal state (physics, RNG, step counters) as bytes; RestoreState of
   // those bytes on an env of the same id continues identically. RestoreState throws

@@ -27,6 +27,7 @@ class TimeLimit final : public Env {
   void Reset(std::optional<uint64_t> seed, std::span<float> obs) override;
   StepResult Step(const Action& action, std::span<float> obs) override;
   cv::Mat Render() const override { return inner_->Render(); }
+  void RenderInto(cv::Mat& out) const override { inner_->RenderInto(out); }
   // This wrapper's counter and flags, with the inner env's state nested.
   std::vector<uint8_t> SaveState() const override;
   void RestoreState(std::span<const uint8_t> bytes) override;

@@ -13,6 +13,14 @@ namespace asyncrl::io {
 struct EnvConfig {
   std::string id = "CartPole-v1";
   int max_episode_steps = 0;  // 0: the registry's limit for the id
+  // learning from pixels: the rendered screen, grayscale, resized, skipped and stacked
+  bool pixels = false;
+  int pixel_size = 84;
+  int action_repeat = 4;
+  int frame_stack = 4;
+  bool clip_reward = true;
+  int noop_max = 30;
+  double sticky_actions = 0.0;
 };
 
 struct ModelConfig {

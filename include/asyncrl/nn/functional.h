@@ -12,8 +12,8 @@ void LogSoftmax(const Eigen::Ref<const Matrix>& logits, Matrix& out);
 void Softmax(const Eigen::Ref<const Matrix>& logits, Matrix& out);
 // The backward of LogSoftmax: given d loss / d log p (A x B), writes d loss / d logits
 // = g - softmax(logits) * sum_i g_i per column into grad_logits (A x B).
-void LogSoftmaxBackward(const Eigen::Ref<const Matrix>& logits,
-                        const Eigen::Ref<const Matrix>& grad_log_probs, Matrix& grad_logits);
+void LogSoftmaxBackward(const Eigen::Ref<const Matrix>& logits, const Eigen::Ref<const Matrix>& grad_log_probs,
+                        Matrix& grad_logits);
 // Entropy of each column's softmax distribution: H_j = -sum_i p_ij log p_ij (1 x B).
 Eigen::RowVectorXf Entropy(const Eigen::Ref<const Matrix>& logits);
 // d H_j / d logits(:, j) = -p (log p + H_j), written into grad (A x B).

@@ -10,9 +10,9 @@
 // through Eigen's GEMV, which never needs packing buffers.
 #pragma once
 
-#include "asyncrl/nn/eigen.h"  // first: see there
 #include <memory>
 
+#include "asyncrl/nn/eigen.h"  // Eigen, minus GCC 12 false warnings (see there)
 #include "asyncrl/util/error.h"
 
 namespace asyncrl::nn {
@@ -22,29 +22,24 @@ class Gemm {
   // c (rows x cols with outer stride c_stride, column-major) += op(a) op(b), where op(x) is
   // x or its transpose; a and b are column-major with any outer stride.
   template <typename A, typename B>
-  void AddProduct(const A& a, bool trans_a, const B& b, bool trans_b, float* c,
-                  Eigen::Index c_stride) {
+  void AddProduct(const A& a, bool trans_a, const B& b, bool trans_b, float* c, Eigen::Index c_stride) {
     const Eigen::Index m = trans_a ? a.cols() : a.rows();
     const Eigen::Index k = trans_a ? a.rows() : a.cols();
     const Eigen::Index n = trans_b ? b.rows() : b.cols();
     ASYNCRL_DCHECK((trans_b ? b.cols() : b.rows()) == k);
-    Run(trans_a, trans_b, m, n, k, a.data(), a.outerStride(), b.data(), b.outerStride(), c,
-        c_stride);
+    Run(trans_a, trans_b, m, n, k, a.data(), a.outerStride(), b.data(), b.outerStride(), c, c_stride);
   }
   template <typename A, typename B, typename C>
   void AddProduct(const A& a, bool trans_a, const B& b, bool trans_b, C& c) {
-    ASYNCRL_DCHECK(c.rows() == (trans_a ? a.cols() : a.rows()) &&
-                   c.cols() == (trans_b ? b.rows() : b.cols()));
+    ASYNCRL_DCHECK(c.rows() == (trans_a ? a.cols() : a.rows()) && c.cols() == (trans_b ? b.rows() : b.cols()));
     AddProduct(a, trans_a, b, trans_b, c.data(), c.outerStride());
   }
 
-  void Run(bool trans_a, bool trans_b, Eigen::Index m, Eigen::Index n, Eigen::Index k,
-           const float* a, Eigen::Index lda, const float* b, Eigen::Index ldb, float* c,
-           Eigen::Index ldc);
+  void Run(bool trans_a, bool trans_b, Eigen::Index m, Eigen::Index n, Eigen::Index k, const float* a, Eigen::Index lda,
+           const float* b, Eigen::Index ldb, float* c, Eigen::Index ldc);
 
  private:
-  using Blocking = Eigen::internal::gemm_blocking_space<Eigen::ColMajor, float, float,
-                                                        Eigen::Dynamic, Eigen::Dynamic,
+  using Blocking = Eigen::internal::gemm_blocking_space<Eigen::ColMajor, float, float, Eigen::Dynamic, Eigen::Dynamic,
                                                         Eigen::Dynamic>;
   std::unique_ptr<Blocking> blocking_;
   Eigen::Index m_ = -1, n_ = -1, k_ = -1;

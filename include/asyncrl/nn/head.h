@@ -19,8 +19,8 @@ namespace asyncrl::nn {
 // biases zero; log_std = log_std_init.
 class Head : public Layer {
  public:
-  Head(HeadKind kind, int in, int num_actions, InitKind init = InitKind::kOrthogonal,
-       float policy_gain = 0.01f, float value_gain = 1.0f, float log_std_init = 0.0f);
+  Head(HeadKind kind, int in, int num_actions, InitKind init = InitKind::kOrthogonal, float policy_gain = 0.01f,
+       float value_gain = 1.0f, float log_std_init = 0.0f);
 
   std::string Describe() const override;
   int input_rows() const override { return in_; }

@@ -9,8 +9,7 @@
 // Biases are zero in every layer (they are not touched here).
 #pragma once
 
-#include "asyncrl/nn/eigen.h"  // first: see there
-
+#include "asyncrl/nn/eigen.h"  // Eigen, minus GCC 12 false warnings (see there)
 #include "asyncrl/nn/model.h"
 #include "asyncrl/util/rng.h"
 
@@ -19,8 +18,7 @@ namespace asyncrl::nn {
 void InitOrthogonal(Eigen::Ref<Matrix> w, float gain, Rng& rng);
 void InitXavierUniform(Eigen::Ref<Matrix> w, float gain, int fan_in, int fan_out, Rng& rng);
 void InitHeNormal(Eigen::Ref<Matrix> w, float gain, int fan_in, Rng& rng);
-void InitWeight(InitKind kind, Eigen::Ref<Matrix> w, float gain, int fan_in, int fan_out,
-                Rng& rng);
+void InitWeight(InitKind kind, Eigen::Ref<Matrix> w, float gain, int fan_in, int fan_out, Rng& rng);
 
 const char* InitName(InitKind kind);
 

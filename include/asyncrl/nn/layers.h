@@ -11,12 +11,12 @@
 // whoever calls Forward then keeps the input alive and unchanged until Backward.
 #pragma once
 
-#include "asyncrl/nn/eigen.h"  // first: see there
 #include <cstdint>
 #include <new>
 #include <string>
 #include <vector>
 
+#include "asyncrl/nn/eigen.h"  // Eigen, minus GCC 12 false warnings (see there)
 #include "asyncrl/nn/gemm.h"
 #include "asyncrl/nn/model.h"
 
@@ -39,9 +39,7 @@ inline void Rebind(ConstView& view, const ConstView& other) { new (&view) ConstV
 inline void Rebind(MatrixMap& map, float* data, Eigen::Index rows, Eigen::Index cols) {
   new (&map) MatrixMap(data, rows, cols);
 }
-inline void Rebind(VectorMap& map, float* data, Eigen::Index size) {
-  new (&map) VectorMap(data, size);
-}
+inline void Rebind(VectorMap& map, float* data, Eigen::Index size) { new (&map) VectorMap(data, size); }
 
 class Layer {
  public:
@@ -138,8 +136,7 @@ struct Conv2dShape {
 // input gradient dcol = Wᵀ dY followed by col2im.
 class Conv2d : public Layer {
  public:
-  Conv2d(const Conv2dShape& shape, ImageLayout input_layout,
-         InitKind init = InitKind::kOrthogonal, float gain = 1.0f);
+  Conv2d(const Conv2dShape& shape, ImageLayout input_layout, InitKind init = InitKind::kOrthogonal, float gain = 1.0f);
 
   std::string Describe() const override;
   int input_rows() const override { return s_.in_c * s_.in_h * s_.in_w; }
@@ -181,15 +178,15 @@ class Conv2d : public Layer {
 class ReLU : public Layer {
  public:
   explicit ReLU(int size) : size_(size) {}
+  // The output of the last Forward.
+  const Matrix& output() const { return y_; }
   std::string Describe() const override { return "relu"; }
   int input_rows() const override { return size_; }
   int output_rows() const override { return size_; }
   ConstView Forward(ConstView in) override;
   ConstView Backward(ConstView grad_out, bool want_input_grad) override;
   double ForwardFlops(int batch) const override { return double(size_) * batch; }
-  double BackwardFlops(int batch, bool input_grad) const override {
-    return input_grad ? double(size_) * batch : 0.0;
-  }
+  double BackwardFlops(int batch, bool input_grad) const override { return input_grad ? double(size_) * batch : 0.0; }
 
  private:
   int size_;
@@ -206,9 +203,7 @@ class Tanh : public Layer {
   ConstView Forward(ConstView in) override;
   ConstView Backward(ConstView grad_out, bool want_input_grad) override;
   double ForwardFlops(int batch) const override { return double(size_) * batch; }
-  double BackwardFlops(int batch, bool input_grad) const override {
-    return input_grad ? 3.0 * size_ * batch : 0.0;
-  }
+  double BackwardFlops(int batch, bool input_grad) const override { return input_grad ? 3.0 * size_ * batch : 0.0; }
 
  private:
   int size_;
@@ -225,9 +220,7 @@ class Flatten : public Layer {
   int input_rows() const override { return size_; }
   int output_rows() const override { return size_; }
   ConstView Forward(ConstView in) override { return in; }
-  ConstView Backward(ConstView grad_out, bool want_input_grad) override {
-    return want_input_grad ? grad_out : Empty();
-  }
+  ConstView Backward(ConstView grad_out, bool want_input_grad) override { return want_input_grad ? grad_out : Empty(); }
   double ForwardFlops(int) const override { return 0.0; }
   double BackwardFlops(int, bool) const override { return 0.0; }
 
@@ -260,7 +253,7 @@ class LSTMCell : public Layer {
   ConstView Forward(ConstView in) override { return Forward(in, nullptr, nullptr); }
   // state: the state before column 0 (nullptr: zeros), updated to the state after the
   // last column. episode_start[t] != 0 zeroes the state before step t.
-  ConstView Forward(ConstView in, RecurrentState* state, const uint8_t* episode_start);
+  ConstView Forward(const ConstView& in, RecurrentState* state, const uint8_t* episode_start);
   ConstView Backward(ConstView grad_out, bool want_input_grad) override;
   bool KeepsInputView() const override { return true; }
   double ForwardFlops(int batch) const override;
@@ -272,10 +265,10 @@ class LSTMCell : public Layer {
   MatrixMap wx_{nullptr, 0, 0}, wh_{nullptr, 0, 0}, dwx_{nullptr, 0, 0}, dwh_{nullptr, 0, 0};
   VectorMap b_{nullptr, 0}, db_{nullptr, 0};
   ConstView x_ = Empty();
-  Matrix gates_;           // 4H x T: activated gates [i; f; g; o]
-  Matrix h_prev_, c_prev_; // H x T: state entering step t (after a reset)
-  Matrix tanh_c_;          // H x T
-  Matrix h_;               // H x T: the output
+  Matrix gates_;            // 4H x T: activated gates [i; f; g; o]
+  Matrix h_prev_, c_prev_;  // H x T: state entering step t (after a reset)
+  Matrix tanh_c_;           // H x T
+  Matrix h_;                // H x T: the output
   Matrix dgates_, dx_;
   Vector h_cur_, c_cur_, dh_next_, dc_next_;
   std::vector<uint8_t> reset_;  // T: state zeroed before step t

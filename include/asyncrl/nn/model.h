@@ -7,11 +7,12 @@
 // sample per column. Image observations are flattened per sample in CHW order.
 #pragma once
 
-#include "asyncrl/nn/eigen.h"  // first: see there
 #include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
+
+#include "asyncrl/nn/eigen.h"  // Eigen, minus GCC 12 false warnings (see there)
 
 namespace asyncrl::nn {
 
@@ -41,10 +42,12 @@ struct ModelSpec {
   int lstm = 0;                     // LSTM cells after the torso (0 = feed-forward)
   HeadKind head = HeadKind::kPolicyValue;
   InitKind init = InitKind::kOrthogonal;
+  // clang-format off
   float torso_gain = 1.41421356f;   // sqrt(2), the ReLU gain
   float policy_gain = 0.01f;        // small policy init: near-uniform initial policy
   float value_gain = 1.0f;
   float log_std_init = 0.0f;        // Gaussian head: initial log standard deviation
+  // clang-format on
 };
 
 // Observation shape: {D} for vectors, {C, H, W} for images.
@@ -113,6 +116,10 @@ class Model {
   // forward, less the input gradient of the first layer, which is skipped (nobody needs
   // d loss / d obs).
   double BackwardFlops(int batch) const;
+
+  // The layers in order (torso, LSTM, head), for inspection; Layer is in nn/layers.h.
+  size_t num_layers() const;
+  const Layer& layer(size_t i) const;
 
  private:
   ModelSpec spec_;
