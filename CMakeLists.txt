@@ -28,7 +28,9 @@ find_package(Threads REQUIRED)
 
 # warnings and optimisation flags for our own targets only
 add_library(asyncrl_flags INTERFACE)
-target_compile_options(asyncrl_flags INTERFACE -Wall -Wextra -Wpedantic
+# -fno-math-errno: nothing reads errno after math calls, and it lets sqrt vectorise (the
+# shared-RMSProp apply kernel)
+target_compile_options(asyncrl_flags INTERFACE -Wall -Wextra -Wpedantic -fno-math-errno
   $<$<CONFIG:Release>:-O3>)
 if(ASYNCRL_NATIVE)
   target_compile_options(asyncrl_flags INTERFACE -march=native)

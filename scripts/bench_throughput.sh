@@ -2,7 +2,10 @@
 # Throughput benchmark: env steps/s of CONFIG for several thread counts, each a fresh run
 # of S seconds with the target stop disabled, and the ratio to 1 thread from the same run.
 #
-#   scripts/bench_throughput.sh CONFIG [--threads 1,2,16] [--seconds 20] [--out DIR]
+#   scripts/bench_throughput.sh CONFIG [--threads 1,2,16] [--seconds 20] [--repeats 3] [--out DIR]
+#
+# The thread counts run interleaved, --repeats rounds of them, and each count's figure is the
+# median over its rounds: a shared machine's passing load then hits every count alike.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ $# -lt 1 ]; then
@@ -10,11 +13,12 @@ if [ $# -lt 1 ]; then
   exit 2
 fi
 config=$1; shift
-threads=1,2,16; seconds=20; out=""
+threads=1,2,16; seconds=20; repeats=3; out=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --threads) threads=$2; shift 2 ;;
     --seconds) seconds=$2; shift 2 ;;
+    --repeats) repeats=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
     *) echo "$0: unknown argument '$1'" >&2; exit 2 ;;
   esac
@@ -25,20 +29,29 @@ name=$(basename "$config" .yaml)
 out=${out:-out/bench_throughput/$name-$(date -u +%Y%m%d-%H%M%S)}
 mkdir -p "$out"
 IFS=, read -ra counts <<<"$threads"
-for n in "${counts[@]}"; do
-  ./build/asyncrl train "$config" --threads "$n" --max-seconds "$seconds" --max-steps 0 \
-    --set runtime.stop_on_target=false --run-dir "$out/threads$n" --quiet >"$out/threads$n.log" 2>&1
+for ((r = 0; r < repeats; r++)); do
+  for n in "${counts[@]}"; do
+    ./build/asyncrl train "$config" --threads "$n" --max-seconds "$seconds" --max-steps 0 --seed "$r" \
+      --set runtime.stop_on_target=false --run-dir "$out/threads$n-r$r" --quiet >"$out/threads$n-r$r.log" 2>&1
+  done
 done
-python3 - "$out" "$threads" "$config" "$seconds" <<'PY'
-import json, os, sys
-out, threads, config, seconds = sys.argv[1], [int(t) for t in sys.argv[2].split(",")], sys.argv[3], sys.argv[4]
-base = None
-print(f"{config}, {seconds} s per run, {os.cpu_count()} cores")
-print(f"{'threads':>7} {'steps/s':>10} {'vs 1 thread':>11}")
+python3 - "$out" "$threads" "$config" "$seconds" "$repeats" <<'PY'
+import csv, json, os, statistics, sys
+out, threads, config = sys.argv[1], [int(t) for t in sys.argv[2].split(",")], sys.argv[3]
+seconds, repeats = float(sys.argv[4]), int(sys.argv[5])
+# per run: whole-run steps/s and the median of its per-log-interval rates (first second dropped)
+def median_rate(path):
+    rates = [float(r["steps_per_s"]) for r in csv.DictReader(open(path)) if float(r["wall_s"]) >= 1.0]
+    return statistics.median(rates[:-1]) if len(rates) > 2 else float("nan")
+print(f"{config}, {seconds:g} s per run, {repeats} interleaved rounds (seeds 0..{repeats - 1}), {os.cpu_count()} cores")
+print(f"{'threads':>7} {'steps/s (median of runs)':>25} {'vs 1':>6} {'median interval rate':>21} {'vs 1':>6}   runs")
+base = base_med = None
 for n in threads:
-    j = json.load(open(os.path.join(out, f"threads{n}", "summary.json")))
-    sps = j["steps_per_s"]
-    if n == threads[0]:
-        base = sps
-    print(f"{n:>7} {sps:10.0f} {sps / base:10.2f}x")
+    runs = [os.path.join(out, f"threads{n}-r{r}") for r in range(repeats)]
+    whole = statistics.median(json.load(open(os.path.join(d, "summary.json")))["steps_per_s"] for d in runs)
+    med = statistics.median(median_rate(os.path.join(d, "metrics.csv")) for d in runs)
+    each = " ".join(f"{json.load(open(os.path.join(d, 'summary.json')))['steps_per_s'] / 1e6:.2f}M" for d in runs)
+    if base is None:
+        base, base_med = whole, med
+    print(f"{n:>7} {whole:25.0f} {whole / base:5.2f}x {med:21.0f} {med / base_med:5.2f}x   {each}")
 PY

@@ -43,7 +43,9 @@ struct TrainResult {
   std::string error;        // for stop_reason nonfinite / error
   std::string last_checkpoint;   // path of the checkpoint written at the end
   int checkpoints_written = 0;   // this session
-  double max_pause_ms = 0.0;     // longest worker pause for a checkpoint snapshot
+  double max_pause_ms = 0.0;       // longest worker pause for a checkpoint snapshot:
+  double max_pause_wait_ms = 0.0;  //   waiting for every worker to reach an update boundary
+  double max_pause_copy_ms = 0.0;  //   copying the state while they wait
   std::vector<std::string> notes;  // what a resume changed (threads, fallbacks)
 };
 
