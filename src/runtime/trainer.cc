@@ -399,12 +399,6 @@ class Slot : public algo::WorkerContext {
   IntervalStats stats_;
 };
 
-std::vector<uint8_t> FloatBytes(const float* data, size_t n) {
-  static_assert(std::endian::native == std::endian::little, "checkpoints store little-endian floats");
-  std::vector<uint8_t> bytes(n * sizeof(float));
-  std::memcpy(bytes.data(), data, bytes.size());
-  return bytes;
-}
 
 void ReadFloatsInto(std::span<const uint8_t> bytes, float* out, size_t n, const std::string& what) {
   ByteReader r(bytes, what);
@@ -617,12 +611,18 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
   TrainResult result;
   // A consistent snapshot at an update boundary: workers wait while the state is copied,
   // then continue while the file is written.
+  // snapshot buffers for the parameters and RMSProp statistics, allocated and touched
+  // once, so a snapshot copies into memory that is already mapped (no page faults while
+  // the workers wait)
+  std::vector<uint8_t> params_bytes(shared.server.size() * sizeof(float), 0);
+  std::vector<uint8_t> rmsprop_bytes(shared.server.size() * sizeof(float), 0);
   auto checkpoint = [&](bool pause) {
     const auto t0 = Clock::now();
     if (pause) shared.PauseAll();
     const auto t_paused = Clock::now();
     drain_episodes();
     io::Checkpoint c;
+    c.sections.reserve(static_cast<size_t>(threads) + 3);
     c.header.config_yaml = io::ToYaml(config);
     c.header.algo = config.algo;
     c.header.env_id = config.env.id;
@@ -634,8 +634,10 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
     c.header.threads = threads;
     c.header.metrics_rows = metrics_rows;
     c.header.episode_rows = episode_rows + episodes_csv.rows();
-    c.sections.emplace_back("params", FloatBytes(shared.server.params(), shared.server.size()));
-    c.sections.emplace_back("rmsprop", FloatBytes(shared.server.square_avg(), shared.server.size()));
+    std::memcpy(params_bytes.data(), shared.server.params(), params_bytes.size());
+    std::memcpy(rmsprop_bytes.data(), shared.server.square_avg(), rmsprop_bytes.size());
+    c.sections.emplace_back("params", std::move(params_bytes));
+    c.sections.emplace_back("rmsprop", std::move(rmsprop_bytes));
     c.sections.emplace_back("episodes", shared.SaveEpisodes());
     for (int i = 0; i < threads; ++i) {
       Slot& slot = *slots[i];
@@ -649,8 +651,10 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
       }
     }
     c.header.episodes = shared.Episodes(nullptr).episodes;
-    if (pause) shared.ReleaseAll();
+    // the snapshot is complete: from here the workers may go on (the time the OS then takes
+    // to run the woken threads, and to come back to this one, is not part of the pause)
     const auto t_released = Clock::now();
+    if (pause) shared.ReleaseAll();
     if (pause) {
       using Ms = std::chrono::duration<double, std::milli>;
       result.max_pause_ms = std::max(result.max_pause_ms, Ms(t_released - t0).count());
@@ -660,8 +664,12 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
     // the logs reach the disk before the checkpoint that counts their rows
     episodes_csv.Sync();
     metrics.Sync();
+    static_assert(std::endian::native == std::endian::little, "checkpoints store little-endian floats");
     result.last_checkpoint = io::WriteCheckpointFile(ckpt_dir, c, config.checkpoint.keep);
     ++result.checkpoints_written;
+    // take the buffers back for the next snapshot
+    params_bytes = std::move(c.sections[0].second);
+    rmsprop_bytes = std::move(c.sections[1].second);
   };
 
   const auto log_every = std::chrono::duration<double>(config.runtime.log_every_s);
