@@ -59,6 +59,15 @@ void CopyRacy(float* dst, const float* src, size_t n) {
   for (size_t i = 0; i < n; ++i) o[i] = s[i];
 }
 
+ASYNCRL_RACY_BY_DESIGN
+void AverageRacy(float* avg, const float* src, size_t n, float alpha) {
+  const float beta = 1.0f - alpha;
+  float* __restrict a = avg;
+  const float* __restrict s = src;
+#pragma GCC ivdep
+  for (size_t i = 0; i < n; ++i) a[i] = alpha * a[i] + beta * s[i];
+}
+
 namespace {
 float* AllocateOrThrow(size_t n) { return MakeAlignedFloats(n).release(); }
 }  // namespace
@@ -73,11 +82,41 @@ ParamServer::ParamServer(size_t num_params, RmsPropOptions options, ApplyKernel 
 ParamServer::~ParamServer() {
   AlignedFree{}(params_);
   AlignedFree{}(square_avg_);
+  AlignedFree{}(aux_);
+}
+
+void ParamServer::EnableAux(const AuxOptions& options) {
+  ASYNCRL_CHECK(aux_ == nullptr, "auxiliary vector enabled twice");
+  if (!options.enabled()) return;
+  ASYNCRL_CHECK(options.kind != AuxOptions::Kind::kPeriodicCopy || options.period > 0, "aux period must be > 0");
+  ASYNCRL_CHECK(options.kind != AuxOptions::Kind::kAverage || (options.alpha >= 0.0 && options.alpha <= 1.0),
+                "aux alpha must be in [0, 1]");
+  aux_options_ = options;
+  aux_ = AllocateOrThrow(size_);
+  std::memcpy(aux_, params_, size_ * sizeof(float));
+}
+
+void ParamServer::SyncAux(float* dst) const {
+  ASYNCRL_CHECK(aux_ != nullptr, "SyncAux without an auxiliary vector");
+  CopyRacy(dst, aux_, size_);
+}
+
+void ParamServer::UpdateAux(int64_t steps_before, int64_t steps_after) {
+  switch (aux_options_.kind) {
+    case AuxOptions::Kind::kNone: return;
+    case AuxOptions::Kind::kAverage:
+      AverageRacy(aux_, params_, size_, static_cast<float>(aux_options_.alpha));
+      return;
+    case AuxOptions::Kind::kPeriodicCopy:
+      if (steps_after / aux_options_.period > steps_before / aux_options_.period) CopyRacy(aux_, params_, size_);
+      return;
+  }
 }
 
 void ParamServer::Initialise(const float* params) {
   std::memcpy(params_, params, size_ * sizeof(float));
   std::memset(square_avg_, 0, size_ * sizeof(float));
+  if (aux_ != nullptr) std::memcpy(aux_, params_, size_ * sizeof(float));
 }
 
 void ParamServer::Sync(float* dst) const {

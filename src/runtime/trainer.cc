@@ -21,14 +21,13 @@
 
 #include <opencv2/core/utility.hpp>
 
-#include "asyncrl/algo/a3c.h"
 #include "asyncrl/env/env.h"
-#include "asyncrl/env/pixels.h"
 #include "asyncrl/io/checkpoint.h"
 #include "asyncrl/io/run_dir.h"
 #include "asyncrl/nn/model.h"
 #include "asyncrl/optim/param_server.h"
 #include "asyncrl/runtime/console.h"
+#include "asyncrl/runtime/factory.h"
 #include "asyncrl/util/byte_io.h"
 #include "asyncrl/util/error.h"
 #include "asyncrl/util/rng.h"
@@ -44,66 +43,10 @@ using Clock = std::chrono::steady_clock;
 std::atomic<int> g_signal{0};
 extern "C" void OnStopSignal(int signum) { g_signal.store(signum, std::memory_order_relaxed); }
 
-// Seed streams, so that every derived seed is distinct.
-constexpr uint64_t kStreamInit = 1;
-constexpr uint64_t kStreamEnv = 1000;
-constexpr uint64_t kStreamWorker = 100000;
-
 const std::vector<std::string> kMetricsHeader = {"wall_s",      "global_steps", "updates", "episodes",
                                                  "mean_return_100", "steps_per_s", "policy_loss", "value_loss",
                                                  "entropy",     "grad_norm",    "lr",      "nonfinite_updates"};
 const std::vector<std::string> kEpisodesHeader = {"wall_s", "global_steps", "worker", "return", "length"};
-
-nn::InitKind ParseInit(const std::string& name) {
-  if (name == "orthogonal") return nn::InitKind::kOrthogonal;
-  if (name == "xavier") return nn::InitKind::kXavier;
-  if (name == "he") return nn::InitKind::kHe;
-  throw InputError("model.init: '" + name + "' is not one of orthogonal, xavier, he");
-}
-
-nn::ModelSpec MakeModelSpec(const io::Config& config, const env::Space& action_space) {
-  nn::ModelSpec spec;
-  spec.torso = config.model.torso;
-  spec.hidden = config.model.hidden;
-  spec.activation = config.model.activation;
-  spec.lstm = config.model.lstm;
-  spec.init = ParseInit(config.model.init);
-  spec.policy_gain = config.model.policy_gain;
-  spec.value_gain = config.model.value_gain;
-  spec.log_std_init = config.model.log_std_init;
-  spec.head = algo::HeadFor(action_space);
-  return spec;
-}
-
-algo::A3COptions MakeA3COptions(const io::Config& config) {
-  algo::A3COptions o;
-  o.t_max = config.a3c.t_max;
-  o.gamma = config.a3c.gamma;
-  o.entropy_beta = config.a3c.entropy_beta;
-  o.value_coef = config.a3c.value_coef;
-  return o;
-}
-
-// The env of a worker: the registered env, or its pixel version (env.pixels).
-std::unique_ptr<env::Env> MakeEnv(const io::Config& config) {
-  if (!config.env.pixels) return env::Make(config.env.id, config.env.max_episode_steps);
-  env::PixelOptions o;
-  o.size = config.env.pixel_size;
-  o.action_repeat = config.env.action_repeat;
-  o.frame_stack = config.env.frame_stack;
-  o.clip_reward = config.env.clip_reward;
-  o.noop_max = config.env.noop_max;
-  o.sticky_actions = config.env.sticky_actions;
-  o.max_episode_steps = config.env.max_episode_steps;
-  return env::MakePixelEnv(config.env.id, o);
-}
-
-std::unique_ptr<algo::A3CWorker> MakeWorker(const io::Config& config, const nn::ModelSpec& spec, int i) {
-  return std::make_unique<algo::A3CWorker>(MakeA3COptions(config), spec,
-                                           MakeEnv(config),
-                                           DeriveSeed(config.runtime.seed, kStreamEnv + i),
-                                           DeriveSeed(config.runtime.seed, kStreamWorker + i));
-}
 
 enum class StopReason : int { kNone = 0, kMaxSteps, kMaxSeconds, kTarget, kSignal, kNonFinite, kError };
 const char* StopName(StopReason r) {
@@ -338,6 +281,8 @@ class Slot : public algo::WorkerContext {
       : shared_(shared), id_(id), clip_norm_(clip_norm), max_nonfinite_(max_nonfinite) {}
 
   void SyncParams(float* dst) override { shared_.server.Sync(dst); }
+  void SyncAux(float* dst) override { shared_.server.SyncAux(dst); }
+  int64_t GlobalSteps() override { return shared_.server.global_steps(); }
 
   bool SubmitGradient(float* grad, int64_t env_steps, const algo::LossStats& stats) override {
     const size_t n = shared_.server.size();
@@ -359,6 +304,7 @@ class Slot : public algo::WorkerContext {
     const float lr = shared_.schedule.At(shared_.server.global_steps());
     shared_.server.Apply(grad, lr);
     const int64_t t = shared_.server.AddUpdate(env_steps);
+    shared_.server.UpdateAux(t - env_steps, t);
     {
       std::lock_guard<std::mutex> lock(mu_);
       stats_.policy_loss += stats.policy_loss;
@@ -431,7 +377,7 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
   // Each worker is built on a thread of its own, so its env, model and buffers come from
   // that thread's malloc arena: no two workers' hot data share a cache line (measured:
   // 3-8% more steps/s with 2 workers on CartPole).
-  std::vector<std::unique_ptr<algo::A3CWorker>> workers(threads);
+  std::vector<std::unique_ptr<algo::Worker>> workers(threads);
   {
     std::vector<std::exception_ptr> errors(threads);
     std::vector<std::thread> builders;
@@ -484,12 +430,18 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
   }
 
   Shared shared(config, model0.num_params(), wall_offset, threads);
+  const optim::AuxOptions aux = AuxFor(config);
+  shared.server.EnableAux(aux);
   if (resume != nullptr) {
     const io::CheckpointHeader& h = resume->header;
     ReadFloatsInto(resume->Section("params", resume_what), shared.server.params(), shared.server.size(),
                    resume_what + " (params)");
     ReadFloatsInto(resume->Section("rmsprop", resume_what), shared.server.square_avg(), shared.server.size(),
                    resume_what + " (rmsprop)");
+    if (aux.enabled()) {
+      ReadFloatsInto(resume->Section(aux.name, resume_what), shared.server.aux(), shared.server.size(),
+                     resume_what + " (" + aux.name + ")");
+    }
     shared.server.SetCounters(h.global_steps, h.updates);
     shared.RestoreEpisodes(resume->Section("episodes", resume_what), resume_what);
     // the logs are cut back to the checkpoint, then appended to
@@ -616,13 +568,14 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
   // the workers wait)
   std::vector<uint8_t> params_bytes(shared.server.size() * sizeof(float), 0);
   std::vector<uint8_t> rmsprop_bytes(shared.server.size() * sizeof(float), 0);
+  std::vector<uint8_t> aux_bytes(aux.enabled() ? shared.server.size() * sizeof(float) : 0, 0);
   auto checkpoint = [&](bool pause) {
     const auto t0 = Clock::now();
     if (pause) shared.PauseAll();
     const auto t_paused = Clock::now();
     drain_episodes();
     io::Checkpoint c;
-    c.sections.reserve(static_cast<size_t>(threads) + 3);
+    c.sections.reserve(static_cast<size_t>(threads) + 4);
     c.header.config_yaml = io::ToYaml(config);
     c.header.algo = config.algo;
     c.header.env_id = config.env.id;
@@ -638,6 +591,10 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
     std::memcpy(rmsprop_bytes.data(), shared.server.square_avg(), rmsprop_bytes.size());
     c.sections.emplace_back("params", std::move(params_bytes));
     c.sections.emplace_back("rmsprop", std::move(rmsprop_bytes));
+    if (aux.enabled()) {
+      std::memcpy(aux_bytes.data(), shared.server.aux(), aux_bytes.size());
+      c.sections.emplace_back(aux.name, std::move(aux_bytes));
+    }
     c.sections.emplace_back("episodes", shared.SaveEpisodes());
     for (int i = 0; i < threads; ++i) {
       Slot& slot = *slots[i];
@@ -670,6 +627,7 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
     // take the buffers back for the next snapshot
     params_bytes = std::move(c.sections[0].second);
     rmsprop_bytes = std::move(c.sections[1].second);
+    if (aux.enabled()) aux_bytes = std::move(c.sections[2].second);
   };
 
   const auto log_every = std::chrono::duration<double>(config.runtime.log_every_s);
@@ -772,7 +730,6 @@ io::Config Resolve(const io::Config& config) {
 
 void CheckRunnable(const io::Config& config) {
   io::Validate(config);
-  if (config.algo != "a3c") throw InputError("algo: '" + config.algo + "' is not implemented yet (one of: a3c)");
   std::unique_ptr<env::Env> env;
   try {
     env::SpecOf(config.env.id);
@@ -783,6 +740,7 @@ void CheckRunnable(const io::Config& config) {
   const env::Space& actions = env->action_space();
   nn::Model model(MakeModelSpec(config, actions), nn::Shape{env->observation_space().shape},
                   actions.discrete() ? actions.n : actions.Size());
+  AuxFor(config);
   const io::Config resolved = Resolve(config);
   optim::LrSchedule(optim::LrSchedule::Parse(resolved.optim.lr_schedule), resolved.optim.lr,
                     resolved.optim.lr_anneal_steps);
@@ -815,7 +773,9 @@ TrainResult Resume(const ResumeOptions& options) {
   std::vector<std::string> notes;
   for (const auto& s : skipped) notes.push_back("skipping damaged " + s);
   const std::string what = "checkpoint " + path;
-  if (ckpt.header.algo != "a3c") throw InputError(what + ": algo '" + ckpt.header.algo + "' is not supported by this build");
+  if (std::find(Algorithms().begin(), Algorithms().end(), ckpt.header.algo) == Algorithms().end()) {
+    throw InputError(what + ": algo '" + ckpt.header.algo + "' is not supported by this build");
+  }
   io::Config config = io::ParseConfig(ckpt.header.config_yaml, what + " (config)");
   // config.yaml of the run directory: only run-length keys may have been edited
   const fs::path yaml = dir / "config.yaml";

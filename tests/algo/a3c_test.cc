@@ -186,6 +186,12 @@ class RecordingContext : public WorkerContext {
     return true;
   }
   void EpisodeFinished(double ret, int64_t length) override { episodes.emplace_back(ret, length); }
+  void SyncAux(float*) override { ADD_FAILURE() << "A3C has no auxiliary network"; }
+  int64_t GlobalSteps() override {
+    int64_t t = 0;
+    for (int64_t s : steps) t += s;
+    return t;
+  }
   std::vector<int64_t> steps;
   std::vector<double> value_losses;
   std::vector<std::pair<double, int64_t>> episodes;

@@ -84,6 +84,83 @@ TEST(ParamServerConcurrency, SixteenThreadsApplyAndSync) {
   }
 }
 
+// 16 threads apply, sync and keep an average network at once (ACER's average policy
+// network): also under ThreadSanitizer, also exact counters.
+TEST(ParamServerConcurrency, SixteenThreadsWithAuxAverage) {
+  const size_t n = 1024;
+  const int threads = 16, updates_per_thread = 100;
+  std::vector<float> init(n, 1.0f);
+  ParamServer server(n, {0.99f, 0.1f});
+  server.EnableAux({AuxOptions::Kind::kAverage, 0.9, 0, "average"});
+  server.Initialise(init.data());
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t) {
+    pool.emplace_back([&server, n] {
+      std::vector<float> local(n), avg(n), grad(n, 0.5f);
+      for (int u = 0; u < updates_per_thread; ++u) {
+        server.Sync(local.data());
+        server.SyncAux(avg.data());
+        server.Apply(grad.data(), 1e-3f);
+        const int64_t t = server.AddUpdate(5);
+        server.UpdateAux(t - 5, t);
+      }
+    });
+  }
+  for (auto& th : pool) th.join();
+  EXPECT_EQ(server.updates(), threads * updates_per_thread);
+  for (size_t i = 0; i < n; ++i) {
+    // the parameters only go down, so the average lags above them but stays below 1
+    ASSERT_LT(server.params()[i], server.aux()[i]) << i;
+    ASSERT_LT(server.aux()[i], 1.0f) << i;
+  }
+}
+
+TEST(ParamServerAux, AverageFollowsFormula) {
+  const size_t n = 37;
+  std::vector<float> init(n);
+  for (size_t i = 0; i < n; ++i) init[i] = 0.1f * static_cast<float>(i);
+  ParamServer server(n, {0.99f, 0.1f});
+  EXPECT_FALSE(server.has_aux());
+  server.EnableAux({AuxOptions::Kind::kAverage, 0.75, 0, "average"});
+  server.Initialise(init.data());
+  std::vector<double> avg(init.begin(), init.end());
+  std::vector<float> d(n);
+  Rng rng(3);
+  for (int step = 0; step < 4; ++step) {
+    for (auto& x : d) x = static_cast<float>(rng.Normal());
+    server.Apply(d.data(), 1e-2f);
+    server.UpdateAux(step * 5, step * 5 + 5);
+    for (size_t i = 0; i < n; ++i) avg[i] = 0.75 * avg[i] + 0.25 * server.params()[i];
+  }
+  std::vector<float> out(n);
+  server.SyncAux(out.data());
+  for (size_t i = 0; i < n; ++i) ASSERT_NEAR(out[i], avg[i], 1e-6) << i;
+}
+
+TEST(ParamServerAux, PeriodicCopyOnlyWhenTPassesAMultiple) {
+  const size_t n = 8;
+  std::vector<float> init(n, 1.0f), d(n, 1.0f), out(n);
+  ParamServer server(n, {0.99f, 0.1f});
+  server.EnableAux({AuxOptions::Kind::kPeriodicCopy, 0.0, 100, "target"});
+  server.Initialise(init.data());
+  server.Apply(d.data(), 1e-2f);
+  server.UpdateAux(90, 99);  // T stays below 100: the target keeps the initial values
+  server.SyncAux(out.data());
+  EXPECT_EQ(out[0], 1.0f);
+  server.UpdateAux(99, 104);  // passes 100: copied
+  server.SyncAux(out.data());
+  EXPECT_EQ(out[0], server.params()[0]);
+  EXPECT_LT(out[0], 1.0f);
+  const float copied = out[0];
+  server.Apply(d.data(), 1e-2f);
+  server.UpdateAux(104, 199);  // stays below 200: no copy
+  server.SyncAux(out.data());
+  EXPECT_EQ(out[0], copied);
+  server.UpdateAux(199, 230);
+  server.SyncAux(out.data());
+  EXPECT_EQ(out[0], server.params()[0]);
+}
+
 TEST(LrSchedule, ConstantAndLinear) {
   LrSchedule c(LrSchedule::Kind::kConstant, 1e-3, 0);
   EXPECT_FLOAT_EQ(c.At(0), 1e-3f);

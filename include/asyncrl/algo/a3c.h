@@ -69,7 +69,7 @@ class A3CWorker : public Worker {
   void SaveState(ByteWriter& w) const override;
   void RestoreState(ByteReader& r) override;
 
-  nn::Model& model() { return model_; }
+  nn::Model& model() override { return model_; }
 
  private:
   int SampleAction(const float* logits);

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "asyncrl/nn/model.h"
 #include "asyncrl/util/byte_io.h"
 
 namespace asyncrl::algo {
@@ -34,6 +35,11 @@ class WorkerContext {
   virtual bool SubmitGradient(float* grad, int64_t env_steps, const LossStats& stats) = 0;
   // A finished episode's undiscounted return and length.
   virtual void EpisodeFinished(double episode_return, int64_t length) = 0;
+  // Copies the shared auxiliary network (ACER's average policy network, the DQN target
+  // network; runtime::AuxFor decides which) into dst. Only for algorithms that have one.
+  virtual void SyncAux(float* dst) = 0;
+  // The global env-step counter T (exploration schedules read it).
+  virtual int64_t GlobalSteps() = 0;
 };
 
 class Worker {
@@ -42,6 +48,8 @@ class Worker {
   // One unit of work: collect experience, compute and submit one or more gradients.
   virtual void RunIteration(WorkerContext& ctx) = 0;
   virtual size_t num_params() const = 0;
+  // The worker's local network (parameters are synced into it, gradients read from it).
+  virtual nn::Model& model() = 0;
 
   // Everything the worker carries from one iteration to the next (RNG, env state, the
   // running episode, recurrent state), for checkpoints. Called between iterations only.

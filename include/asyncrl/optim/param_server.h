@@ -6,9 +6,9 @@
 //   theta <- theta - lr * d / sqrt(g + eps)
 //
 // Shared fields, by kind (STYLE habit 7):
-//   params_, square_avg_  racy by design: read and written by all workers at once, element
+//   params_, square_avg_, aux_  racy by design: read and written by all workers at once, element
 //                         by element, no lock. The races are confined to the two kernels in
-//                         param_server.cc (ApplyRacy, CopyRacy), which are the only code that
+//                         param_server.cc (ApplyRacy, CopyRacy, AverageRacy), which are the only code that
 //                         touches these buffers while workers run; they are excluded from
 //                         ThreadSanitizer there and nowhere else.
 //   global_steps_, updates_  atomic (relaxed: counters, not synchronisation).
@@ -28,6 +28,22 @@ namespace asyncrl::optim {
 enum class ApplyKernel { kVectorised, kAtomicRef };
 const char* KernelName(ApplyKernel kernel);
 
+// A second parameter vector the server keeps beside the global one, updated by each worker
+// right after its own update:
+//   kAverage        aux <- alpha * aux + (1 - alpha) * theta, after every update (ACER's
+//                   average policy network; a DQN soft target with alpha = 1 - tau)
+//   kPeriodicCopy   aux <- theta whenever T passes a multiple of period (the DQN target
+//                   network, "updated every N steps")
+// Racy by design like the parameters: the copy or average runs while others apply.
+struct AuxOptions {
+  enum class Kind { kNone, kAverage, kPeriodicCopy };
+  Kind kind = Kind::kNone;
+  double alpha = 0.99;  // kAverage
+  int64_t period = 0;   // kPeriodicCopy, env steps (> 0)
+  std::string name;     // the checkpoint section ("average", "target")
+  bool enabled() const { return kind != Kind::kNone; }
+};
+
 struct RmsPropOptions {
   float decay = 0.99f;  // a
   float eps = 0.1f;
@@ -44,8 +60,21 @@ class ParamServer {
   const RmsPropOptions& options() const { return options_; }
   ApplyKernel kernel() const { return kernel_; }
 
-  // Sets the parameters (before workers start) and zeroes the square averages.
+  // Sets the parameters (before workers start), zeroes the square averages and sets the
+  // auxiliary vector, if any, to the parameters.
   void Initialise(const float* params);
+
+  // Adds the auxiliary vector (before workers start; Initialise or aux() sets its values).
+  void EnableAux(const AuxOptions& options);
+  const AuxOptions& aux_options() const { return aux_options_; }
+  bool has_aux() const { return aux_ != nullptr; }
+  // Copies the auxiliary vector into dst (size() floats); lock-free like Sync.
+  void SyncAux(float* dst) const;
+  // Called by a worker right after its Apply, with T before and after its steps.
+  void UpdateAux(int64_t steps_before, int64_t steps_after);
+  // Quiescent access to the auxiliary vector (nullptr without one).
+  float* aux() { return aux_; }
+  const float* aux() const { return aux_; }
 
   // Copies the current global parameters into dst (size() floats). Lock-free; while other
   // workers apply, dst may mix elements from before and after their updates (Hogwild).
@@ -83,6 +112,8 @@ class ParamServer {
   ApplyKernel kernel_;
   float* params_ = nullptr;      // racy by design (see above), 64-byte aligned
   float* square_avg_ = nullptr;  // racy by design (see above), 64-byte aligned
+  AuxOptions aux_options_;
+  float* aux_ = nullptr;         // racy by design (see above), 64-byte aligned; optional
   alignas(64) std::atomic<int64_t> global_steps_{0};
   alignas(64) std::atomic<int64_t> updates_{0};
 };
@@ -91,6 +122,8 @@ class ParamServer {
 void ApplyRacy(float* params, float* square_avg, const float* grad, size_t n, float lr, float decay, float eps);
 void ApplyAtomicRef(float* params, float* square_avg, const float* grad, size_t n, float lr, float decay, float eps);
 void CopyRacy(float* dst, const float* src, size_t n);
+// avg <- alpha * avg + (1 - alpha) * src
+void AverageRacy(float* avg, const float* src, size_t n, float alpha);
 
 // Learning rate at global step t: constant, or linear from lr at t = 0 to 0 at t = horizon.
 class LrSchedule {

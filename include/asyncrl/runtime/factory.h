@@ -1,0 +1,43 @@
+// Where the runtime meets the algorithms: the one place that maps a config to an env, a
+// model and a worker. Adding an algorithm means a branch in each function here
+// (src/runtime/factory.cc) and a Worker in algo/; the threads, the parameter server,
+// checkpoints and logging stay the same for every algorithm (DESIGN.md, "one runtime").
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "asyncrl/algo/worker.h"
+#include "asyncrl/env/env.h"
+#include "asyncrl/io/config.h"
+#include "asyncrl/nn/model.h"
+#include "asyncrl/optim/param_server.h"
+
+namespace asyncrl::runtime {
+
+// Seed streams, so that every derived seed is distinct.
+inline constexpr uint64_t kStreamInit = 1;
+inline constexpr uint64_t kStreamEnv = 1000;
+inline constexpr uint64_t kStreamWorker = 100000;
+inline constexpr uint64_t kStreamEval = 10000000;
+
+// The algorithms this build implements (config key `algo`).
+const std::vector<std::string>& Algorithms();
+
+// The env of a worker: the registered env, or its pixel version (env.pixels).
+std::unique_ptr<env::Env> MakeEnv(const io::Config& config);
+
+// The network: config.model with the head the algorithm needs for the env's action space.
+nn::ModelSpec MakeModelSpec(const io::Config& config, const env::Space& action_space);
+
+// The shared auxiliary network the algorithm keeps beside the global parameters: none for
+// A3C, the average policy network for ACER, the target network for the DQN family.
+optim::AuxOptions AuxFor(const io::Config& config);
+
+// Worker i of a run (its env seeded from the run seed, stream kStreamEnv + i; its own RNG
+// from stream kStreamWorker + i). Throws InputError for an unknown algorithm.
+std::unique_ptr<algo::Worker> MakeWorker(const io::Config& config, const nn::ModelSpec& spec, int i);
+
+}  // namespace asyncrl::runtime
