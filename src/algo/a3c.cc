@@ -169,7 +169,11 @@ void A3CWorker::RunIteration(WorkerContext& ctx) {
   bool terminal = false;
   bool done = false;
   int T = 0;
+  bool episode_ended = false;
+  double ended_return = 0.0;
+  int64_t ended_length = 0;
   while (T < options_.t_max) {
+    ctx.MayPause();
     rollout_obs_.col(T) = obs_;
     rollout_starts_[T] = episode_start_ ? 1 : 0;
     episode_start_ = false;
@@ -195,7 +199,9 @@ void A3CWorker::RunIteration(WorkerContext& ctx) {
       terminal = res.terminated;
       done = true;
       rollout_obs_.col(T) = next_obs_;  // a truncated episode bootstraps from its final state
-      ctx.EpisodeFinished(episode_return_, episode_length_);
+      episode_ended = true;  // reported after the update (see WorkerContext::MayPause)
+      ended_return = episode_return_;
+      ended_length = episode_length_;
       episode_return_ = 0.0;
       episode_length_ = 0;
       episode_start_ = true;
@@ -222,7 +228,9 @@ void A3CWorker::RunIteration(WorkerContext& ctx) {
                                    grad_out_);
   model_.ZeroGrads();
   model_.Backward(grad_out_);
+  ctx.MayPause();
   ctx.SubmitGradient(model_.grads(), T, stats);
+  if (episode_ended) ctx.EpisodeFinished(ended_return, ended_length);
 }
 
 namespace {

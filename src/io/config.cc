@@ -277,6 +277,13 @@ std::vector<Field> CheckpointFields() {
       Flag("include_replay", S::At<&CheckpointConfig::include_replay>,
            "Save each worker's replay buffer (ACER, DQN) so a resumed run is exact; off makes "
            "checkpoints small and resumed replays start empty."),
+      Choice("pause_within_iteration", S::At<&CheckpointConfig::pause_within_iteration>, {"auto", "on", "off"},
+             "Where workers may stop for a checkpoint snapshot. `off`: only between iterations "
+             "(a worker first finishes its rollout and update). `on`: also between env steps "
+             "inside a rollout; each worker then serialises its state at every iteration start, "
+             "so the snapshot holds that state and a resumed run redoes the iteration. `auto`: "
+             "`on` for pixel envs and CNN torsos, where one iteration costs milliseconds and "
+             "waiting for 16 of them would pause training for tens of ms; `off` otherwise."),
   };
 }
 

@@ -277,8 +277,31 @@ class Shared {
 // One worker thread's end of the runtime.
 class Slot : public algo::WorkerContext {
  public:
-  Slot(Shared& shared, int id, float clip_norm, int max_nonfinite)
-      : shared_(shared), id_(id), clip_norm_(clip_norm), max_nonfinite_(max_nonfinite) {}
+  Slot(Shared& shared, int id, float clip_norm, int max_nonfinite, bool pause_within_iteration)
+      : shared_(shared),
+        id_(id),
+        clip_norm_(clip_norm),
+        max_nonfinite_(max_nonfinite),
+        pause_within_iteration_(pause_within_iteration) {}
+
+  // checkpoint.pause_within_iteration: the worker's state at the start of each iteration,
+  // serialised by the worker thread into a buffer that keeps its capacity
+  bool pause_within_iteration() const { return pause_within_iteration_; }
+  void SaveIterationStart(const algo::Worker& worker) {
+    ByteWriter w(std::move(iteration_start_));
+    worker.SaveState(w);
+    iteration_start_ = w.Take();
+  }
+  // A pause inside an iteration: the snapshot is the state at the iteration's start.
+  void MayPause() override {
+    if (!pause_within_iteration_ || !shared_.pause_requested()) return;
+    const int64_t generation = shared_.pause_generation();
+    if (snapshot_generation != generation) {
+      snapshot.assign(iteration_start_.begin(), iteration_start_.end());
+      snapshot_generation = generation;
+    }
+    shared_.PauseHere();
+  }
 
   void SyncParams(float* dst) override { shared_.server.Sync(dst); }
   void SyncAux(float* dst) override { shared_.server.SyncAux(dst); }
@@ -341,6 +364,8 @@ class Slot : public algo::WorkerContext {
   const float clip_norm_;
   const int max_nonfinite_;
   int consecutive_nonfinite_ = 0;  // owned by the worker thread
+  const bool pause_within_iteration_;
+  std::vector<uint8_t> iteration_start_;  // owned by the worker thread
   std::mutex mu_;                  // guards stats_ (worker adds, main thread takes)
   IntervalStats stats_;
 };
@@ -458,10 +483,13 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
   io::CsvWriter metrics((dir / "metrics.csv").string(), kMetricsHeader, resume != nullptr);
   io::CsvWriter episodes_csv((dir / "episodes.csv").string(), kEpisodesHeader, resume != nullptr);
 
+  const std::string& within = config.checkpoint.pause_within_iteration;
+  const bool pause_within_iteration =
+      within == "on" || (within == "auto" && (config.env.pixels || config.model.torso != "mlp"));
   std::vector<std::unique_ptr<Slot>> slots;
   for (int i = 0; i < threads; ++i) {
     slots.push_back(std::make_unique<Slot>(shared, i, static_cast<float>(config.optim.clip_norm),
-                                           config.runtime.max_nonfinite));
+                                           config.runtime.max_nonfinite, pause_within_iteration));
   }
 
   struct sigaction old_int {}, old_term {};
@@ -499,6 +527,7 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
             shared.PauseHere();
             continue;
           }
+          if (slots[i]->pause_within_iteration()) slots[i]->SaveIterationStart(*workers[i]);
           workers[i]->RunIteration(*slots[i]);
         }
       } catch (const std::exception& e) {

@@ -93,7 +93,7 @@ TEST(ConfigDefaults, KeysListEveryFieldOnceInOrder) {
   const std::vector<std::string> keys = ConfigKeys();
   ASSERT_FALSE(keys.empty());
   EXPECT_EQ(keys.front(), "algo");
-  EXPECT_EQ(keys.back(), "checkpoint.include_replay");
+  EXPECT_EQ(keys.back(), "checkpoint.pause_within_iteration");
   std::map<std::string, int> count;
   for (const std::string& k : keys) ++count[k];
   for (const auto& [k, n] : count) EXPECT_EQ(n, 1) << k;

@@ -1,12 +1,14 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "asyncrl/io/checkpoint.h"
 #include "asyncrl/io/config.h"
 #include "asyncrl/io/run_dir.h"
 #include "asyncrl/runtime/trainer.h"
@@ -83,6 +85,50 @@ TEST(Resume, StopAndResumeIsBitForBitTheSameRun) {
   const auto rows_a = EpisodeRows(once), rows_b = EpisodeRows(split);
   EXPECT_EQ(rows_a.size(), static_cast<size_t>(a.episodes) + 1);
   EXPECT_EQ(rows_a, rows_b);
+  fs::remove_all(once);
+  fs::remove_all(split);
+}
+
+// checkpoint.pause_within_iteration: a snapshot taken while the worker is paused inside an
+// iteration holds the state from that iteration's start; resuming from it redoes the
+// iteration and must give the same run as not stopping at all.
+TEST(Resume, FromAPauseInsideAnIterationIsExact) {
+  const int64_t n = 400000;
+  const std::string once = TempRunDir("within-once"), split = TempRunDir("within-split");
+  io::Config c = Small(n);
+  c.checkpoint.pause_within_iteration = "on";
+  c.checkpoint.every_steps = 40000;
+  c.checkpoint.keep = 1000;
+  const TrainResult a = Train(c, Quiet(once));
+  ASSERT_EQ(a.stop_reason, "max_steps");
+  // the snapshots taken while running (the last file is the final one, at an iteration end)
+  std::vector<std::string> files = io::ListCheckpoints((fs::path(once) / "checkpoints").string());
+  ASSERT_GE(files.size(), 3u) << "expected checkpoints taken while the worker ran";
+  std::sort(files.begin(), files.end(), [](const std::string& x, const std::string& y) {
+    return fs::last_write_time(x) < fs::last_write_time(y);
+  });
+  // resume from the middle one: a copy of the run directory with the later checkpoints removed
+  const std::string mid = files[files.size() / 2 - 1];
+  fs::copy(once, split, fs::copy_options::recursive);
+  for (const auto& f : files) {
+    if (f != mid && fs::last_write_time(f) >= fs::last_write_time(mid)) {
+      fs::remove(fs::path(split) / "checkpoints" / fs::path(f).filename());
+    }
+  }
+  {
+    std::ofstream latest(fs::path(split) / "checkpoints" / "latest", std::ios::trunc);
+    latest << fs::path(mid).filename().string() << "\n";
+  }
+  ResumeOptions r = QuietResume(split);
+  r.max_steps = n;
+  const TrainResult b = Resume(r);
+  EXPECT_EQ(b.stop_reason, "max_steps");
+  EXPECT_GT(b.global_steps - 0, 0);
+  EXPECT_EQ(b.global_steps, a.global_steps);
+  EXPECT_EQ(b.updates, a.updates);
+  EXPECT_EQ(b.episodes, a.episodes);
+  EXPECT_EQ(b.params_sha256, a.params_sha256);
+  EXPECT_EQ(EpisodeRows(once), EpisodeRows(split));
   fs::remove_all(once);
   fs::remove_all(split);
 }

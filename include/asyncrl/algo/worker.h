@@ -40,6 +40,13 @@ class WorkerContext {
   virtual void SyncAux(float* dst) = 0;
   // The global env-step counter T (exploration schedules read it).
   virtual int64_t GlobalSteps() = 0;
+  // A place inside an iteration where the runtime may pause this worker for a checkpoint
+  // (between env steps, before submitting). The runtime then saves the state the worker had
+  // when the iteration began (it serialised it then), so a resumed run redoes the whole
+  // iteration. A worker may call it only where nothing of the iteration has reached
+  // the shared state yet: no gradient submitted, no EpisodeFinished reported (report
+  // episodes at the end of the iteration). With one thread a resumed run stays exact.
+  virtual void MayPause() {}
 };
 
 class Worker {
@@ -52,7 +59,8 @@ class Worker {
   virtual nn::Model& model() = 0;
 
   // Everything the worker carries from one iteration to the next (RNG, env state, the
-  // running episode, recurrent state), for checkpoints. Called between iterations only.
+  // running episode, recurrent state), for checkpoints. Called between iterations only
+  // (by the worker's own thread, or by the main thread while the worker is stopped).
   // RestoreState throws InputError when the bytes do not fit this worker.
   virtual void SaveState(ByteWriter& w) const = 0;
   virtual void RestoreState(ByteReader& r) = 0;

@@ -67,6 +67,7 @@ struct CheckpointConfig {
   int64_t every_steps = 0;       // 0: no step trigger
   int keep = 3;
   bool include_replay = true;
+  std::string pause_within_iteration = "auto";  // auto | on | off
 };
 
 struct Config {

@@ -21,6 +21,8 @@ class ByteWriter {
  public:
   ByteWriter() = default;
   explicit ByteWriter(std::size_t reserve) { bytes_.reserve(reserve); }
+  // Writes into reuse's memory (cleared, capacity kept): no allocation once it is big enough.
+  explicit ByteWriter(std::vector<uint8_t>&& reuse) : bytes_(std::move(reuse)) { bytes_.clear(); }
 
   void WriteU8(uint8_t v) { bytes_.push_back(v); }
   void WriteU32(uint32_t v) { PutLe(v, 4); }
