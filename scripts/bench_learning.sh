@@ -10,6 +10,7 @@
 # Examples: scripts/bench_learning.sh configs/cartpole_a3c.yaml --seeds 3
 #           scripts/bench_learning.sh configs/cartpole_a3c.yaml configs/cartpole_acer.yaml --seeds 3
 # Exit status: 0 when every seed of every config solved, 1 otherwise, 2 for bad arguments.
+# ASYNCRL_BIN=path runs another asyncrl binary (default ./build/asyncrl).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 usage="usage: $0 CONFIG [CONFIG...] [--seeds N] [--first-seed S] [--out DIR] [-- extra train args]"
@@ -43,7 +44,7 @@ for ((s = first; s < first + seeds; s++)); do
   for i in "${!configs[@]}"; do
     dir="$out/${names[$i]}/seed$s"
     mkdir -p "$out/${names[$i]}"
-    ./build/asyncrl train "${configs[$i]}" --seed "$s" --run-dir "$dir" --quiet "${extra[@]}" \
+    "${ASYNCRL_BIN:-./build/asyncrl}" train "${configs[$i]}" --seed "$s" --run-dir "$dir" --quiet "${extra[@]}" \
       >"$out/${names[$i]}/seed$s.log" 2>&1 || true
   done
 done

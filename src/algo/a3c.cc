@@ -177,6 +177,7 @@ void A3CWorker::RunIteration(WorkerContext& ctx) {
     rollout_obs_.col(T) = obs_;
     rollout_starts_[T] = episode_start_ ? 1 : 0;
     episode_start_ = false;
+    ctx.timer().Enter(Phase::kForward);
     const nn::Matrix& out = model_.Forward(obs_, recurrent ? &state_ : nullptr);
     env::Action act;
     if (continuous_) {
@@ -190,6 +191,7 @@ void A3CWorker::RunIteration(WorkerContext& ctx) {
       act.index = SampleAction(out.data());
       actions_.push_back(act.index);
     }
+    ctx.timer().Enter(Phase::kEnv);
     const env::StepResult res = env_->Step(act, obs_span(next_obs_));
     rewards_.push_back(static_cast<float>(res.reward));
     episode_return_ += env::RawReward(*env_, res);  // logged unclipped; trained on res.reward
@@ -215,10 +217,12 @@ void A3CWorker::RunIteration(WorkerContext& ctx) {
   rollout_starts_[T] = 0;
 
   // one batched forward over the rollout plus the bootstrap state, one backward
+  ctx.timer().Enter(Phase::kForward);
   const nn::Matrix& out = model_.Forward(rollout_obs_.leftCols(T + 1), recurrent ? &train_state_ : nullptr,
                                          rollout_starts_.data());
   const int value_row = continuous_ ? 2 * num_actions_ : num_actions_;
   const double bootstrap = terminal ? 0.0 : static_cast<double>(out(value_row, T));
+  ctx.timer().Enter(Phase::kBackward);
   NStepReturns(rewards_, bootstrap, options_.gamma, std::span<float>(returns_.data(), T));
   const std::span<const float> returns(returns_.data(), T);
   const LossStats stats =
@@ -228,6 +232,7 @@ void A3CWorker::RunIteration(WorkerContext& ctx) {
                                    grad_out_);
   model_.ZeroGrads();
   model_.Backward(grad_out_);
+  ctx.timer().Enter(Phase::kOther);
   ctx.MayPause();
   ctx.SubmitGradient(model_.grads(), T, stats);
   if (episode_ended) ctx.EpisodeFinished(ended_return, ended_length);

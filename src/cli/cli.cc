@@ -15,6 +15,7 @@
 #include "asyncrl/io/run_dir.h"
 #include "asyncrl/nn/bench.h"
 #include "asyncrl/optim/bench.h"
+#include "asyncrl/runtime/scale.h"
 #include "asyncrl/runtime/trainer.h"
 #include "asyncrl/util/error.h"
 
@@ -176,9 +177,20 @@ int Main(int argc, char** argv) {
   eval_cmd->add_option("target", run_dir, "run directory or checkpoint")->required();
   auto* report_cmd = app.add_subcommand("report", "write report.md for a run directory (not yet)");
   report_cmd->add_option("run_dir", run_dir, "run directory")->required();
-  std::string scale_config;
-  auto* scale_cmd = app.add_subcommand("scale", "thread-count scaling study of a config (not yet)");
-  scale_cmd->add_option("config", scale_config, "config file")->required();
+  runtime::ScaleOptions scale;
+  std::string scale_threads = "1,2,4,8,16";
+  auto* scale_cmd = app.add_subcommand(
+      "scale", "thread-count scaling study: one fresh run per thread count (and seed); writes scale.csv, scale.md, "
+               "scale.png");
+  scale_cmd->add_option("config", scale.config_path, "config file (YAML)")->required();
+  scale_cmd->add_option("--threads", scale_threads, "thread counts, comma-separated (default 1,2,4,8,16)");
+  scale_cmd->add_option("--seconds", scale.seconds, "seconds per run (default 20; the cap with --target-return)");
+  scale_cmd->add_option("--seeds", scale.seeds, "seeds per thread count (default 1)");
+  scale_cmd->add_option("--target-return", scale.target_return,
+                        "also measure wall time and env steps to this mean100 (runs stop there)");
+  scale_cmd->add_flag("--pin", scale.pin, "pin worker i to core i mod ncores");
+  scale_cmd->add_option("--out", scale.out_dir, "output folder (default out/scale/<config>-<time>; must be new or empty)");
+  scale_cmd->add_option("--set", scale.overrides, "override any config key for every run (repeatable)");
 
   std::string inspect_target;
   auto* inspect_cmd = app.add_subcommand("inspect", "verify a checkpoint (or a run's newest) and print its header");
@@ -216,7 +228,18 @@ int Main(int argc, char** argv) {
     if (*inspect_cmd) return RunInspect(inspect_target);
     if (*eval_cmd) return NotYet("eval", "issue #10");
     if (*report_cmd) return NotYet("report", "issue #10");
-    if (*scale_cmd) return NotYet("scale", "issue #9");
+    if (*scale_cmd) {
+      scale.threads = runtime::ParseThreadList(scale_threads);
+      const runtime::ScaleResult r = runtime::RunScale(scale, std::cerr);
+      std::printf("wrote %s/scale.csv, %s/scale.md%s\n", r.out_dir.c_str(), r.out_dir.c_str(),
+                  r.plotted ? (", " + r.out_dir + "/scale.png").c_str() : "");
+      if (!r.plotted) {
+        std::fprintf(stderr, "asyncrl scale: %s\n", r.plot_error.c_str());
+        return 1;
+      }
+      if (!r.runs.empty() && r.runs.back().result.stop_reason == "signal") return 130;
+      return 0;
+    }
     if (*bench_cmd) {
       if (bench_what == "apply" || bench_what == "all") optim::RunApplyBenchmark(std::cout, bench_seconds);
       if (bench_what == "env" || bench_what == "all") env::RunEnvBenchmark(std::cout, bench_seconds);

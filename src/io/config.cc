@@ -261,6 +261,12 @@ std::vector<Field> RuntimeFields() {
       Number("max_nonfinite", S::At<&RuntimeConfig::max_nonfinite>, AtLeast(1),
              "Consecutive non-finite losses or gradients (each skips its update and is "
              "counted in metrics.csv) after which the run stops with an error."),
+      Flag("phase_timers", S::At<&RuntimeConfig::phase_timers>,
+           "Per-phase timers (env, forward, backward, apply, sync, replay, wait) on one "
+           "iteration in 8; their shares go to metrics.csv (`share_*`) and summary.json. "
+           "Off: those columns are empty."),
+      Flag("pin", S::At<&RuntimeConfig::pin>,
+           "Pin worker i to CPU core i mod (cores available to the process)."),
   };
 }
 

@@ -155,8 +155,18 @@ float LrSchedule::At(int64_t t) const {
 }
 
 float ClipByGlobalNorm(float* grad, size_t n, float max_norm) {
+  // Eight independent accumulators: a single chain of dependent double adds waits one add
+  // latency per element; eight chains can be vectorised. The summation order is fixed, so
+  // the result is reproducible.
+  constexpr size_t kLanes = 8;
+  double acc[kLanes] = {};
+  size_t i = 0;
+  for (; i + kLanes <= n; i += kLanes) {
+    for (size_t l = 0; l < kLanes; ++l) acc[l] += static_cast<double>(grad[i + l]) * grad[i + l];
+  }
+  for (size_t l = 0; i < n; ++i, ++l) acc[l] += static_cast<double>(grad[i]) * grad[i];
   double sq = 0.0;
-  for (size_t i = 0; i < n; ++i) sq += static_cast<double>(grad[i]) * grad[i];
+  for (double a : acc) sq += a;
   const float norm = static_cast<float>(std::sqrt(sq));
   if (max_norm > 0.0f && std::isfinite(norm) && norm > max_norm) {
     const float scale = max_norm / norm;

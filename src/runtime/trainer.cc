@@ -1,8 +1,11 @@
 #include "asyncrl/runtime/trainer.h"
 
+#include <pthread.h>
+#include <sched.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <bit>
 #include <chrono>
@@ -43,9 +46,11 @@ using Clock = std::chrono::steady_clock;
 std::atomic<int> g_signal{0};
 extern "C" void OnStopSignal(int signum) { g_signal.store(signum, std::memory_order_relaxed); }
 
-const std::vector<std::string> kMetricsHeader = {"wall_s",      "global_steps", "updates", "episodes",
-                                                 "mean_return_100", "steps_per_s", "policy_loss", "value_loss",
-                                                 "entropy",     "grad_norm",    "lr",      "nonfinite_updates"};
+const std::vector<std::string> kMetricsHeader = {
+    "wall_s",      "global_steps",   "updates",      "episodes",      "mean_return_100", "steps_per_s",
+    "policy_loss", "value_loss",     "entropy",      "grad_norm",     "lr",              "nonfinite_updates",
+    "updates_per_s", "staleness_mean", "staleness_p95", "share_env",   "share_forward",   "share_backward",
+    "share_apply", "share_sync",     "share_replay", "share_wait",    "share_other"};
 const std::vector<std::string> kEpisodesHeader = {"wall_s", "global_steps", "worker", "return", "length"};
 
 enum class StopReason : int { kNone = 0, kMaxSteps, kMaxSeconds, kTarget, kSignal, kNonFinite, kError };
@@ -62,10 +67,23 @@ const char* StopName(StopReason r) {
   return "none";
 }
 
-// Loss and gradient statistics of one worker, summed over a log interval.
+// Staleness of an update: the global updates other workers applied between this worker's
+// parameter sync and its own apply. Counted exactly up to kMaxStaleness - 1.
+constexpr int kMaxStaleness = 1024;
+// The runtime times one iteration in this many (algo/phase.h).
+constexpr int64_t kSampleEvery = 8;
+
+// Loss and gradient statistics of one worker (or all), summed over a log interval.
 struct IntervalStats {
   double policy_loss = 0.0, value_loss = 0.0, entropy = 0.0, grad_norm = 0.0;
   int64_t samples = 0, updates = 0;
+  // phase timers: ticks of the timed iterations per phase, how many iterations there were
+  // and how many were timed, and the ticks spent waiting at checkpoint pauses (all)
+  algo::PhaseTimer::Counts phase_ticks{};
+  int64_t iterations = 0, timed_iterations = 0;
+  uint64_t wait_ticks = 0;
+  std::array<int64_t, kMaxStaleness + 1> staleness{};  // histogram; the last bucket: >= kMaxStaleness
+
   void Add(const IntervalStats& o) {
     policy_loss += o.policy_loss;
     value_loss += o.value_loss;
@@ -73,6 +91,46 @@ struct IntervalStats {
     grad_norm += o.grad_norm;
     samples += o.samples;
     updates += o.updates;
+    for (int p = 0; p < algo::kNumPhases; ++p) phase_ticks[p] += o.phase_ticks[p];
+    iterations += o.iterations;
+    timed_iterations += o.timed_iterations;
+    wait_ticks += o.wait_ticks;
+    for (size_t i = 0; i < staleness.size(); ++i) staleness[i] += o.staleness[i];
+  }
+
+  // Share of the workers' time per phase (NaN without timed iterations): the timed
+  // iterations' shares, scaled to all iterations, plus the pause waits.
+  std::array<double, algo::kNumPhases> Shares() const {
+    std::array<double, algo::kNumPhases> shares;
+    shares.fill(NAN);
+    uint64_t timed = 0;
+    for (int p = 0; p < algo::kNumPhases; ++p) timed += phase_ticks[p];
+    if (timed_iterations == 0 || timed == 0) return shares;
+    const double all = static_cast<double>(timed) * static_cast<double>(iterations) / static_cast<double>(timed_iterations);
+    const double total = all + static_cast<double>(wait_ticks);
+    for (int p = 0; p < algo::kNumPhases; ++p) shares[p] = all * static_cast<double>(phase_ticks[p]) / timed / total;
+    shares[static_cast<int>(algo::Phase::kWait)] += static_cast<double>(wait_ticks) / total;
+    return shares;
+  }
+  double StalenessMean() const {
+    double n = 0, sum = 0;
+    for (size_t i = 0; i < staleness.size(); ++i) {
+      n += static_cast<double>(staleness[i]);
+      sum += static_cast<double>(staleness[i]) * static_cast<double>(i);
+    }
+    return n > 0 ? sum / n : NAN;
+  }
+  // the smallest s with at least q of the updates at staleness <= s
+  double StalenessQuantile(double q) const {
+    int64_t n = 0;
+    for (int64_t c : staleness) n += c;
+    if (n == 0) return NAN;
+    int64_t seen = 0;
+    for (size_t i = 0; i < staleness.size(); ++i) {
+      seen += staleness[i];
+      if (static_cast<double>(seen) >= q * static_cast<double>(n)) return static_cast<double>(i);
+    }
+    return static_cast<double>(kMaxStaleness);
   }
 };
 
@@ -152,9 +210,8 @@ class Shared {
   }
 
   // ---- finished episodes ----
-  void EpisodeFinished(int worker, double ret, int64_t length) {
+  void EpisodeFinished(int worker, double ret, int64_t length, int64_t steps) {
     const double wall = Elapsed();
-    const int64_t steps = server.global_steps();
     std::lock_guard<std::mutex> lock(episodes_mu_);
     pending_.push_back({wall, steps, worker, ret, length});
     last100_.push_back(ret);
@@ -277,12 +334,13 @@ class Shared {
 // One worker thread's end of the runtime.
 class Slot : public algo::WorkerContext {
  public:
-  Slot(Shared& shared, int id, float clip_norm, int max_nonfinite, bool pause_within_iteration)
+  Slot(Shared& shared, int id, float clip_norm, int max_nonfinite, bool pause_within_iteration, bool phase_timers)
       : shared_(shared),
         id_(id),
         clip_norm_(clip_norm),
         max_nonfinite_(max_nonfinite),
-        pause_within_iteration_(pause_within_iteration) {}
+        pause_within_iteration_(pause_within_iteration),
+        phase_timers_(phase_timers) {}
 
   // checkpoint.pause_within_iteration: the worker's state at the start of each iteration,
   // serialised by the worker thread into a buffer that keeps its capacity
@@ -300,14 +358,34 @@ class Slot : public algo::WorkerContext {
       snapshot.assign(iteration_start_.begin(), iteration_start_.end());
       snapshot_generation = generation;
     }
+    const bool timing = timer().on();
+    if (timing) timer().Stop();  // the wait is counted apart, for every pause
+    const uint64_t t0 = algo::Ticks();
     shared_.PauseHere();
+    AddWait(algo::Ticks() - t0);
+    if (timing) timer().Start(algo::Phase::kOther);
   }
 
-  void SyncParams(float* dst) override { shared_.server.Sync(dst); }
-  void SyncAux(float* dst) override { shared_.server.SyncAux(dst); }
-  int64_t GlobalSteps() override { return shared_.server.global_steps(); }
+  void SyncParams(float* dst) override {
+    timer().Enter(algo::Phase::kSync);
+    updates_at_sync_ = shared_.server.updates();
+    shared_.server.Sync(dst);
+    timer().Enter(algo::Phase::kOther);
+  }
+  void SyncAux(float* dst) override {
+    timer().Enter(algo::Phase::kSync);
+    shared_.server.SyncAux(dst);
+    timer().Enter(algo::Phase::kOther);
+  }
 
   bool SubmitGradient(float* grad, int64_t env_steps, const algo::LossStats& stats) override {
+    timer().Enter(algo::Phase::kApply);
+    const bool applied = Submit(grad, env_steps, stats);
+    timer().Enter(algo::Phase::kOther);
+    return applied;
+  }
+
+  bool Submit(float* grad, int64_t env_steps, const algo::LossStats& stats) {
     const size_t n = shared_.server.size();
     const float norm = optim::ClipByGlobalNorm(grad, n, clip_norm_);
     const bool finite = std::isfinite(norm) && std::isfinite(stats.policy_loss) && std::isfinite(stats.value_loss);
@@ -324,12 +402,14 @@ class Slot : public algo::WorkerContext {
       return false;
     }
     consecutive_nonfinite_ = 0;
-    const float lr = shared_.schedule.At(shared_.server.global_steps());
-    shared_.server.Apply(grad, lr);
-    const int64_t t = shared_.server.AddUpdate(env_steps);
+    shared_.server.Apply(grad, shared_.schedule.At(shared_.server.global_steps()));
+    int64_t updates_before = 0;
+    const int64_t t = shared_.server.AddUpdate(env_steps, &updates_before);
     shared_.server.UpdateAux(t - env_steps, t);
+    const int64_t staleness = std::clamp<int64_t>(updates_before - updates_at_sync_, 0, kMaxStaleness);
     {
       std::lock_guard<std::mutex> lock(mu_);
+      ++stats_.staleness[static_cast<size_t>(staleness)];
       stats_.policy_loss += stats.policy_loss;
       stats_.value_loss += stats.value_loss;
       stats_.entropy += stats.entropy * stats.samples;
@@ -342,14 +422,40 @@ class Slot : public algo::WorkerContext {
   }
 
   void EpisodeFinished(double episode_return, int64_t length) override {
-    shared_.EpisodeFinished(id_, episode_return, length);
+    shared_.EpisodeFinished(id_, episode_return, length, shared_.server.global_steps());
   }
+
+  int64_t GlobalSteps() override { return shared_.server.global_steps(); }
 
   // A worker's own state, serialised by the worker thread itself when it reaches a pause,
   // so the copies of all workers overlap with waiting for the slowest one. Written before
   // PauseHere locks the pause mutex, read by the main thread after PauseAll: ordered by it.
   std::vector<uint8_t> snapshot;
   int64_t snapshot_generation = -1;
+
+  // One iteration of the worker loop; every kSampleEvery-th is timed by phase.
+  void RunIteration(algo::Worker& worker) {
+    const bool timed = phase_timers_ && (iterations_++ % kSampleEvery) == 0;
+    if (!timed) {
+      worker.RunIteration(*this);
+      std::lock_guard<std::mutex> lock(mu_);
+      ++stats_.iterations;
+      return;
+    }
+    timer().Start(algo::Phase::kOther);
+    worker.RunIteration(*this);
+    timer().Stop();
+    const algo::PhaseTimer::Counts ticks = timer().Take();
+    std::lock_guard<std::mutex> lock(mu_);
+    ++stats_.iterations;
+    ++stats_.timed_iterations;
+    for (int p = 0; p < algo::kNumPhases; ++p) stats_.phase_ticks[p] += ticks[p];
+  }
+  // Time spent waiting at a checkpoint pause, always counted.
+  void AddWait(uint64_t ticks) {
+    std::lock_guard<std::mutex> lock(mu_);
+    stats_.wait_ticks += ticks;
+  }
 
   IntervalStats TakeStats() {
     std::lock_guard<std::mutex> lock(mu_);
@@ -365,11 +471,30 @@ class Slot : public algo::WorkerContext {
   const int max_nonfinite_;
   int consecutive_nonfinite_ = 0;  // owned by the worker thread
   const bool pause_within_iteration_;
+  const bool phase_timers_;
   std::vector<uint8_t> iteration_start_;  // owned by the worker thread
+  int64_t updates_at_sync_ = 0;           // owned by the worker thread
+  int64_t iterations_ = 0;                // owned by the worker thread
   std::mutex mu_;                  // guards stats_ (worker adds, main thread takes)
   IntervalStats stats_;
 };
 
+
+// runtime.pin: worker i runs on the i-th (mod count) core the process may use.
+void PinToCore(int i) {
+  cpu_set_t allowed;
+  CPU_ZERO(&allowed);
+  if (sched_getaffinity(0, sizeof(allowed), &allowed) != 0) return;
+  std::vector<int> cores;
+  for (int c = 0; c < CPU_SETSIZE; ++c) {
+    if (CPU_ISSET(c, &allowed)) cores.push_back(c);
+  }
+  if (cores.empty()) return;
+  cpu_set_t one;
+  CPU_ZERO(&one);
+  CPU_SET(cores[static_cast<size_t>(i) % cores.size()], &one);
+  pthread_setaffinity_np(pthread_self(), sizeof(one), &one);
+}
 
 void ReadFloatsInto(std::span<const uint8_t> bytes, float* out, size_t n, const std::string& what) {
   ByteReader r(bytes, what);
@@ -489,7 +614,8 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
   std::vector<std::unique_ptr<Slot>> slots;
   for (int i = 0; i < threads; ++i) {
     slots.push_back(std::make_unique<Slot>(shared, i, static_cast<float>(config.optim.clip_norm),
-                                           config.runtime.max_nonfinite, pause_within_iteration));
+                                           config.runtime.max_nonfinite, pause_within_iteration,
+                                           config.runtime.phase_timers));
   }
 
   struct sigaction old_int {}, old_term {};
@@ -512,7 +638,8 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
   std::vector<std::thread> pool;
   pool.reserve(threads);
   for (int i = 0; i < threads; ++i) {
-    pool.emplace_back([&shared, &workers, &slots, i] {
+    pool.emplace_back([&shared, &workers, &slots, i, pin = config.runtime.pin] {
+      if (pin) PinToCore(i);
       try {
         while (!shared.stopping()) {
           if (shared.pause_requested()) {
@@ -524,11 +651,13 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
               slot.snapshot = w.Take();
               slot.snapshot_generation = generation;
             }
+            const uint64_t t0 = algo::Ticks();
             shared.PauseHere();
+            slot.AddWait(algo::Ticks() - t0);
             continue;
           }
           if (slots[i]->pause_within_iteration()) slots[i]->SaveIterationStart(*workers[i]);
-          workers[i]->RunIteration(*slots[i]);
+          slots[i]->RunIteration(*workers[i]);
         }
       } catch (const std::exception& e) {
         shared.RecordError(Format("worker ", i, ": ", e.what()));
@@ -543,6 +672,8 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
   std::vector<EpisodeRow> rows;
   double last_wall = shared.Elapsed();
   int64_t last_steps = shared.server.global_steps();
+  int64_t last_updates = shared.server.updates();
+  IntervalStats session_stats;  // this session's sum of every interval, for summary.json
 
   auto drain_episodes = [&]() {
     const auto ep = shared.Episodes(&rows);
@@ -565,12 +696,18 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
     const double rate = dt > 0 ? static_cast<double>(steps - last_steps) / dt : 0.0;
     const double n = std::max<double>(1.0, static_cast<double>(sum.samples));
     const float lr = shared.schedule.At(steps);
+    session_stats.Add(sum);
     if (dt > 1e-3 || final_row) {
-      metrics.Row({io::FormatDouble(wall), std::to_string(steps), std::to_string(updates), std::to_string(ep.episodes),
-                   io::FormatDouble(ep.mean100), io::FormatDouble(rate), io::FormatDouble(sum.policy_loss / n),
-                   io::FormatDouble(sum.value_loss / n), io::FormatDouble(sum.entropy / n),
-                   io::FormatDouble(sum.updates > 0 ? sum.grad_norm / static_cast<double>(sum.updates) : NAN),
-                   io::FormatDouble(lr), std::to_string(shared.nonfinite_updates.load())});
+      std::vector<std::string> row = {
+          io::FormatDouble(wall), std::to_string(steps), std::to_string(updates), std::to_string(ep.episodes),
+          io::FormatDouble(ep.mean100), io::FormatDouble(rate), io::FormatDouble(sum.policy_loss / n),
+          io::FormatDouble(sum.value_loss / n), io::FormatDouble(sum.entropy / n),
+          io::FormatDouble(sum.updates > 0 ? sum.grad_norm / static_cast<double>(sum.updates) : NAN),
+          io::FormatDouble(lr), std::to_string(shared.nonfinite_updates.load()),
+          io::FormatDouble(dt > 0 ? static_cast<double>(updates - last_updates) / dt : 0.0),
+          io::FormatDouble(sum.StalenessMean()), io::FormatDouble(sum.StalenessQuantile(0.95))};
+      for (double share : sum.Shares()) row.push_back(io::FormatDouble(share));
+      metrics.Row(row);
       metrics.Flush();
       ++metrics_rows;
     }
@@ -587,6 +724,7 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
     status.Show(f);
     last_wall = wall;
     last_steps = steps;
+    last_updates = updates;
   };
 
   TrainResult result;
@@ -712,6 +850,12 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
   const int64_t session_steps = result.global_steps - (resume != nullptr ? resume->header.global_steps : 0);
   result.steps_per_s = session_s > 0 ? static_cast<double>(session_steps) / session_s : 0.0;
   result.threads = threads;
+  const int64_t session_updates = result.updates - (resume != nullptr ? resume->header.updates : 0);
+  result.updates_per_s = session_s > 0 ? static_cast<double>(session_updates) / session_s : 0.0;
+  result.staleness_mean = session_stats.StalenessMean();
+  result.staleness_p95 = session_stats.StalenessQuantile(0.95);
+  const auto shares = session_stats.Shares();
+  result.phase_shares.assign(shares.begin(), shares.end());
   result.stop_reason = StopName(shared.reason());
   result.error = shared.error();
   result.params_sha256 = Sha256::Hex(shared.server.params(), shared.server.size() * sizeof(float));
@@ -737,7 +881,13 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
       .Add("model", signature)
       .Add("resumed", resume != nullptr)
       .Add("checkpoints_written", result.checkpoints_written)
-      .Add("max_checkpoint_pause_ms", result.max_pause_ms)
+      .Add("updates_per_s", result.updates_per_s)
+      .Add("staleness_mean", result.staleness_mean)
+      .Add("staleness_p95", result.staleness_p95);
+  for (int p = 0; p < algo::kNumPhases; ++p) {
+    summary.Add(std::string("share_") + algo::PhaseName(static_cast<algo::Phase>(p)), result.phase_shares[p]);
+  }
+  summary.Add("max_checkpoint_pause_ms", result.max_pause_ms)
       .Add("max_checkpoint_wait_ms", result.max_pause_wait_ms)
       .Add("max_checkpoint_copy_ms", result.max_pause_copy_ms)
       .Add("last_checkpoint", result.last_checkpoint)

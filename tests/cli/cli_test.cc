@@ -1,6 +1,8 @@
 // The asyncrl binary as a user meets it: bad input gives one clear line on stderr, exit
 // code 2 and no run directory.
 #include <gtest/gtest.h>
+
+#include <algorithm>
 #include <sys/wait.h>
 
 #include <cstdlib>
@@ -109,10 +111,25 @@ TEST(Cli, HelpListsEverySubcommand) {
 }
 
 TEST(Cli, UnbuiltSubcommandsSaySoWithExitCodeTwo) {
-  for (const char* args : {"eval somewhere", "report somewhere", "scale configs/x.yaml"}) {
+  for (const char* args : {"eval somewhere", "report somewhere"}) {
     const Outcome o = RunCli(args);
     EXPECT_EQ(o.code, 2) << args;
     EXPECT_NE(o.err.find("not implemented yet"), std::string::npos) << o.err;
+  }
+}
+
+TEST(Cli, ScaleBadThreadListOrMissingConfigIsOneLineAndExitTwo) {
+  const fs::path config = WriteConfig("scale-good.yaml", kGood);
+  const fs::path out = Scratch() / "scale-out";
+  for (const std::string& args : {"scale " + config.string() + " --threads 0,x --out " + out.string(),
+                                  "scale " + config.string() + " --threads 1,,2 --out " + out.string(),
+                                  "scale " + (Scratch() / "no-such.yaml").string() + " --out " + out.string()}) {
+    const Outcome o = RunCli(args);
+    EXPECT_EQ(o.code, 2) << args;
+    EXPECT_EQ(std::count(o.err.begin(), o.err.end(), '\n'), 1) << o.err;
+    EXPECT_TRUE(o.err.find("--threads") != std::string::npos || o.err.find("no-such.yaml") != std::string::npos)
+        << o.err;
+    EXPECT_FALSE(fs::exists(out)) << args;
   }
 }
 

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "asyncrl/algo/phase.h"
 #include "asyncrl/nn/model.h"
 #include "asyncrl/util/byte_io.h"
 
@@ -47,6 +48,13 @@ class WorkerContext {
   // the shared state yet: no gradient submitted, no EpisodeFinished reported (report
   // episodes at the end of the iteration). With one thread a resumed run stays exact.
   virtual void MayPause() {}
+
+  // Marks phase changes (PhaseTimer::Enter); the runtime turns timing on for a sample of
+  // iterations. SyncParams, SyncAux and SubmitGradient mark their own phases.
+  PhaseTimer& timer() { return timer_; }
+
+ private:
+  PhaseTimer timer_;
 };
 
 class Worker {

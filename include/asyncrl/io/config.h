@@ -60,6 +60,8 @@ struct RuntimeConfig {
   std::string run_dir;         // empty: runs/<config name>-<UTC timestamp>
   double log_every_s = 1.0;
   int max_nonfinite = 100;     // consecutive non-finite updates before the run stops
+  bool phase_timers = true;
+  bool pin = false;            // worker i on core i mod ncores
 };
 
 struct CheckpointConfig {

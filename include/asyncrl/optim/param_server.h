@@ -91,8 +91,10 @@ class ParamServer {
   const float* square_avg() const { return square_avg_; }
 
   // Global env-step counter T and update counter, each advanced once per update.
-  int64_t AddUpdate(int64_t env_steps) {
-    updates_.fetch_add(1, std::memory_order_relaxed);
+  // Returns T after the addition; *updates_before gets the update count before this one.
+  int64_t AddUpdate(int64_t env_steps, int64_t* updates_before = nullptr) {
+    const int64_t u = updates_.fetch_add(1, std::memory_order_relaxed);
+    if (updates_before != nullptr) *updates_before = u;
     return global_steps_.fetch_add(env_steps, std::memory_order_relaxed) + env_steps;
   }
   // Steps of an update that was skipped (non-finite): T advances, the update count does not.

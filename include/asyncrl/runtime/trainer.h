@@ -47,6 +47,13 @@ struct TrainResult {
   double max_pause_wait_ms = 0.0;  //   waiting for every worker to reach an update boundary
   double max_pause_copy_ms = 0.0;  //   copying the state while they wait
   std::vector<std::string> notes;  // what a resume changed (threads, fallbacks)
+  // this session's runtime figures (issue 9): updates/s, staleness (updates by others
+  // between a worker's sync and its apply), share of the workers' time per phase in
+  // algo::Phase order (NaN with runtime.phase_timers off)
+  double updates_per_s = 0.0;
+  double staleness_mean = 0.0;
+  double staleness_p95 = 0.0;
+  std::vector<double> phase_shares;
 };
 
 // `asyncrl resume`: the run-length keys that may change, everything else comes from

@@ -1,0 +1,276 @@
+#include "asyncrl/runtime/scale.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <thread>
+
+#include "asyncrl/algo/phase.h"
+#include "asyncrl/io/config.h"
+#include "asyncrl/io/run_dir.h"
+#include "asyncrl/util/error.h"
+#include "asyncrl/util/sha256.h"
+
+namespace asyncrl::runtime {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string CpuModel() {
+  std::ifstream in("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("model name", 0) == 0) {
+      const auto colon = line.find(':');
+      if (colon != std::string::npos) {
+        std::string m = line.substr(colon + 1);
+        m.erase(0, m.find_first_not_of(' '));
+        return m;
+      }
+    }
+  }
+  return "unknown";
+}
+
+std::string UtcNow(const char* format) {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[64];
+  std::strftime(buf, sizeof buf, format, &tm);
+  return buf;
+}
+
+double Median(std::vector<double> v) {
+  v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return !std::isfinite(x); }), v.end());
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+std::string Fixed(double v, int digits) {
+  if (!std::isfinite(v)) return "-";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
+std::string Millions(double v) { return std::isfinite(v) ? Fixed(v / 1e6, 3) + "M" : "-"; }
+
+std::string FindPlotScript(const std::string& given) {
+  if (!given.empty()) return given;
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    for (const fs::path& p : {exe.parent_path() / ".." / "scripts" / "plot_scale.py",
+                              exe.parent_path() / ".." / "share" / "asyncrl" / "plot_scale.py"}) {
+      if (fs::exists(p, ec)) return fs::weakly_canonical(p, ec).string();
+    }
+  }
+  return "scripts/plot_scale.py";
+}
+
+// single-quoted for /bin/sh
+std::string ShellQuote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+}  // namespace
+
+std::vector<int> ParseThreadList(const std::string& text) {
+  std::vector<int> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    const auto bad = [&] {
+      return InputError("--threads: '" + item + "' is not a thread count (a positive integer up to 1024) in '" +
+                        text + "'");
+    };
+    if (item.empty() || item.find_first_not_of("0123456789") != std::string::npos || item.size() > 4) throw bad();
+    const int n = std::stoi(item);
+    if (n < 1 || n > 1024) throw bad();
+    out.push_back(n);
+  }
+  if (out.empty() || text.back() == ',') throw InputError("--threads: expected a list like 1,2,4,8,16, got '" + text + "'");
+  return out;
+}
+
+ScaleResult RunScale(const ScaleOptions& options, std::ostream& progress) {
+  if (options.threads.empty()) throw InputError("--threads: no thread counts");
+  if (!(options.seconds > 0)) throw InputError("--seconds must be > 0, got " + io::FormatDouble(options.seconds));
+  if (options.seeds < 1 || options.seeds > 1000) throw InputError("--seeds must be in [1, 1000]");
+  // every run's config, checked before anything is created
+  std::vector<std::string> base = options.overrides;
+  base.push_back("runtime.max_seconds=" + io::FormatDouble(options.seconds));
+  base.push_back("runtime.max_steps=0");
+  base.push_back("checkpoint.every_seconds=0");
+  base.push_back("checkpoint.every_steps=0");
+  base.push_back(std::string("runtime.pin=") + (options.pin ? "true" : "false"));
+  if (options.target_return) {
+    base.push_back("runtime.target_return=" + io::FormatDouble(*options.target_return));
+    base.push_back("runtime.stop_on_target=true");
+  } else {
+    base.push_back("runtime.stop_on_target=false");
+  }
+  const io::Config reference = io::LoadConfigFile(options.config_path, base);
+  CheckRunnable(reference);
+  const std::string config_hash = Sha256::Hex(io::ToYaml(reference).data(), io::ToYaml(reference).size()).substr(0, 16);
+
+  ScaleResult out;
+  const std::string name = fs::path(options.config_path).stem().string();
+  out.out_dir = options.out_dir.empty() ? "out/scale/" + name + "-" + UtcNow("%Y%m%d-%H%M%S") : options.out_dir;
+  std::error_code ec;
+  if (fs::exists(out.out_dir, ec) && !fs::is_empty(out.out_dir, ec)) {
+    throw InputError("--out: '" + out.out_dir + "' exists and is not empty (choose another folder)");
+  }
+  fs::create_directories(out.out_dir, ec);
+  if (ec) throw InputError("--out: cannot create '" + out.out_dir + "': " + ec.message());
+  const fs::path probe = fs::path(out.out_dir) / ".write-test";
+  {
+    std::ofstream f(probe);
+    if (!f) throw InputError("--out: '" + out.out_dir + "' is not writable");
+  }
+  fs::remove(probe, ec);
+
+  const unsigned ncores = std::max(1u, std::thread::hardware_concurrency());
+  progress << "asyncrl scale: " << options.config_path << ", threads";
+  for (int n : options.threads) progress << ' ' << n;
+  progress << ", " << options.seeds << " seed(s), " << io::FormatDouble(options.seconds) << " s each, " << ncores
+           << " cores -> " << out.out_dir << "\n";
+
+  bool interrupted = false;
+  for (int seed = 0; seed < options.seeds && !interrupted; ++seed) {
+    for (int n : options.threads) {
+      std::vector<std::string> o = base;
+      o.push_back("runtime.threads=" + std::to_string(n));
+      o.push_back("runtime.seed=" + std::to_string(seed));
+      ScaleRun run;
+      run.threads = n;
+      run.seed = static_cast<uint64_t>(seed);
+      run.run_dir = (fs::path(out.out_dir) / ("threads" + std::to_string(n) + "-seed" + std::to_string(seed))).string();
+      TrainOptions t;
+      t.run_dir = run.run_dir;
+      t.config_path = options.config_path;
+      t.console = TrainOptions::Console::kQuiet;
+      run.result = Train(io::LoadConfigFile(options.config_path, o), t);
+      const TrainResult& r = run.result;
+      progress << "  threads " << n << " seed " << seed << ": " << Millions(r.steps_per_s) << " steps/s ("
+               << Millions(r.steps_per_s / n) << " per thread), " << Fixed(r.updates_per_s, 0) << " updates/s, staleness "
+               << Fixed(r.staleness_mean, 2) << " mean / " << Fixed(r.staleness_p95, 0) << " p95";
+      if (options.target_return) {
+        progress << ", " << (r.solved ? "target at " + Fixed(r.solved_at_s, 2) + " s" : std::string("target not reached"));
+      }
+      progress << "\n";
+      out.runs.push_back(std::move(run));
+      if (r.stop_reason == "signal") {
+        interrupted = true;
+        break;
+      }
+    }
+  }
+
+  // ---- scale.csv: one row per run ----
+  std::ostringstream csv;
+  csv << "# asyncrl scale; nproc=" << ncores << "; cpu=" << CpuModel() << "; config=" << options.config_path
+      << "; config_sha256=" << config_hash << "; date=" << UtcNow("%Y-%m-%dT%H:%M:%SZ")
+      << "; seconds=" << io::FormatDouble(options.seconds) << "; pin=" << (options.pin ? "true" : "false") << "\n";
+  csv << "threads,seed,steps_per_s,updates_per_s,steps_per_s_per_thread,time_to_target_s,steps_to_target,"
+         "staleness_mean,staleness_p95";
+  for (int p = 0; p < algo::kNumPhases; ++p) csv << ",share_" << algo::PhaseName(static_cast<algo::Phase>(p));
+  csv << ",stop_reason,run_dir\n";
+  for (const auto& run : out.runs) {
+    const TrainResult& r = run.result;
+    csv << run.threads << ',' << run.seed << ',' << io::FormatDouble(r.steps_per_s) << ','
+        << io::FormatDouble(r.updates_per_s) << ',' << io::FormatDouble(r.steps_per_s / run.threads) << ','
+        << (r.solved ? io::FormatDouble(r.solved_at_s) : "") << ','
+        << (r.solved ? std::to_string(r.solved_at_steps) : "") << ',' << io::FormatDouble(r.staleness_mean) << ','
+        << io::FormatDouble(r.staleness_p95);
+    for (double s : r.phase_shares) csv << ',' << io::FormatDouble(s);
+    csv << ',' << r.stop_reason << ',' << run.run_dir << "\n";
+  }
+  const std::string csv_path = (fs::path(out.out_dir) / "scale.csv").string();
+  io::WriteFileAtomic(csv_path, csv.str());
+
+  // ---- scale.md: medians per thread count ----
+  std::map<int, std::vector<const TrainResult*>> by;
+  for (const auto& run : out.runs) by[run.threads].push_back(&run.result);
+  const auto med = [&](int n, auto field) {
+    std::vector<double> v;
+    for (const TrainResult* r : by[n]) v.push_back(field(*r));
+    return Median(v);
+  };
+  const int first = options.threads.front();
+  const double base_rate = med(first, [](const TrainResult& r) { return r.steps_per_s; });
+  const double base_ttt = med(first, [](const TrainResult& r) { return r.solved ? r.solved_at_s : NAN; });
+  std::ostringstream md;
+  md << "# Scaling study: `" << options.config_path << "`\n\n"
+     << "`asyncrl scale " << options.config_path << "`, " << options.seeds << " seed(s) per thread count, "
+     << io::FormatDouble(options.seconds) << " s per run" << (options.pin ? ", workers pinned" : "") << ", "
+     << UtcNow("%Y-%m-%d %H:%M UTC") << ", " << ncores << " cores (" << CpuModel() << "), config sha256 "
+     << config_hash << ". Medians over seeds; speedups against " << first << " thread(s). Efficiency is the speedup "
+     << "divided by min(threads, cores): beyond " << ncores
+     << " threads this machine measures oversubscription, not scaling.\n\n";
+  md << "| threads | env steps/s | speedup | efficiency | updates/s | staleness mean / p95 | time to target | its speedup |";
+  for (int p = 0; p < algo::kNumPhases; ++p) md << ' ' << algo::PhaseName(static_cast<algo::Phase>(p)) << " |";
+  md << "\n|";
+  for (int c = 0; c < 8 + algo::kNumPhases; ++c) md << " --- |";
+  md << "\n";
+  for (const auto& [n, runs] : by) {
+    const double rate = med(n, [](const TrainResult& r) { return r.steps_per_s; });
+    const double speedup = rate / base_rate;
+    const double efficiency = speedup * std::min<double>(first, ncores) / std::min<double>(n, ncores);
+    const double ttt = med(n, [](const TrainResult& r) { return r.solved ? r.solved_at_s : NAN; });
+    md << "| " << n << " | " << Millions(rate) << " | " << Fixed(speedup, 2) << "x | " << Fixed(100.0 * efficiency, 0)
+       << "% | "
+       << Fixed(med(n, [](const TrainResult& r) { return r.updates_per_s; }), 0) << " | "
+       << Fixed(med(n, [](const TrainResult& r) { return r.staleness_mean; }), 2) << " / "
+       << Fixed(med(n, [](const TrainResult& r) { return r.staleness_p95; }), 0) << " | "
+       << (options.target_return ? (std::isfinite(ttt) ? Fixed(ttt, 2) + " s" : std::string("not reached")) : "-")
+       << " | " << (std::isfinite(ttt) && std::isfinite(base_ttt) ? Fixed(base_ttt / ttt, 2) + "x" : "-") << " |";
+    for (int p = 0; p < algo::kNumPhases; ++p) {
+      const double share = med(n, [p](const TrainResult& r) {
+        return static_cast<size_t>(p) < r.phase_shares.size() ? r.phase_shares[p] : NAN;
+      });
+      md << ' ' << (std::isfinite(share) ? Fixed(100.0 * share, 1) + "%" : "-") << " |";
+    }
+    md << "\n";
+  }
+  md << "\nPhase shares are of the workers' wall time (a preempted thread's wait is charged to the "
+        "phase it was in). Staleness: global updates applied by other workers between a worker's "
+        "parameter sync and its own update. Files: `scale.csv` (every run), `scale.png` (plot), one run "
+        "directory per run.\n";
+  io::WriteFileAtomic((fs::path(out.out_dir) / "scale.md").string(), md.str());
+
+  // ---- scale.png through the plotting helper ----
+  const std::string script = FindPlotScript(options.plot_script);
+  const std::string png = (fs::path(out.out_dir) / "scale.png").string();
+  // Debian's interpreter, which has python3-matplotlib, before whatever python3 PATH names
+  const std::string python = fs::exists("/usr/bin/python3", ec) ? "/usr/bin/python3" : "python3";
+  const std::string cmd = python + " " + ShellQuote(script) + " " + ShellQuote(csv_path) + " " + ShellQuote(png) +
+                          " --ncores " + std::to_string(ncores) + " 2>&1";
+  std::string output;
+  if (FILE* pipe = popen(cmd.c_str(), "r")) {
+    char buf[512];
+    while (std::fgets(buf, sizeof buf, pipe) != nullptr) output += buf;
+    const int status = pclose(pipe);
+    out.plotted = status == 0 && fs::exists(png, ec);
+  }
+  if (!out.plotted) {
+    while (!output.empty() && output.back() == '\n') output.pop_back();
+    out.plot_error = "could not draw scale.png with " + script + (output.empty() ? "" : ": " + output);
+  }
+  return out;
+}
+
+}  // namespace asyncrl::runtime

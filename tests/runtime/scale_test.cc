@@ -1,0 +1,116 @@
+#include "asyncrl/runtime/scale.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "asyncrl/util/error.h"
+
+namespace asyncrl::runtime {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string TempDir(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("asyncrl-scale-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(p);
+  return p.string();
+}
+
+std::string WriteConfig(const std::string& dir) {
+  fs::create_directories(dir);
+  const std::string path = (fs::path(dir) / "small.yaml").string();
+  std::ofstream(path) << "env:\n  id: CartPole-v1\nmodel:\n  hidden: [16]\na3c:\n  t_max: 10\nruntime:\n  log_every_s: 0.05\n";
+  return path;
+}
+
+TEST(ScaleThreads, ParsesListsAndNamesBadEntries) {
+  EXPECT_EQ(ParseThreadList("1,2,4,8,16"), (std::vector<int>{1, 2, 4, 8, 16}));
+  EXPECT_EQ(ParseThreadList("3"), (std::vector<int>{3}));
+  for (const std::string bad : {"0,x", "0", "1,,2", "1,2,", "", "-1", "2.5", "99999", "1,a"}) {
+    try {
+      ParseThreadList(bad);
+      ADD_FAILURE() << "accepted '" << bad << "'";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("--threads"), std::string::npos) << e.what();
+    }
+  }
+}
+
+// A two-count study writes one csv row per run, the table and the plot; each run's
+// figures are its own trainer's (1 thread: staleness exactly 0; shares sum to 1).
+TEST(Scale, WritesOneRowPerRunAndTheTable) {
+  const std::string dir = TempDir("study");
+  ScaleOptions o;
+  o.config_path = WriteConfig(dir + "-cfg");
+  o.threads = {1, 2};
+  o.seconds = 0.4;
+  o.seeds = 2;
+  o.out_dir = dir;
+  std::ostringstream progress;
+  const ScaleResult r = RunScale(o, progress);
+  ASSERT_EQ(r.runs.size(), 4u);
+  for (const auto& run : r.runs) {
+    EXPECT_EQ(run.result.threads, run.threads);
+    EXPECT_EQ(run.result.stop_reason, "max_seconds");
+    EXPECT_GT(run.result.steps_per_s, 0.0);
+    ASSERT_EQ(run.result.phase_shares.size(), 8u);
+    double sum = 0;
+    for (double s : run.result.phase_shares) sum += s;
+    EXPECT_NEAR(sum, 1.0, 1e-9);
+    // one worker: nobody else updates between its sync and its apply; two: the other does
+    if (run.threads == 1) EXPECT_EQ(run.result.staleness_mean, 0.0);
+    if (run.threads == 2) EXPECT_GT(run.result.staleness_mean, 0.0);
+    EXPECT_TRUE(fs::exists(fs::path(run.run_dir) / "summary.json"));
+  }
+  std::ifstream csv(fs::path(dir) / "scale.csv");
+  std::string line;
+  std::vector<std::string> lines;
+  while (std::getline(csv, line)) lines.push_back(line);
+  ASSERT_EQ(lines.size(), 6u);  // comment, header, 4 runs
+  EXPECT_EQ(lines[0].rfind("# asyncrl scale; nproc=", 0), 0u) << lines[0];
+  EXPECT_EQ(lines[1].rfind("threads,seed,steps_per_s,updates_per_s", 0), 0u) << lines[1];
+  std::ifstream md(fs::path(dir) / "scale.md");
+  std::stringstream mds;
+  mds << md.rdbuf();
+  EXPECT_NE(mds.str().find("| 2 |"), std::string::npos) << mds.str();
+  EXPECT_EQ(r.plotted, fs::exists(fs::path(dir) / "scale.png")) << r.plot_error;
+  fs::remove_all(dir);
+  fs::remove_all(dir + "-cfg");
+}
+
+TEST(Scale, BadInputCreatesNothing) {
+  const std::string dir = TempDir("bad");
+  ScaleOptions o;
+  o.config_path = dir + "-missing.yaml";
+  o.out_dir = dir;
+  std::ostringstream progress;
+  EXPECT_THROW(RunScale(o, progress), InputError);
+  EXPECT_FALSE(fs::exists(dir));
+  o.config_path = WriteConfig(dir + "-cfg");
+  o.seconds = 0;
+  EXPECT_THROW(RunScale(o, progress), InputError);
+  EXPECT_FALSE(fs::exists(dir));
+  o.seconds = 1;
+  o.overrides = {"a3c.t_max=0"};
+  EXPECT_THROW(RunScale(o, progress), InputError);
+  EXPECT_FALSE(fs::exists(dir));
+  // an output folder that already holds files is refused, and left as it was
+  o.overrides = {};
+  fs::create_directories(dir);
+  std::ofstream(fs::path(dir) / "keep.txt") << "x";
+  EXPECT_THROW(RunScale(o, progress), InputError);
+  EXPECT_TRUE(fs::exists(fs::path(dir) / "keep.txt"));
+  EXPECT_FALSE(fs::exists(fs::path(dir) / "scale.csv"));
+  fs::remove_all(dir);
+  fs::remove_all(dir + "-cfg");
+}
+
+}  // namespace
+}  // namespace asyncrl::runtime
