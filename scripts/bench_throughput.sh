@@ -6,6 +6,9 @@
 #
 # The thread counts run interleaved, --repeats rounds of them, and each count's figure is the
 # median over its rounds: a shared machine's passing load then hits every count alike.
+# Each round also measures the machine's own ceiling: as many independent 1-thread
+# processes as there are cores, at once; their summed steps/s against the 1-thread run is
+# the most any runtime could scale to at that moment (nothing is shared between them).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ $# -lt 1 ]; then
@@ -29,16 +32,22 @@ name=$(basename "$config" .yaml)
 out=${out:-out/bench_throughput/$name-$(date -u +%Y%m%d-%H%M%S)}
 mkdir -p "$out"
 IFS=, read -ra counts <<<"$threads"
+ncores=$(nproc)
 for ((r = 0; r < repeats; r++)); do
   for n in "${counts[@]}"; do
     ./build/asyncrl train "$config" --threads "$n" --max-seconds "$seconds" --max-steps 0 --seed "$r" \
       --set runtime.stop_on_target=false --run-dir "$out/threads$n-r$r" --quiet >"$out/threads$n-r$r.log" 2>&1
   done
+  for ((p = 0; p < ncores; p++)); do
+    ./build/asyncrl train "$config" --threads 1 --max-seconds "$seconds" --max-steps 0 --seed "$r" \
+      --set runtime.stop_on_target=false --run-dir "$out/ceiling-r$r-p$p" --quiet >"$out/ceiling-r$r-p$p.log" 2>&1 &
+  done
+  wait
 done
-python3 - "$out" "$threads" "$config" "$seconds" "$repeats" <<'PY'
+python3 - "$out" "$threads" "$config" "$seconds" "$repeats" "$ncores" <<'PY'
 import csv, json, os, statistics, sys
 out, threads, config = sys.argv[1], [int(t) for t in sys.argv[2].split(",")], sys.argv[3]
-seconds, repeats = float(sys.argv[4]), int(sys.argv[5])
+seconds, repeats, ncores = float(sys.argv[4]), int(sys.argv[5]), int(sys.argv[6])
 # per run: whole-run steps/s and the median of its per-log-interval rates (first second dropped)
 def median_rate(path):
     rates = [float(r["steps_per_s"]) for r in csv.DictReader(open(path)) if float(r["wall_s"]) >= 1.0]
@@ -54,4 +63,9 @@ for n in threads:
     if base is None:
         base, base_med = whole, med
     print(f"{n:>7} {whole:25.0f} {whole / base:5.2f}x {med:21.0f} {med / base_med:5.2f}x   {each}")
+ceiling = statistics.median(
+    sum(json.load(open(os.path.join(out, f"ceiling-r{r}-p{p}", "summary.json")))["steps_per_s"] for p in range(ncores))
+    for r in range(repeats))
+print(f"machine ceiling: {ncores} independent 1-thread processes at once: {ceiling:.0f} steps/s in all, "
+      f"{ceiling / base:.2f}x the 1-thread run (median of rounds)")
 PY

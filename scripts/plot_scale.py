@@ -65,7 +65,8 @@ def main():
         ax.plot([p[0] for p in pts], [p[1] for p in pts], "s-", color="tab:orange", lw=2,
                 label="time-to-target speedup")
     ax.axvline(a.ncores, color="tab:red", lw=1, alpha=0.6)
-    ax.text(a.ncores, ax.get_ylim()[1] * 0.95, f" {a.ncores} cores", color="tab:red", va="top")
+    lo, hi = ax.get_ylim()
+    ax.text(a.ncores, lo + 0.04 * (hi - lo), f" {a.ncores} cores", color="tab:red", va="bottom")
     ax.set_xscale("log", base=2)
     ax.set_xticks(threads)
     ax.set_xticklabels([str(n) for n in threads])
@@ -77,8 +78,13 @@ def main():
 
     bottom = [0.0] * len(threads)
     xs = list(range(len(threads)))
+    def mean(n, key):  # shares are averaged over seeds, so that each bar sums to 1
+        v = [num(r[key]) for r in rows if int(r["threads"]) == n]
+        v = [x for x in v if x is not None]
+        return statistics.mean(v) if v else None
+
     for key in phases:
-        vals = [med(n, key) or 0.0 for n in threads]
+        vals = [mean(n, key) or 0.0 for n in threads]
         if max(vals) <= 0:
             continue
         bx.bar(xs, vals, bottom=bottom, label=key[len("share_"):])

@@ -225,10 +225,11 @@ void A3CWorker::RunIteration(WorkerContext& ctx) {
   ctx.timer().Enter(Phase::kBackward);
   NStepReturns(rewards_, bootstrap, options_.gamma, std::span<float>(returns_.data(), T));
   const std::span<const float> returns(returns_.data(), T);
+  const double beta = options_.EntropyAt(ctx.GlobalSteps());
   const LossStats stats =
-      continuous_ ? GaussianA3CLossAndGrad(out, num_actions_, continuous_actions_, returns, options_.entropy_beta,
+      continuous_ ? GaussianA3CLossAndGrad(out, num_actions_, continuous_actions_, returns, beta,
                                            options_.value_coef, grad_out_)
-                  : A3CLossAndGrad(out, num_actions_, actions_, returns, options_.entropy_beta, options_.value_coef,
+                  : A3CLossAndGrad(out, num_actions_, actions_, returns, beta, options_.value_coef,
                                    grad_out_);
   model_.ZeroGrads();
   model_.Backward(grad_out_);

@@ -198,6 +198,12 @@ std::vector<Field> A3CFields() {
       Number("entropy_beta", S::At<&A3CConfig::entropy_beta>, AtLeast(0),
              "Weight beta of the policy-entropy bonus that discourages early convergence to a "
              "deterministic policy; 0.01 in Mnih et al. 2016."),
+      NumberOrAuto("entropy_final", S::At<&A3CConfig::entropy_final>,
+                   "Entropy weight reached at the end of the learning-rate horizon "
+                   "(optim.lr_anneal_steps, else runtime.max_steps), moving linearly from "
+                   "entropy_beta with the global step T; `auto`: no annealing (entropy_beta "
+                   "throughout). A high weight early keeps exploration, a low one late lets the "
+                   "policy settle."),
       Number("value_coef", S::At<&A3CConfig::value_coef>, AtLeast(0),
              "Weight of the value (critic) regression loss against the policy loss, for the "
              "torso they share. The paper does not state one; 0.5 is the usual "
@@ -263,7 +269,7 @@ std::vector<Field> RuntimeFields() {
              "counted in metrics.csv) after which the run stops with an error."),
       Flag("phase_timers", S::At<&RuntimeConfig::phase_timers>,
            "Per-phase timers (env, forward, backward, apply, sync, replay, wait) on one "
-           "iteration in 8; their shares go to metrics.csv (`share_*`) and summary.json. "
+           "iteration in 16; their shares go to metrics.csv (`share_*`) and summary.json. "
            "Off: those columns are empty."),
       Flag("pin", S::At<&RuntimeConfig::pin>,
            "Pin worker i to CPU core i mod (cores available to the process)."),
@@ -734,6 +740,13 @@ void ValidateWith(const Config& config, const Origins& origins, const std::strin
   if (config.model.torso == "mlp" && config.model.hidden.empty()) {
     Fail(origin("model.hidden"), "model.hidden",
          "must not be empty when model.torso is mlp (the mlp torso is its hidden layers)");
+  }
+  if (std::isfinite(config.a3c.entropy_final) && config.a3c.entropy_final < 0) {
+    Fail(origin("a3c.entropy_final"), "a3c.entropy_final", "must be >= 0 or auto");
+  }
+  if (std::isfinite(config.a3c.entropy_final) && config.optim.lr_anneal_steps == 0 && config.runtime.max_steps == 0) {
+    Fail(origin("a3c.entropy_final"), "a3c.entropy_final",
+         "annealing needs a horizon: set optim.lr_anneal_steps or runtime.max_steps (both are 0)");
   }
   if (config.optim.lr_schedule == "linear" && config.optim.lr_anneal_steps == 0 && config.runtime.max_steps == 0) {
     Fail(origin("optim.lr_schedule"), "optim.lr_schedule",

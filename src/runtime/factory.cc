@@ -21,6 +21,8 @@ algo::A3COptions MakeA3COptions(const io::Config& config) {
   o.gamma = config.a3c.gamma;
   o.entropy_beta = config.a3c.entropy_beta;
   o.value_coef = config.a3c.value_coef;
+  o.entropy_final = config.a3c.entropy_final;
+  o.entropy_horizon = config.optim.lr_anneal_steps > 0 ? config.optim.lr_anneal_steps : config.runtime.max_steps;
   return o;
 }
 

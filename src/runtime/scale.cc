@@ -112,6 +112,13 @@ ScaleResult RunScale(const ScaleOptions& options, std::ostream& progress) {
   if (options.seeds < 1 || options.seeds > 1000) throw InputError("--seeds must be in [1, 1000]");
   // every run's config, checked before anything is created
   std::vector<std::string> base = options.overrides;
+  {
+    // a linear lr schedule keeps the horizon a normal run of the config would have
+    const io::Config as_given = io::LoadConfigFile(options.config_path, options.overrides);
+    if (as_given.optim.lr_schedule == "linear" && as_given.optim.lr_anneal_steps == 0 && as_given.runtime.max_steps > 0) {
+      base.push_back("optim.lr_anneal_steps=" + std::to_string(as_given.runtime.max_steps));
+    }
+  }
   base.push_back("runtime.max_seconds=" + io::FormatDouble(options.seconds));
   base.push_back("runtime.max_steps=0");
   base.push_back("checkpoint.every_seconds=0");
@@ -220,7 +227,9 @@ ScaleResult RunScale(const ScaleOptions& options, std::ostream& progress) {
      << UtcNow("%Y-%m-%d %H:%M UTC") << ", " << ncores << " cores (" << CpuModel() << "), config sha256 "
      << config_hash << ". Medians over seeds; speedups against " << first << " thread(s). Efficiency is the speedup "
      << "divided by min(threads, cores): beyond " << ncores
-     << " threads this machine measures oversubscription, not scaling.\n\n";
+     << " threads this machine measures oversubscription, not scaling. Time to target: wall seconds until the mean "
+     << "of the last 100 episodes first reached " << io::FormatDouble(Resolve(reference).runtime.target_return)
+     << (options.target_return ? " (the runs stopped there)" : " (the runs went on to the time limit)") << ".\n\n";
   md << "| threads | env steps/s | speedup | efficiency | updates/s | staleness mean / p95 | time to target | its speedup |";
   for (int p = 0; p < algo::kNumPhases; ++p) md << ' ' << algo::PhaseName(static_cast<algo::Phase>(p)) << " |";
   md << "\n|";
@@ -236,7 +245,7 @@ ScaleResult RunScale(const ScaleOptions& options, std::ostream& progress) {
        << Fixed(med(n, [](const TrainResult& r) { return r.updates_per_s; }), 0) << " | "
        << Fixed(med(n, [](const TrainResult& r) { return r.staleness_mean; }), 2) << " / "
        << Fixed(med(n, [](const TrainResult& r) { return r.staleness_p95; }), 0) << " | "
-       << (options.target_return ? (std::isfinite(ttt) ? Fixed(ttt, 2) + " s" : std::string("not reached")) : "-")
+       << (std::isfinite(ttt) ? Fixed(ttt, 2) + " s" : std::string("not reached"))
        << " | " << (std::isfinite(ttt) && std::isfinite(base_ttt) ? Fixed(base_ttt / ttt, 2) + "x" : "-") << " |";
     for (int p = 0; p < algo::kNumPhases; ++p) {
       const double share = med(n, [p](const TrainResult& r) {

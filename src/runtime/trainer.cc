@@ -71,7 +71,7 @@ const char* StopName(StopReason r) {
 // parameter sync and its own apply. Counted exactly up to kMaxStaleness - 1.
 constexpr int kMaxStaleness = 1024;
 // The runtime times one iteration in this many (algo/phase.h).
-constexpr int64_t kSampleEvery = 8;
+constexpr int64_t kSampleEvery = 16;
 
 // Loss and gradient statistics of one worker (or all), summed over a log interval.
 struct IntervalStats {
@@ -434,12 +434,11 @@ class Slot : public algo::WorkerContext {
   int64_t snapshot_generation = -1;
 
   // One iteration of the worker loop; every kSampleEvery-th is timed by phase.
+  // The iterations are counted by the worker and handed over with each timed one, so an
+  // untimed iteration costs one increment and one branch.
   void RunIteration(algo::Worker& worker) {
-    const bool timed = phase_timers_ && (iterations_++ % kSampleEvery) == 0;
-    if (!timed) {
+    if (!phase_timers_ || ++untimed_ < kSampleEvery) {
       worker.RunIteration(*this);
-      std::lock_guard<std::mutex> lock(mu_);
-      ++stats_.iterations;
       return;
     }
     timer().Start(algo::Phase::kOther);
@@ -447,9 +446,10 @@ class Slot : public algo::WorkerContext {
     timer().Stop();
     const algo::PhaseTimer::Counts ticks = timer().Take();
     std::lock_guard<std::mutex> lock(mu_);
-    ++stats_.iterations;
+    stats_.iterations += untimed_;  // this one and the untimed ones before it
     ++stats_.timed_iterations;
     for (int p = 0; p < algo::kNumPhases; ++p) stats_.phase_ticks[p] += ticks[p];
+    untimed_ = 0;
   }
   // Time spent waiting at a checkpoint pause, always counted.
   void AddWait(uint64_t ticks) {
@@ -474,7 +474,7 @@ class Slot : public algo::WorkerContext {
   const bool phase_timers_;
   std::vector<uint8_t> iteration_start_;  // owned by the worker thread
   int64_t updates_at_sync_ = 0;           // owned by the worker thread
-  int64_t iterations_ = 0;                // owned by the worker thread
+  int64_t untimed_ = 0;                   // owned by the worker thread
   std::mutex mu_;                  // guards stats_ (worker adds, main thread takes)
   IntervalStats stats_;
 };
@@ -903,7 +903,9 @@ io::Config Resolve(const io::Config& config) {
   io::Config c = config;
   const env::EnvSpec spec = env::SpecOf(c.env.id);
   if (std::isnan(c.runtime.target_return) && spec.has_reward_threshold) c.runtime.target_return = spec.reward_threshold;
-  if (c.optim.lr_schedule == "linear" && c.optim.lr_anneal_steps == 0) c.optim.lr_anneal_steps = c.runtime.max_steps;
+  // the horizon of the lr schedule and of entropy annealing is fixed when the run starts
+  const bool annealed = c.optim.lr_schedule == "linear" || std::isfinite(c.a3c.entropy_final);
+  if (annealed && c.optim.lr_anneal_steps == 0) c.optim.lr_anneal_steps = c.runtime.max_steps;
   return c;
 }
 

@@ -356,3 +356,21 @@ TEST(A3CWorker, ContinuousActionsAreClippedOnlyWhenSentToTheEnv) {
 
 }  // namespace
 }  // namespace asyncrl::algo
+
+namespace asyncrl::algo {
+namespace {
+
+TEST(A3COptions, EntropyAnnealsLinearlyToItsFinalWeight) {
+  A3COptions o;
+  o.entropy_beta = 0.01;
+  EXPECT_DOUBLE_EQ(o.EntropyAt(123456), 0.01);  // auto: no annealing
+  o.entropy_final = 0.002;
+  o.entropy_horizon = 1000;
+  EXPECT_DOUBLE_EQ(o.EntropyAt(0), 0.01);
+  EXPECT_DOUBLE_EQ(o.EntropyAt(250), 0.008);
+  EXPECT_DOUBLE_EQ(o.EntropyAt(1000), 0.002);
+  EXPECT_DOUBLE_EQ(o.EntropyAt(5000), 0.002);  // constant past the horizon
+}
+
+}  // namespace
+}  // namespace asyncrl::algo

@@ -14,6 +14,8 @@
 // ∂(R - V)^2/∂θ_v of Algorithm S3 scaled by 1/2, as in the common reimplementations.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <memory>
 #include <optional>
 #include <span>
@@ -31,6 +33,15 @@ struct A3COptions {
   double gamma = 0.99;
   double entropy_beta = 0.01;
   double value_coef = 0.5;
+  // entropy annealing: from entropy_beta at T = 0 linearly to entropy_final at T =
+  // entropy_horizon, constant after; NaN entropy_final: no annealing
+  double entropy_final = NAN;
+  int64_t entropy_horizon = 0;
+  double EntropyAt(int64_t t) const {
+    if (std::isnan(entropy_final) || entropy_horizon <= 0) return entropy_beta;
+    const double f = std::min(1.0, static_cast<double>(t) / static_cast<double>(entropy_horizon));
+    return entropy_beta + (entropy_final - entropy_beta) * f;
+  }
 };
 
 // out[t] = r_t + gamma * out[t+1], with out[T] = bootstrap (T = rewards.size()).

@@ -38,6 +38,7 @@ struct A3CConfig {
   int t_max = 5;
   double gamma = 0.99;
   double entropy_beta = 0.01;
+  double entropy_final = NAN;  // NaN (YAML "auto"): no annealing
   double value_coef = 0.5;
 };
 
