@@ -84,6 +84,7 @@ set(ASYNCRL_DEPS_nn util nn)
 set(ASYNCRL_DEPS_env util env)
 set(ASYNCRL_DEPS_optim util optim)
 set(ASYNCRL_DEPS_io util io)
+set(ASYNCRL_DEPS_replay util nn replay)
 
 add_executable(asyncrl_cli src/cli/main.cc)
 set_target_properties(asyncrl_cli PROPERTIES OUTPUT_NAME asyncrl)

@@ -115,10 +115,14 @@ Field NumberOrAuto(std::string key, RefFn ref, std::string description) {
 
 std::vector<Field> TopFields() {
   return {
-      Choice("algo", Top<&Config::algo>, {"a3c"},
+      Choice("algo", Top<&Config::algo>, {"a3c", "dqn", "async_q"},
              "Learning algorithm; its section (e.g. `a3c`) holds its hyperparameters, the "
              "other sections are shared. `a3c`: asynchronous advantage actor-critic, "
-             "Mnih et al. 2016, \"Asynchronous Methods for Deep Reinforcement Learning\"."),
+             "Mnih et al. 2016, \"Asynchronous Methods for Deep Reinforcement Learning\". "
+             "`dqn`: DQN with a per-worker transition replay (Mnih et al. 2015) and its "
+             "Double, Dueling, n-step and prioritized variants; `async_q`: the same Q-learning "
+             "without replay, asynchronous one-step Q, n-step Q or one-step Sarsa (Mnih et al. "
+             "2016). Both read the `dqn` section (docs/DQN.md)."),
   };
 }
 
@@ -202,6 +206,84 @@ std::vector<Field> A3CFields() {
              "Weight of the value (critic) regression loss against the policy loss, for the "
              "torso they share. The paper does not state one; 0.5 is the usual "
              "reimplementation choice (OpenAI Baselines)."),
+  };
+}
+
+std::vector<Field> DqnFields() {
+  using S = In<&Config::dqn>;
+  return {
+      Choice("target", S::At<&DqnConfig::target>, {"max", "double", "sarsa"},
+             "Bootstrap of the TD target from s': `max` = max_a Q(s', a; target net) (Mnih et "
+             "al. 2015); `double` = the target net's value of the online net's argmax (van "
+             "Hasselt et al. 2016, Double DQN); `sarsa` = the target net's value of the action "
+             "actually taken in s' (async_q only: asynchronous one-step Sarsa, Mnih et al. 2016)."),
+      Flag("dueling", S::At<&DqnConfig::dueling>,
+           "Dueling head: Q = V + (A - mean A) from one value and one advantage stream "
+           "(Wang et al. 2016, eq. 9); false: one linear Q output per action."),
+      Number("n_step", S::At<&DqnConfig::n_step>, Closed(1, 1000),
+             "Steps of the return before bootstrapping. dqn: n-step transitions built from the "
+             "replay (cut at episode ends). async_q: each rollout state takes up to n_step steps "
+             "within its rollout: 1 is one-step Q / Sarsa (Mnih et al. 2016, Algorithm 1), "
+             ">= dqn.t_max is n-step Q (Supp. Algorithm S2)."),
+      Number("gamma", S::At<&DqnConfig::gamma>, Closed(0, 1), "Discount factor; 0.99 in the papers."),
+      Choice("loss", S::At<&DqnConfig::loss>, {"huber", "mse"},
+             "Loss of the TD error: `huber` with dqn.huber_delta (delta 1 is the DQN paper's "
+             "clipping of the error term to [-1, 1]), or `mse` = 0.5 error^2."),
+      Number("huber_delta", S::At<&DqnConfig::huber_delta>, Above(0),
+             "Width of the Huber loss's quadratic zone; 1 in Mnih et al. 2015."),
+      Number("target_update", S::At<&DqnConfig::target_update>, AtLeast(1),
+             "Hard target update: the shared target network becomes a copy of the parameters "
+             "whenever the global step count T passes a multiple of this (env steps, summed "
+             "over workers). Mnih et al. 2015: every 10,000 updates = 40,000 env steps at "
+             "update_every 4; Mnih et al. 2016: 40,000 frames. Unused when dqn.tau > 0."),
+      Number("tau", S::At<&DqnConfig::tau>, Closed(0, 1),
+             "Soft (Polyak) target update after every global update, target <- (1 - tau) "
+             "target + tau theta; 0: hard copies every dqn.target_update steps."),
+      Number("replay_capacity", S::At<&DqnConfig::replay_capacity>, Closed(2, 1e10),
+             "dqn: entries (env steps, plus one per episode end) in each worker's transition "
+             "replay, the oldest overwritten first. Mnih et al. 2015 keep 1,000,000 frames; "
+             "pixel frames are stored once as uint8 (84x84: 7 KB per step)."),
+      Number("replay_start", S::At<&DqnConfig::replay_start>, AtLeast(0),
+             "dqn: learning starts once a worker's replay holds this many transitions (and at "
+             "least dqn.batch_size), collected with uniformly random actions (50,000 in Mnih et "
+             "al. 2015); at most half of dqn.replay_capacity."),
+      Number("batch_size", S::At<&DqnConfig::batch_size>, Closed(1, 65536),
+             "dqn: transitions per minibatch; 32 in Mnih et al. 2015."),
+      Number("update_every", S::At<&DqnConfig::update_every>, Closed(1, 100000),
+             "dqn: env steps per gradient (each worker); 4 in Mnih et al. 2015."),
+      Flag("prioritized", S::At<&DqnConfig::prioritized>,
+           "dqn: proportional prioritized replay (Schaul et al. 2016): a sum tree samples "
+           "transition j with probability p_j^alpha / sum p^alpha, p = |TD error| + eps, and "
+           "importance weights (N P(j))^-beta, normalised by the batch maximum, scale the loss."),
+      Number("priority_alpha", S::At<&DqnConfig::priority_alpha>, Closed(0, 1),
+             "dqn, prioritized: priority exponent alpha (0: uniform); 0.6 in Schaul et al. 2016."),
+      Number("priority_beta", S::At<&DqnConfig::priority_beta>, Closed(0, 1),
+             "dqn, prioritized: initial importance exponent beta, annealed linearly to 1 over "
+             "dqn.priority_beta_steps; 0.4 in Schaul et al. 2016."),
+      Number("priority_beta_steps", S::At<&DqnConfig::priority_beta_steps>, AtLeast(0),
+             "dqn, prioritized: global steps over which beta reaches 1; 0: runtime.max_steps "
+             "(one of the two must then be set)."),
+      Number("priority_eps", S::At<&DqnConfig::priority_eps>, Above(0),
+             "dqn, prioritized: added to |TD error| so that no transition's priority is 0."),
+      Number("t_max", S::At<&DqnConfig::t_max>, Closed(1, 10000),
+             "async_q: env steps per rollout; the gradient of the rollout (or of the episode's "
+             "end, if sooner) is applied in one update. 5 in Mnih et al. 2016."),
+      Number("epsilon_start", S::At<&DqnConfig::epsilon_start>, Closed(0, 1),
+             "Exploration epsilon at T = 0; it falls linearly to the final epsilon over "
+             "dqn.epsilon_steps global steps."),
+      Number("epsilon_final", S::At<&DqnConfig::epsilon_final>, Closed(0, 1),
+             "Final exploration epsilon of every worker (0.1 in Mnih et al. 2015), unless "
+             "dqn.epsilon_draw."),
+      Number("epsilon_steps", S::At<&DqnConfig::epsilon_steps>, AtLeast(0),
+             "Global env steps over which epsilon is annealed (1,000,000 frames in Mnih et al. "
+             "2015, 4,000,000 in Mnih et al. 2016); 0: the final epsilon from the start."),
+      Flag("epsilon_draw", S::At<&DqnConfig::epsilon_draw>,
+           "Each worker draws its own final epsilon from {0.1, 0.01, 0.5} with probabilities "
+           "{0.4, 0.3, 0.3} (Mnih et al. 2016, the asynchronous methods); false: all use "
+           "dqn.epsilon_final."),
+      Number("eval_epsilon", S::At<&DqnConfig::eval_epsilon>, Closed(0, 1),
+             "Epsilon of the epsilon-greedy policy when a DQN run is evaluated (0.05 in the "
+             "DQN papers)."),
   };
 }
 
@@ -290,6 +372,11 @@ const std::vector<Section>& Sections() {
          "Advantage actor-critic (Mnih et al. 2016, Algorithm S3); used when `algo` is "
          "`a3c`.",
          A3CFields()},
+        {"dqn",
+         "The DQN family (docs/DQN.md); used when `algo` is `dqn` (replay: Mnih et al. 2015 "
+         "with Double, Dueling, n-step and prioritized replay) or `async_q` (no replay: the "
+         "asynchronous one-step Q, n-step Q and one-step Sarsa of Mnih et al. 2016).",
+         DqnFields()},
         {"optim",
          "The shared RMSProp that every worker applies its gradients to without locks "
          "(Mnih et al. 2016, \"shared RMSProp\").",
@@ -721,6 +808,29 @@ void ValidateWith(const Config& config, const Origins& origins, const std::strin
   if (config.model.torso == "mlp" && config.model.hidden.empty()) {
     Fail(origin("model.hidden"), "model.hidden",
          "must not be empty when model.torso is mlp (the mlp torso is its hidden layers)");
+  }
+  const bool dqn = config.algo == "dqn";
+  if (dqn && config.dqn.target == "sarsa") {
+    Fail(origin("dqn.target"), "dqn.target",
+         "sarsa bootstraps from the action taken in s' and is for algo async_q, not dqn");
+  }
+  if (dqn && config.dqn.prioritized && config.dqn.priority_beta_steps == 0 && config.runtime.max_steps == 0) {
+    Fail(origin("dqn.priority_beta_steps"), "dqn.priority_beta_steps",
+         "prioritized replay anneals beta to 1 over a horizon: set dqn.priority_beta_steps or "
+         "runtime.max_steps (both are 0)");
+  }
+  const int64_t stack = config.env.pixels ? config.env.frame_stack : 1;
+  if (dqn && config.dqn.replay_capacity <= stack + config.dqn.n_step) {
+    Fail(origin("dqn.replay_capacity"), "dqn.replay_capacity",
+         Format(config.dqn.replay_capacity, " must exceed the frame stack (", stack, ") + dqn.n_step (",
+                config.dqn.n_step, ")"));
+  }
+  if (dqn && config.dqn.replay_start > config.dqn.replay_capacity / 2) {
+    // episode ends and the newest steps are entries but not transitions: a replay_start
+    // close to the capacity might never be reached
+    Fail(origin("dqn.replay_start"), "dqn.replay_start",
+         Format(config.dqn.replay_start, " is more than half of dqn.replay_capacity (",
+                config.dqn.replay_capacity, ")"));
   }
   if (config.optim.lr_schedule == "linear" && config.optim.lr_anneal_steps == 0 && config.runtime.max_steps == 0) {
     Fail(origin("optim.lr_schedule"), "optim.lr_schedule",

@@ -1,6 +1,7 @@
 #include "asyncrl/runtime/factory.h"
 
 #include "asyncrl/algo/a3c.h"
+#include "asyncrl/algo/dqn.h"
 #include "asyncrl/env/pixels.h"
 #include "asyncrl/util/error.h"
 #include "asyncrl/util/rng.h"
@@ -24,6 +25,39 @@ algo::A3COptions MakeA3COptions(const io::Config& config) {
   return o;
 }
 
+bool IsDqnFamily(const std::string& algo) { return algo == "dqn" || algo == "async_q"; }
+
+algo::DqnOptions MakeDqnOptions(const io::Config& config) {
+  const io::DqnConfig& d = config.dqn;
+  algo::DqnOptions o;
+  o.replay = config.algo == "dqn";
+  o.target = d.target == "double" ? algo::DqnTarget::kDouble
+             : d.target == "sarsa" ? algo::DqnTarget::kSarsa
+                                   : algo::DqnTarget::kMax;
+  o.loss = d.loss == "mse" ? algo::DqnLoss::kMse : algo::DqnLoss::kHuber;
+  o.huber_delta = d.huber_delta;
+  o.gamma = d.gamma;
+  o.n_step = d.n_step;
+  o.replay_capacity = d.replay_capacity;
+  o.replay_start = d.replay_start;
+  o.batch_size = d.batch_size;
+  o.update_every = d.update_every;
+  o.prioritized = d.prioritized;
+  o.priority_alpha = d.priority_alpha;
+  o.priority_beta = d.priority_beta;
+  o.priority_beta_steps = d.priority_beta_steps > 0 ? d.priority_beta_steps : config.runtime.max_steps;
+  o.priority_eps = d.priority_eps;
+  o.include_replay = config.checkpoint.include_replay;
+  o.frame_stack = config.env.pixels ? config.env.frame_stack : 1;
+  o.quantized_frames = config.env.pixels;
+  o.t_max = d.t_max;
+  o.epsilon_start = d.epsilon_start;
+  o.epsilon_final = d.epsilon_final;
+  o.epsilon_steps = d.epsilon_steps;
+  o.epsilon_draw = d.epsilon_draw;
+  return o;
+}
+
 [[noreturn]] void UnknownAlgo(const std::string& algo) {
   std::string list;
   for (const auto& a : Algorithms()) list += (list.empty() ? "" : ", ") + a;
@@ -33,7 +67,7 @@ algo::A3COptions MakeA3COptions(const io::Config& config) {
 }  // namespace
 
 const std::vector<std::string>& Algorithms() {
-  static const std::vector<std::string> kAlgorithms = {"a3c"};
+  static const std::vector<std::string> kAlgorithms = {"a3c", "dqn", "async_q"};
   return kAlgorithms;
 }
 
@@ -62,6 +96,11 @@ nn::ModelSpec MakeModelSpec(const io::Config& config, const env::Space& action_s
   spec.log_std_init = config.model.log_std_init;
   if (config.algo == "a3c") {
     spec.head = algo::HeadFor(action_space);
+  } else if (IsDqnFamily(config.algo)) {
+    if (!action_space.discrete()) {
+      throw InputError("algo: " + config.algo + " needs discrete actions; the env's are " + action_space.ToString());
+    }
+    spec.head = config.dqn.dueling ? nn::HeadKind::kDuelingQ : nn::HeadKind::kQ;
   } else {
     UnknownAlgo(config.algo);
   }
@@ -70,14 +109,25 @@ nn::ModelSpec MakeModelSpec(const io::Config& config, const env::Space& action_s
 
 optim::AuxOptions AuxFor(const io::Config& config) {
   if (config.algo == "a3c") return {};
+  if (IsDqnFamily(config.algo)) {
+    // the target network: soft (Polyak) after every update, or a hard copy every
+    // target_update env steps
+    if (config.dqn.tau > 0.0) return {optim::AuxOptions::Kind::kAverage, 1.0 - config.dqn.tau, 0, "target"};
+    return {optim::AuxOptions::Kind::kPeriodicCopy, 0.0, config.dqn.target_update, "target"};
+  }
   UnknownAlgo(config.algo);
 }
+
+double EvalEpsilonFor(const io::Config& config) { return IsDqnFamily(config.algo) ? config.dqn.eval_epsilon : 0.0; }
 
 std::unique_ptr<algo::Worker> MakeWorker(const io::Config& config, const nn::ModelSpec& spec, int i) {
   const uint64_t env_seed = DeriveSeed(config.runtime.seed, kStreamEnv + i);
   const uint64_t worker_seed = DeriveSeed(config.runtime.seed, kStreamWorker + i);
   if (config.algo == "a3c") {
     return std::make_unique<algo::A3CWorker>(MakeA3COptions(config), spec, MakeEnv(config), env_seed, worker_seed);
+  }
+  if (IsDqnFamily(config.algo)) {
+    return std::make_unique<algo::DqnWorker>(MakeDqnOptions(config), spec, MakeEnv(config), env_seed, worker_seed);
   }
   UnknownAlgo(config.algo);
 }

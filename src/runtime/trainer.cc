@@ -322,6 +322,8 @@ class Slot : public algo::WorkerContext {
     shared_.EpisodeFinished(id_, episode_return, length);
   }
 
+  void AddSteps(int64_t env_steps) override { shared_.CheckStepLimit(shared_.server.AddSteps(env_steps)); }
+
   // A worker's own state, serialised by the worker thread itself when it reaches a pause,
   // so the copies of all workers overlap with waiting for the slowest one. Written before
   // PauseHere locks the pause mutex, read by the main thread after PauseAll: ordered by it.
@@ -725,6 +727,9 @@ io::Config Resolve(const io::Config& config) {
   const env::EnvSpec spec = env::SpecOf(c.env.id);
   if (std::isnan(c.runtime.target_return) && spec.has_reward_threshold) c.runtime.target_return = spec.reward_threshold;
   if (c.optim.lr_schedule == "linear" && c.optim.lr_anneal_steps == 0) c.optim.lr_anneal_steps = c.runtime.max_steps;
+  if (c.algo == "dqn" && c.dqn.prioritized && c.dqn.priority_beta_steps == 0) {
+    c.dqn.priority_beta_steps = c.runtime.max_steps;
+  }
   return c;
 }
 

@@ -50,6 +50,29 @@ Config Modified() {
   c.a3c.gamma = 0.1 + 0.2;
   c.a3c.entropy_beta = 1e-300;
   c.a3c.value_coef = 0.25;
+  c.dqn.target = "sarsa";
+  c.dqn.dueling = true;
+  c.dqn.n_step = 3;
+  c.dqn.gamma = 0.97;
+  c.dqn.loss = "mse";
+  c.dqn.huber_delta = 2.5;
+  c.dqn.target_update = 500;
+  c.dqn.tau = 0.005;
+  c.dqn.replay_capacity = 50000;
+  c.dqn.replay_start = 2000;
+  c.dqn.batch_size = 64;
+  c.dqn.update_every = 1;
+  c.dqn.prioritized = true;
+  c.dqn.priority_alpha = 0.7;
+  c.dqn.priority_beta = 0.5;
+  c.dqn.priority_beta_steps = 77777;
+  c.dqn.priority_eps = 1e-3;
+  c.dqn.t_max = 20;
+  c.dqn.epsilon_start = 0.9;
+  c.dqn.epsilon_final = 0.01;
+  c.dqn.epsilon_steps = 12345;
+  c.dqn.epsilon_draw = true;
+  c.dqn.eval_epsilon = 0.001;
   c.optim.lr = 1.0 / 3.0;
   c.optim.lr_schedule = "linear";
   c.optim.lr_anneal_steps = 123456789012;
@@ -126,6 +149,7 @@ TEST(ConfigDefaults, TableCoversEveryStructMember) {
   EXPECT_EQ(KeysIn("env"), MemberCount<EnvConfig>());
   EXPECT_EQ(KeysIn("model"), MemberCount<ModelConfig>());
   EXPECT_EQ(KeysIn("a3c"), MemberCount<A3CConfig>());
+  EXPECT_EQ(KeysIn("dqn"), MemberCount<DqnConfig>());
   EXPECT_EQ(KeysIn("optim"), MemberCount<OptimConfig>());
   EXPECT_EQ(KeysIn("runtime"), MemberCount<RuntimeConfig>());
   EXPECT_EQ(KeysIn("checkpoint"), MemberCount<CheckpointConfig>());
@@ -279,6 +303,22 @@ TEST(ConfigRoundTrip, EqualityTreatsEveryField) {
   }
 }
 
+// ---- the dqn section's cross-field rules ----
+
+TEST(ConfigDqn, RulesThatSpanFieldsNameTheKey) {
+  EXPECT_CONTAINS(ParseError("algo: dqn\ndqn: {target: sarsa}\n"), "dqn.target: sarsa bootstraps");
+  EXPECT_EQ(ParseConfig("algo: async_q\ndqn: {target: sarsa}\n", "x").dqn.target, "sarsa");
+  EXPECT_CONTAINS(ParseError("algo: dqn\ndqn: {prioritized: true}\n"), "dqn.priority_beta_steps");
+  EXPECT_EQ(ParseConfig("algo: dqn\ndqn: {prioritized: true}\nruntime: {max_steps: 1000}\n", "x").dqn.prioritized,
+            true);
+  EXPECT_CONTAINS(ParseError("algo: dqn\ndqn: {replay_capacity: 100, replay_start: 60}\n"),
+                  "dqn.replay_start: 60 is more than half");
+  EXPECT_CONTAINS(ParseError("algo: dqn\ndqn: {replay_capacity: 4, n_step: 3, replay_start: 0}\n"),
+                  "dqn.replay_capacity: 4 must exceed");
+  EXPECT_CONTAINS(ParseError("dqn: {target: triple}\n"), "dqn.target: 'triple' is not one of max, double, sarsa");
+  EXPECT_CONTAINS(ParseError("algo: dqm\n"), "did you mean dqn?");
+}
+
 // ---- overrides ----
 
 TEST(ConfigOverride, AppliedInOrderAfterTheFile) {
@@ -393,7 +433,7 @@ TEST(ConfigErrors, OutOfRangeListElement) {
 TEST(ConfigErrors, EnumNotOneOf) {
   EXPECT_EQ(ParseError("optim:\n  lr_schedule: cosine\n"),
             "configs/x.yaml: optim.lr_schedule: 'cosine' is not one of constant, linear");
-  EXPECT_EQ(ParseError("algo: acer"), "configs/x.yaml: algo: 'acer' is not one of a3c");
+  EXPECT_EQ(ParseError("algo: ppo"), "configs/x.yaml: algo: 'ppo' is not one of a3c, dqn, async_q");
   EXPECT_EQ(ParseError("model: {activation: Tanh}"),
             "configs/x.yaml: model.activation: 'Tanh' is not one of relu, tanh (did you mean tanh?)");
 }

@@ -11,6 +11,7 @@
 
 #include "asyncrl/nn/model.h"
 #include "asyncrl/util/byte_io.h"
+#include "asyncrl/util/error.h"
 
 namespace asyncrl::algo {
 
@@ -40,6 +41,12 @@ class WorkerContext {
   virtual void SyncAux(float* dst) = 0;
   // The global env-step counter T (exploration schedules read it).
   virtual int64_t GlobalSteps() = 0;
+  // Adds env steps taken without a gradient to T (a replay that is still filling up, as
+  // DQN's replay start). The runtime implements it; the default, for contexts of tests
+  // that never see such steps, throws InternalError.
+  virtual void AddSteps(int64_t env_steps) {
+    throw InternalError(Format("this WorkerContext does not count ", env_steps, " steps without a gradient"));
+  }
 };
 
 class Worker {

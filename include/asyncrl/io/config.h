@@ -41,6 +41,36 @@ struct A3CConfig {
   double value_coef = 0.5;
 };
 
+// The DQN family: algo dqn (replay) and algo async_q (no replay); see docs/DQN.md.
+struct DqnConfig {
+  std::string target = "max";  // max | double | sarsa
+  bool dueling = false;
+  int n_step = 1;
+  double gamma = 0.99;
+  std::string loss = "huber";  // huber | mse
+  double huber_delta = 1.0;
+  int64_t target_update = 10000;  // env steps between hard target copies
+  double tau = 0.0;               // > 0: soft target update instead
+  // dqn (replay)
+  int64_t replay_capacity = 100000;
+  int64_t replay_start = 10000;
+  int batch_size = 32;
+  int update_every = 4;
+  bool prioritized = false;
+  double priority_alpha = 0.6;
+  double priority_beta = 0.4;
+  int64_t priority_beta_steps = 0;  // 0: runtime.max_steps
+  double priority_eps = 1e-6;
+  // async_q
+  int t_max = 5;
+  // exploration
+  double epsilon_start = 1.0;
+  double epsilon_final = 0.1;
+  int64_t epsilon_steps = 1000000;
+  bool epsilon_draw = false;
+  double eval_epsilon = 0.05;
+};
+
 struct OptimConfig {
   double lr = 7e-4;
   std::string lr_schedule = "constant";  // constant | linear
@@ -74,6 +104,7 @@ struct Config {
   EnvConfig env;
   ModelConfig model;
   A3CConfig a3c;
+  DqnConfig dqn;
   OptimConfig optim;
   RuntimeConfig runtime;
   CheckpointConfig checkpoint;

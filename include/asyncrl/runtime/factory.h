@@ -36,6 +36,10 @@ nn::ModelSpec MakeModelSpec(const io::Config& config, const env::Space& action_s
 // A3C, the average policy network for ACER, the target network for the DQN family.
 optim::AuxOptions AuxFor(const io::Config& config);
 
+// The epsilon of an epsilon-greedy evaluation of a run: dqn.eval_epsilon for the DQN
+// family (0.05 in the DQN papers), 0 for the others.
+double EvalEpsilonFor(const io::Config& config);
+
 // Worker i of a run (its env seeded from the run seed, stream kStreamEnv + i; its own RNG
 // from stream kStreamWorker + i). Throws InputError for an unknown algorithm.
 std::unique_ptr<algo::Worker> MakeWorker(const io::Config& config, const nn::ModelSpec& spec, int i);
