@@ -426,6 +426,7 @@ class Slot : public algo::WorkerContext {
   }
 
   int64_t GlobalSteps() override { return shared_.server.global_steps(); }
+  void AddSteps(int64_t env_steps) override { shared_.CheckStepLimit(shared_.server.AddSteps(env_steps)); }
 
   // A worker's own state, serialised by the worker thread itself when it reaches a pause,
   // so the copies of all workers overlap with waiting for the slowest one. Written before
@@ -609,8 +610,12 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
   io::CsvWriter episodes_csv((dir / "episodes.csv").string(), kEpisodesHeader, resume != nullptr);
 
   const std::string& within = config.checkpoint.pause_within_iteration;
+  // auto: A3C with pixels or a CNN. The worker state is serialised at every iteration start
+  // then, which costs nothing next to a CNN iteration but would copy a whole replay (ACER,
+  // DQN) each time; those workers pause between iterations.
   const bool pause_within_iteration =
-      within == "on" || (within == "auto" && (config.env.pixels || config.model.torso != "mlp"));
+      within == "on" ||
+      (within == "auto" && config.algo == "a3c" && (config.env.pixels || config.model.torso != "mlp"));
   std::vector<std::unique_ptr<Slot>> slots;
   for (int i = 0; i < threads; ++i) {
     slots.push_back(std::make_unique<Slot>(shared, i, static_cast<float>(config.optim.clip_norm),
@@ -906,6 +911,9 @@ io::Config Resolve(const io::Config& config) {
   // the horizon of the lr schedule and of entropy annealing is fixed when the run starts
   const bool annealed = c.optim.lr_schedule == "linear" || std::isfinite(c.a3c.entropy_final);
   if (annealed && c.optim.lr_anneal_steps == 0) c.optim.lr_anneal_steps = c.runtime.max_steps;
+  if (c.algo == "dqn" && c.dqn.prioritized && c.dqn.priority_beta_steps == 0) {
+    c.dqn.priority_beta_steps = c.runtime.max_steps;
+  }
   return c;
 }
 

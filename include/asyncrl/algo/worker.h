@@ -12,6 +12,7 @@
 #include "asyncrl/algo/phase.h"
 #include "asyncrl/nn/model.h"
 #include "asyncrl/util/byte_io.h"
+#include "asyncrl/util/error.h"
 
 namespace asyncrl::algo {
 
@@ -48,6 +49,13 @@ class WorkerContext {
   // the shared state yet: no gradient submitted, no EpisodeFinished reported (report
   // episodes at the end of the iteration). With one thread a resumed run stays exact.
   virtual void MayPause() {}
+
+  // Adds env steps taken without a gradient to T (a replay that is still filling up, as
+  // DQN's replay start). The runtime implements it; the default, for contexts of tests
+  // that never see such steps, throws InternalError.
+  virtual void AddSteps(int64_t env_steps) {
+    throw InternalError(Format("this WorkerContext does not count ", env_steps, " steps without a gradient"));
+  }
 
   // Marks phase changes (PhaseTimer::Enter); the runtime turns timing on for a sample of
   // iterations. SyncParams, SyncAux and SubmitGradient mark their own phases.
