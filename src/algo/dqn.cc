@@ -238,7 +238,9 @@ void DqnWorker::RunReplayIteration(WorkerContext& ctx) {
     // before replay_start: uniformly random actions (Mnih et al. 2015, "replay start size")
     const bool warm_up = replay_->sampleable() < learn_start;
     const double epsilon = warm_up ? 1.0 : Epsilon(ctx.GlobalSteps() + pending_steps_);
+    ctx.timer().Enter(Phase::kForward);
     const int a = ActOnObs(epsilon);
+    ctx.timer().Enter(Phase::kEnv);  // the step, and storing it in the replay
     const env::StepResult res = StepEnv(a);
     if (res.done()) {
       EndEpisode(ctx);
@@ -255,12 +257,14 @@ void DqnWorker::RunReplayIteration(WorkerContext& ctx) {
   // one minibatch update, eqs. (1) and (2)
   ctx.SyncAux(target_.params());
   const int64_t t = ctx.GlobalSteps() + pending_steps_;
+  ctx.timer().Enter(Phase::kReplay);
   if (options_.prioritized) {
     const double beta = LinearSchedule(options_.priority_beta, 1.0, options_.priority_beta_steps, t);
     replay_->SamplePrioritized(options_.batch_size, beta, rng_, batch_);
   } else {
     replay_->SampleUniform(options_.batch_size, rng_, batch_);
   }
+  ctx.timer().Enter(Phase::kForward);
   const nn::Matrix& q_next_target = target_.Forward(batch_.next_obs);
   if (options_.target == DqnTarget::kDouble) {
     const nn::Matrix& q_next_online = model_.Forward(batch_.next_obs);
@@ -273,13 +277,18 @@ void DqnWorker::RunReplayIteration(WorkerContext& ctx) {
   const nn::Matrix& q = model_.Forward(batch_.obs);
   const std::span<const float> weights =
       options_.prioritized ? std::span<const float>(batch_.weights) : std::span<const float>();
+  ctx.timer().Enter(Phase::kBackward);
   const LossStats stats = TdLossAndGrad(q, batch_.actions, targets_, weights, options_.loss, options_.huber_delta,
                                         1.0 / b, grad_out_, td_errors_);
   model_.ZeroGrads();
   model_.Backward(grad_out_);
   ctx.SubmitGradient(model_.grads(), pending_steps_, stats);
   pending_steps_ = 0;
-  if (options_.prioritized) replay_->UpdatePriorities(batch_.entries, td_errors_, options_.priority_eps);
+  if (options_.prioritized) {
+    ctx.timer().Enter(Phase::kReplay);
+    replay_->UpdatePriorities(batch_.entries, td_errors_, options_.priority_eps);
+    ctx.timer().Enter(Phase::kOther);
+  }
 }
 
 void DqnWorker::RunAsyncIteration(WorkerContext& ctx) {
@@ -291,9 +300,11 @@ void DqnWorker::RunAsyncIteration(WorkerContext& ctx) {
   int T = 0;
   while (T < options_.t_max) {
     rollout_obs_.col(T) = obs_;
+    ctx.timer().Enter(Phase::kForward);
     const int a = next_action_ >= 0 ? next_action_ : ActOnObs(Epsilon(ctx.GlobalSteps() + pending_steps_));
     next_action_ = -1;
     actions_.push_back(a);
+    ctx.timer().Enter(Phase::kEnv);
     const env::StepResult res = StepEnv(a);
     rewards_.push_back(static_cast<float>(res.reward));
     ++T;
@@ -309,6 +320,7 @@ void DqnWorker::RunAsyncIteration(WorkerContext& ctx) {
   if (!done) rollout_obs_.col(T) = obs_;  // cut at t_max: bootstrap from the current state
 
   // one batched forward over s_0..s_T (s_T only for argmax / Sarsa's a_T), eqs. (3) and (4)
+  ctx.timer().Enter(Phase::kForward);
   const nn::Matrix& q = model_.Forward(rollout_obs_.leftCols(T + 1));
   if (options_.target == DqnTarget::kSarsa) {
     next_actions_.assign(actions_.begin() + 1, actions_.end());
@@ -328,6 +340,7 @@ void DqnWorker::RunAsyncIteration(WorkerContext& ctx) {
   targets_.resize(T);
   td_errors_.resize(T);
   NStepTargets(rewards_, bootstraps_, options_.n_step, options_.gamma, targets_);
+  ctx.timer().Enter(Phase::kBackward);
   const LossStats stats =
       TdLossAndGrad(q, actions_, targets_, {}, options_.loss, options_.huber_delta, 1.0, grad_out_, td_errors_);
   model_.ZeroGrads();
