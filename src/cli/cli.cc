@@ -15,6 +15,8 @@
 #include "asyncrl/io/run_dir.h"
 #include "asyncrl/nn/bench.h"
 #include "asyncrl/optim/bench.h"
+#include "asyncrl/runtime/eval.h"
+#include "asyncrl/runtime/report.h"
 #include "asyncrl/runtime/trainer.h"
 #include "asyncrl/util/error.h"
 
@@ -49,6 +51,9 @@ std::string DescribeRunDir(const std::string& dir) {
     if (name == "episodes.csv") return "one row per finished episode";
     if (name == "summary.json") return "final figures, stop reason, params_sha256";
     if (name == "checkpoints") return "checkpoints";
+    if (name == "eval.json") return "the last asyncrl eval: returns, mean, std";
+    if (name == "curves.png") return "learning curves (asyncrl report)";
+    if (name == "report.md") return "the run's figures, curves and config (asyncrl report)";
     return "";
   };
   for (const auto& n : names) {
@@ -133,6 +138,61 @@ int RunInspect(const std::string& target) {
   return 0;
 }
 
+struct EvalArgs {
+  std::string target;
+  runtime::EvalOptions options;
+  bool sample = false, greedy = false, random = false;
+  std::string json;
+  bool quiet = false;
+};
+
+// `asyncrl eval`: per-episode lines, the statistics, eval.json (run directories).
+int RunEval(EvalArgs args) {
+  runtime::EvalOptions& o = args.options;
+  if (static_cast<int>(args.sample) + static_cast<int>(args.greedy) + static_cast<int>(args.random) > 1) {
+    throw InputError("--greedy, --sample and --random exclude each other");
+  }
+  if (args.sample) o.mode = runtime::EvalMode::kSample;
+  if (args.random) o.mode = runtime::EvalMode::kRandom;
+  runtime::ValidateEvalOptions(o);
+  const runtime::Policy policy = runtime::LoadPolicy(args.target);
+  for (const auto& s : policy.skipped) std::fprintf(stderr, "asyncrl eval: skipping damaged %s\n", s.c_str());
+  std::printf("checkpoint: %s (%s on %s, %lld env steps, %.1f s of training)\n", policy.checkpoint_path.c_str(),
+              policy.header.algo.c_str(), policy.config.env.id.c_str(),
+              static_cast<long long>(policy.header.global_steps), policy.header.wall_s);
+  std::fflush(stdout);
+  const auto on_episode = [&](int i, const runtime::EpisodeOutcome& e) {
+    if (args.quiet) return;
+    std::printf("episode %3d  return %10.2f  length %6lld%s\n", i + 1, e.ret, static_cast<long long>(e.length),
+                e.truncated ? "  (time limit)" : "");
+  };
+  const runtime::EvalResult r = runtime::Evaluate(policy, o, on_episode);
+  std::printf("policy: %s; eval seed %llu\n", r.policy.c_str(), static_cast<unsigned long long>(o.seed));
+  std::printf("return: mean %.2f +- %.2f (std) over %zu episodes, min %.2f, max %.2f; mean length %.1f\n",
+              r.stats.mean, r.stats.std, r.episodes.size(), r.stats.min, r.stats.max, r.stats.mean_length);
+  if (!r.video_path.empty()) {
+    std::printf("video: %s (%s, %dx%d, %g fps, %lld frames, first %d episode%s)\n", r.video_path.c_str(),
+                r.video_codec.c_str(), r.video_width, r.video_height, r.video_fps,
+                static_cast<long long>(r.video_frames), std::min(o.video_episodes, o.episodes),
+                std::min(o.video_episodes, o.episodes) == 1 ? "" : "s");
+    if (r.video_path != o.video_path) {
+      std::fprintf(stderr, "asyncrl eval: no codec for %s opened; wrote Motion JPEG to %s instead\n",
+                   o.video_path.c_str(), r.video_path.c_str());
+    }
+  }
+  std::string json = args.json;
+  if (json.empty() && !policy.run_dir.empty()) json = (std::filesystem::path(policy.run_dir) / "eval.json").string();
+  if (!json.empty()) {
+    try {
+      io::WriteFileAtomic(json, runtime::EvalJson(policy, o, r));
+    } catch (const std::runtime_error& e) {
+      throw InputError(e.what());
+    }
+    std::printf("eval.json: %s\n", json.c_str());
+  }
+  return 0;
+}
+
 int NotYet(const std::string& what, const std::string& issue) {
   std::fprintf(stderr, "asyncrl %s: not implemented yet (%s)\n", what.c_str(), issue.c_str());
   return kExitBadInput;
@@ -160,7 +220,6 @@ int Main(int argc, char** argv) {
   train_cmd->add_flag("--plain", train.plain, "plain progress lines instead of the live status line");
   train_cmd->add_flag("--quiet", train.quiet, "no progress output");
 
-  std::string run_dir;
   runtime::ResumeOptions resume;
   bool resume_plain = false, resume_quiet = false;
   auto* resume_cmd = app.add_subcommand("resume", "continue a stopped or crashed run from its newest valid checkpoint");
@@ -172,10 +231,41 @@ int Main(int argc, char** argv) {
   resume_cmd->add_option("--threads", resume.threads, "worker threads; extra ones start fresh");
   resume_cmd->add_flag("--plain", resume_plain, "plain progress lines instead of the live status line");
   resume_cmd->add_flag("--quiet", resume_quiet, "no progress output");
-  auto* eval_cmd = app.add_subcommand("eval", "evaluate a checkpoint, optionally writing a video (not yet)");
-  eval_cmd->add_option("target", run_dir, "run directory or checkpoint")->required();
-  auto* report_cmd = app.add_subcommand("report", "write report.md for a run directory (not yet)");
-  report_cmd->add_option("run_dir", run_dir, "run directory")->required();
+  EvalArgs eval;
+  auto* eval_cmd = app.add_subcommand(
+      "eval",
+      "play episodes with a trained policy (a run's newest checkpoint, or a checkpoint file) on fresh seeds: "
+      "returns, mean +- std, min, max, eval.json; --video records them");
+  eval_cmd->add_option("target", eval.target, "run directory or checkpoint file")->required();
+  eval_cmd->add_option("--episodes", eval.options.episodes, "episodes to play")->capture_default_str();
+  eval_cmd->add_option("--seed", eval.options.seed,
+                       "eval seed: episode i starts from a seed derived from it, apart from every training seed")
+      ->capture_default_str();
+  eval_cmd->add_flag("--greedy", eval.greedy,
+                     "the default: argmax of pi (discrete), the mean of pi clipped to the action box (Gaussian)");
+  eval_cmd->add_flag("--sample", eval.sample, "sample actions from pi, as the training workers do");
+  eval_cmd->add_flag("--random", eval.random, "uniformly random actions: the baseline on the same seeds");
+  eval_cmd->add_option("--epsilon", eval.options.epsilon,
+                       "a random action with this probability (the DQN convention: --epsilon 0.05 --noop-max 30)");
+  eval_cmd->add_option("--noop-max", eval.options.noop_max,
+                       "U{1..N} no-op steps after each reset where the env has a no-op (default: pixel envs "
+                       "env.noop_max, others none)");
+  eval_cmd->add_option("--video", eval.options.video_path,
+                       "record the first episode(s) to FILE (.mp4: H.264, else MPEG-4; .avi: Motion JPEG; .mkv, .webm)");
+  eval_cmd->add_option("--video-episodes", eval.options.video_episodes, "episodes to record")->capture_default_str();
+  eval_cmd->add_option("--fps", eval.options.fps, "video frames per second (default: the env's real-time rate)");
+  eval_cmd->add_option("--codec", eval.options.codec, "video codec FOURCC (avc1, mp4v, MJPG, VP90); no fallback");
+  eval_cmd->add_option("--json", eval.json, "write eval.json here (default: into the run directory, if one was given)");
+  eval_cmd->add_flag("--quiet", eval.quiet, "no per-episode lines");
+
+  std::string report_dir;
+  runtime::ReportOptions report;
+  auto* report_cmd = app.add_subcommand(
+      "report", "draw a run's learning curves into RUN_DIR/curves.png and write RUN_DIR/report.md");
+  report_cmd->add_option("run_dir", report_dir, "run directory")->required();
+  report_cmd->add_option("--compare", report.compare, "overlay another run directory's curves (repeatable)")
+      ->allow_extra_args(false);
+  report_cmd->add_option("--out", report.curves_path, "write the curves here instead of RUN_DIR/curves.png");
   std::string scale_config;
   auto* scale_cmd = app.add_subcommand("scale", "thread-count scaling study of a config (not yet)");
   scale_cmd->add_option("config", scale_config, "config file")->required();
@@ -214,8 +304,14 @@ int Main(int argc, char** argv) {
       return Finish(runtime::Resume(resume), resume.run_dir, resume.run_dir);
     }
     if (*inspect_cmd) return RunInspect(inspect_target);
-    if (*eval_cmd) return NotYet("eval", "issue #10");
-    if (*report_cmd) return NotYet("report", "issue #10");
+    if (*eval_cmd) return RunEval(eval);
+    if (*report_cmd) {
+      const runtime::ReportResult r = runtime::WriteReport(report_dir, report);
+      std::printf("curves: %s (%d panels, %lld episodes)\n", r.curves_path.c_str(), r.panels,
+                  static_cast<long long>(r.episodes));
+      if (!r.report_path.empty()) std::printf("report: %s\n", r.report_path.c_str());
+      return 0;
+    }
     if (*scale_cmd) return NotYet("scale", "issue #9");
     if (*bench_cmd) {
       if (bench_what == "apply" || bench_what == "all") optim::RunApplyBenchmark(std::cout, bench_seconds);

@@ -196,6 +196,16 @@ JsonObject& JsonObject::Add(const std::string& key, bool value) {
   return *this;
 }
 
+JsonObject& JsonObject::Add(const std::string& key, const std::vector<double>& values) {
+  std::string text = "[";
+  for (size_t i = 0; i < values.size(); ++i) {
+    text += i ? ", " : "";
+    text += std::isfinite(values[i]) ? FormatDouble(values[i]) : "null";
+  }
+  fields_.emplace_back(key, text + "]");
+  return *this;
+}
+
 std::string JsonObject::ToString() const {
   std::string out = "{\n";
   for (size_t i = 0; i < fields_.size(); ++i) {

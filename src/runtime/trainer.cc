@@ -61,6 +61,8 @@ nn::InitKind ParseInit(const std::string& name) {
   throw InputError("model.init: '" + name + "' is not one of orthogonal, xavier, he");
 }
 
+}  // namespace
+
 nn::ModelSpec MakeModelSpec(const io::Config& config, const env::Space& action_space) {
   nn::ModelSpec spec;
   spec.torso = config.model.torso;
@@ -75,6 +77,8 @@ nn::ModelSpec MakeModelSpec(const io::Config& config, const env::Space& action_s
   return spec;
 }
 
+namespace {
+
 algo::A3COptions MakeA3COptions(const io::Config& config) {
   algo::A3COptions o;
   o.t_max = config.a3c.t_max;
@@ -83,6 +87,8 @@ algo::A3COptions MakeA3COptions(const io::Config& config) {
   o.value_coef = config.a3c.value_coef;
   return o;
 }
+
+}  // namespace
 
 // The env of a worker: the registered env, or its pixel version (env.pixels).
 std::unique_ptr<env::Env> MakeEnv(const io::Config& config) {
@@ -97,6 +103,8 @@ std::unique_ptr<env::Env> MakeEnv(const io::Config& config) {
   o.max_episode_steps = config.env.max_episode_steps;
   return env::MakePixelEnv(config.env.id, o);
 }
+
+namespace {
 
 std::unique_ptr<algo::A3CWorker> MakeWorker(const io::Config& config, const nn::ModelSpec& spec, int i) {
   return std::make_unique<algo::A3CWorker>(MakeA3COptions(config), spec,

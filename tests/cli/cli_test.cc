@@ -109,7 +109,7 @@ TEST(Cli, HelpListsEverySubcommand) {
 }
 
 TEST(Cli, UnbuiltSubcommandsSaySoWithExitCodeTwo) {
-  for (const char* args : {"eval somewhere", "report somewhere", "scale configs/x.yaml"}) {
+  for (const char* args : {"scale configs/x.yaml"}) {
     const Outcome o = RunCli(args);
     EXPECT_EQ(o.code, 2) << args;
     EXPECT_NE(o.err.find("not implemented yet"), std::string::npos) << o.err;
@@ -227,6 +227,120 @@ TEST(Cli, InterruptWritesACheckpointAndTheResumedRunSolves) {
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("solved"), std::string::npos) << r.out;
   EXPECT_NE(Slurp(run / "summary.json").find("\"resumed\": true"), std::string::npos);
+}
+
+}  // namespace
+
+namespace {
+
+// `asyncrl eval` and `asyncrl report` as a user meets them.
+TEST(Cli, EvalPrintsEpisodesAndStatisticsAndWritesEvalJsonAndAVideo) {
+  const fs::path run = FinishedRun("eval-good");
+  const fs::path video = Scratch() / "eval-good.avi";
+  const Outcome o = RunCli("eval " + run.string() + " --episodes 3 --video " + video.string());
+  EXPECT_EQ(o.code, 0) << o.err;
+  EXPECT_EQ(o.err, "");
+  for (const char* s : {"checkpoint: ", "episode   1  return", "episode   3  return", "policy: greedy: argmax of pi",
+                        "return: mean ", "over 3 episodes", "video: ", "Motion JPEG (MJPG), 600x400, 50 fps",
+                        "eval.json: "}) {
+    EXPECT_NE(o.out.find(s), std::string::npos) << s << " missing from:\n" << o.out;
+  }
+  EXPECT_TRUE(fs::exists(video));
+  const std::string json = Slurp(run / "eval.json");
+  EXPECT_NE(json.find("\"episodes\": 3"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"mode\": \"greedy\""), std::string::npos) << json;
+  // a checkpoint file: no eval.json unless asked
+  fs::remove(run / "eval.json");
+  const Outcome f = RunCli("eval " + OnlyCheckpoint(run).string() + " --episodes 2 --sample --quiet");
+  EXPECT_EQ(f.code, 0) << f.err;
+  EXPECT_NE(f.out.find("policy: sampled from pi"), std::string::npos) << f.out;
+  EXPECT_EQ(f.out.find("episode   1"), std::string::npos) << "--quiet" << f.out;
+  EXPECT_FALSE(fs::exists(run / "eval.json"));
+}
+
+struct EvalBad {
+  std::string name;
+  std::string args;      // after "eval <run>"; <run> is replaced per case
+  std::string expected;  // in the one stderr line
+};
+
+class EvalBadInput : public ::testing::TestWithParam<EvalBad> {};
+
+TEST_P(EvalBadInput, OneLineExitCodeTwoNothingWritten) {
+  static const fs::path source = FinishedRun("eval-bad-source");
+  const EvalBad& c = GetParam();
+  const fs::path run = Scratch() / ("eval-bad-" + c.name);
+  fs::remove_all(run);
+  fs::copy(source, run, fs::copy_options::recursive);
+  std::string target = run.string();
+  if (c.name == "missing_path") target = (Scratch() / "no-such-run").string();
+  if (c.name == "no_checkpoint") fs::remove_all(run / "checkpoints");
+  if (c.name == "empty_checkpoints") {
+    for (const auto& e : fs::directory_iterator(run / "checkpoints")) fs::remove(e.path());
+  }
+  if (c.name == "corrupt_checkpoint" || c.name == "corrupt_in_run") {
+    const fs::path ckpt = OnlyCheckpoint(run);
+    std::string bytes = Slurp(ckpt);
+    bytes[bytes.size() / 2] ^= 0x10;
+    std::ofstream(ckpt, std::ios::binary | std::ios::trunc) << bytes;
+    if (c.name == "corrupt_checkpoint") target = ckpt.string();
+  }
+  std::string args = c.args;
+  const std::string video = (Scratch() / ("eval-bad-" + c.name + ".mp4")).string();
+  if (const size_t at = args.find("<video>"); at != std::string::npos) args.replace(at, 7, video);
+  const std::string before = Listing(run);
+  const Outcome o = RunCli("eval " + target + " " + args);
+  EXPECT_EQ(o.code, 2) << o.out << o.err;
+  EXPECT_NE(o.err.find(c.expected), std::string::npos) << "stderr was: " << o.err;
+  // one line: CLI11's own errors add a hint about --help; a damaged newest checkpoint is
+  // reported while skipping it
+  EXPECT_LE(std::count(o.err.begin(), o.err.end(), '\n'), 2) << o.err;
+  EXPECT_EQ(o.err.find("OpenCV"), std::string::npos) << "OpenCV's own complaints leaked: " << o.err;
+  EXPECT_EQ(Listing(run), before) << "eval changed the run directory";
+  EXPECT_FALSE(fs::exists(video));
+  for (const auto& e : fs::directory_iterator(Scratch())) {
+    EXPECT_EQ(e.path().filename().string().find(".partial-"), std::string::npos) << e.path();
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cli, EvalBadInput,
+    ::testing::Values(
+        EvalBad{"missing_path", "", "does not exist"},
+        EvalBad{"no_checkpoint", "", "has no checkpoints/"},
+        EvalBad{"empty_checkpoints", "", "no checkpoint in"},
+        EvalBad{"corrupt_checkpoint", "", "fails its CRC-32"},
+        EvalBad{"corrupt_in_run", "", "no valid checkpoint"},
+        EvalBad{"zero_episodes", "--episodes 0", "--episodes must be at least 1, got 0"},
+        EvalBad{"two_modes", "--greedy --sample", "exclude each other"},
+        EvalBad{"bad_epsilon", "--epsilon 2", "--epsilon"},
+        EvalBad{"unwritable_video", "--video /proc/asyncrl-cannot-write.mp4", "/proc/asyncrl-cannot-write.mp4"},
+        EvalBad{"missing_video_folder", "--video /nonexistent-asyncrl/v.mp4", "does not exist"},
+        EvalBad{"bad_codec", "--video <video> --codec ZZZZ", "tried ZZZZ"},
+        EvalBad{"bad_extension", "--video out.gif", "unknown extension '.gif'"},
+        EvalBad{"unwritable_json", "--json /proc/asyncrl-cannot-write.json", "/proc/"}),
+    [](const auto& info) { return info.param.name; });
+
+TEST(Cli, ReportWritesCurvesAndReportMd) {
+  const fs::path run = FinishedRun("report-good");
+  const Outcome o = RunCli("report " + run.string());
+  EXPECT_EQ(o.code, 0) << o.err;
+  EXPECT_NE(o.out.find("curves: " + (run / "curves.png").string()), std::string::npos) << o.out;
+  EXPECT_NE(o.out.find("report: " + (run / "report.md").string()), std::string::npos) << o.out;
+  EXPECT_GT(fs::file_size(run / "curves.png"), 1000u);
+  EXPECT_NE(Slurp(run / "report.md").find("# Run report: report-good"), std::string::npos);
+}
+
+TEST(Cli, ReportOfAMissingOrForeignDirectoryIsBadInput) {
+  const Outcome missing = RunCli("report " + (Scratch() / "no-such-run").string());
+  EXPECT_EQ(missing.code, 2);
+  EXPECT_NE(missing.err.find("does not exist"), std::string::npos) << missing.err;
+  const fs::path foreign = Scratch() / "not-a-run";
+  fs::create_directories(foreign);
+  const Outcome o = RunCli("report " + foreign.string());
+  EXPECT_EQ(o.code, 2);
+  EXPECT_NE(o.err.find("no episodes.csv"), std::string::npos) << o.err;
+  EXPECT_TRUE(fs::is_empty(foreign));
 }
 
 }  // namespace

@@ -76,6 +76,12 @@ TEST(Json, FlatObjectFormatsEveryType) {
             "{\n  \"s\": \"quote\\\" back\\\\ nl\\n\",\n  \"d\": 0.1,\n  \"nan\": null,\n  \"i\": -3,\n  \"b\": true\n}\n");
 }
 
+TEST(Json, ArraysOfDoubles) {
+  JsonObject j;
+  j.Add("r", std::vector<double>{500.0, 0.5, NAN}).Add("e", std::vector<double>{});
+  EXPECT_EQ(j.ToString(), "{\n  \"r\": [500, 0.5, null],\n  \"e\": []\n}\n");
+}
+
 TEST(FormatDouble, ShortestRoundTrip) {
   for (double v : {0.1, 1.0 / 3.0, 475.0, -1e-300, 123456789.125}) {
     EXPECT_EQ(std::stod(FormatDouble(v)), v) << FormatDouble(v);

@@ -61,6 +61,7 @@ class JsonObject {
   JsonObject& Add(const std::string& key, int64_t value);
   JsonObject& Add(const std::string& key, int value) { return Add(key, static_cast<int64_t>(value)); }
   JsonObject& Add(const std::string& key, bool value);
+  JsonObject& Add(const std::string& key, const std::vector<double>& values);  // an array; non-finite: null
   std::string ToString() const;  // pretty-printed, one key per line
 
  private:

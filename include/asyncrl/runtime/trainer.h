@@ -10,11 +10,14 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "asyncrl/env/env.h"
 #include "asyncrl/io/config.h"
+#include "asyncrl/nn/model.h"
 
 namespace asyncrl::runtime {
 
@@ -65,6 +68,14 @@ struct ResumeOptions {
 // env's spaces, the learning-rate horizon. Throws InputError. Run() calls it first, so a
 // bad input leaves no run directory behind.
 void CheckRunnable(const io::Config& config);
+
+// The env of a worker: the registered env (with its TimeLimit), or its pixel version
+// (env.pixels). Throws InputError for an unknown id or a bad pixel option.
+std::unique_ptr<env::Env> MakeEnv(const io::Config& config);
+
+// The model a config builds for an env with this action space (the head follows from
+// the action space).
+nn::ModelSpec MakeModelSpec(const io::Config& config, const env::Space& action_space);
 
 // The config with every derived value filled in (target_return from the env's reward
 // threshold, lr_anneal_steps from max_steps): what config.yaml records.
