@@ -1,8 +1,10 @@
 #include "asyncrl/cli/cli.h"
 
 #include <CLI/CLI.hpp>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <iostream>
 #include <optional>
@@ -157,6 +159,18 @@ int RunEval(EvalArgs args) {
   runtime::ValidateEvalOptions(o);
   const runtime::Policy policy = runtime::LoadPolicy(args.target);
   for (const auto& s : policy.skipped) std::fprintf(stderr, "asyncrl eval: skipping damaged %s\n", s.c_str());
+  std::string json = args.json;
+  if (json.empty() && !policy.run_dir.empty()) json = (std::filesystem::path(policy.run_dir) / "eval.json").string();
+  if (!json.empty()) {
+    // before any episode (or video): eval.json will be writable
+    const std::filesystem::path p(json);
+    const std::filesystem::path probe =
+        (p.has_parent_path() ? p.parent_path() : std::filesystem::path(".")) / ".asyncrl-eval-probe";
+    std::FILE* f = std::fopen(probe.c_str(), "wb");
+    if (f == nullptr) throw InputError("cannot write '" + json + "': " + std::strerror(errno));
+    std::fclose(f);
+    std::filesystem::remove(probe);
+  }
   std::printf("checkpoint: %s (%s on %s, %lld env steps, %.1f s of training)\n", policy.checkpoint_path.c_str(),
               policy.header.algo.c_str(), policy.config.env.id.c_str(),
               static_cast<long long>(policy.header.global_steps), policy.header.wall_s);
@@ -180,8 +194,6 @@ int RunEval(EvalArgs args) {
                    o.video_path.c_str(), r.video_path.c_str());
     }
   }
-  std::string json = args.json;
-  if (json.empty() && !policy.run_dir.empty()) json = (std::filesystem::path(policy.run_dir) / "eval.json").string();
   if (!json.empty()) {
     try {
       io::WriteFileAtomic(json, runtime::EvalJson(policy, o, r));

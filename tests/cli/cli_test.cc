@@ -318,7 +318,8 @@ INSTANTIATE_TEST_SUITE_P(
         EvalBad{"missing_video_folder", "--video /nonexistent-asyncrl/v.mp4", "does not exist"},
         EvalBad{"bad_codec", "--video <video> --codec ZZZZ", "tried ZZZZ"},
         EvalBad{"bad_extension", "--video out.gif", "unknown extension '.gif'"},
-        EvalBad{"unwritable_json", "--json /proc/asyncrl-cannot-write.json", "/proc/"}),
+        EvalBad{"unwritable_json", "--json /proc/asyncrl-cannot-write.json", "/proc/asyncrl-cannot-write.json"},
+        EvalBad{"unwritable_json_with_video", "--video <video> --json /proc/x/eval.json", "/proc/x/eval.json"}),
     [](const auto& info) { return info.param.name; });
 
 TEST(Cli, ReportWritesCurvesAndReportMd) {

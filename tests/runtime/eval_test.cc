@@ -164,9 +164,9 @@ TEST(Eval, RecordsTheFirstEpisodeToAVideo) {
   EXPECT_EQ(frames, r.video_frames);
 }
 
-TEST(Eval, ContinuousAndPixelPoliciesPlay) {
+TEST(Eval, ContinuousPixelAndRecurrentPoliciesPlay) {
   for (const std::string& overrides :
-       {std::string("env.id=LunarLanderContinuous-v3"), std::string("env.pixels=true")}) {
+       {std::string("env.id=LunarLanderContinuous-v3"), std::string("env.pixels=true"), std::string("model.lstm=8")}) {
     io::Config c = io::ParseConfig("model:\n  hidden: [16]\n", "test", {overrides});
     if (c.env.pixels) c.model.torso = "nature_cnn";
     Evaluator e(c);
