@@ -423,7 +423,7 @@ std::string Markdown(const Run& run, const std::string& curves_name) {
           Get<std::string>(run.eval, "checkpoint").value_or("?") + "`).\n";
     const std::string video = Get<std::string>(run.eval, "video").value_or("");
     if (!video.empty())
-      md += "\nVideo: `" + video + "` (" + Get<std::string>(run.eval, "video_codec").value_or("") + ").\n";
+      md += "\nVideo: `" + video + "`, " + Get<std::string>(run.eval, "video_codec").value_or("") + ".\n";
   } else {
     md += "Not evaluated yet: `asyncrl eval " + run.dir + "` writes eval.json.\n";
   }
