@@ -65,8 +65,12 @@ TEST(Scale, WritesOneRowPerRunAndTheTable) {
     for (double s : run.result.phase_shares) sum += s;
     EXPECT_NEAR(sum, 1.0, 1e-9);
     // one worker: nobody else updates between its sync and its apply; two: the other does
-    if (run.threads == 1) EXPECT_EQ(run.result.staleness_mean, 0.0);
-    if (run.threads == 2) EXPECT_GT(run.result.staleness_mean, 0.0);
+    if (run.threads == 1) {
+      EXPECT_EQ(run.result.staleness_mean, 0.0);
+    }
+    if (run.threads == 2) {
+      EXPECT_GT(run.result.staleness_mean, 0.0);
+    }
     EXPECT_TRUE(fs::exists(fs::path(run.run_dir) / "summary.json"));
   }
   std::ifstream csv(fs::path(dir) / "scale.csv");
