@@ -1,6 +1,15 @@
 # Asynchronous n-step Q-learning on CartPole-v1 (Mnih et al. 2016, Supp. Algorithm S2):
-# 16 threads, no replay, each thread with its own final epsilon from {0.1, 0.01, 0.5}
-# (probabilities 0.4, 0.3, 0.3), a shared target network, shared RMSProp.
+# 16 threads, no replay, rollouts of t_max 5 with every state taking the longest return the
+# rollout offers (n_step >= t_max), a shared target network copied every 2,000 global steps,
+# the shared RMSProp of the A3C configs. Solved: mean of the last 100 episodes >= 475.
+#
+# Deviation from the paper, measured (docs/BENCHMARKS.md): one final epsilon, 0.01, for every
+# thread instead of the per-thread draw from {0.1, 0.01, 0.5} (dqn.epsilon_draw: true). With
+# the draw about 30% of the threads keep epsilon 0.5; their episodes last ~45 steps, make up
+# over half of the finished episodes and so of the last-100 window the solved criterion reads:
+# 0 of 2 seeds solved in 60 s (mean100 100-160), against a median of 0.5 s with one epsilon.
+# Also measured (4 seeds, median env steps to solve): n_step 1 (one-step Q) 12M against
+# 0.4M; Double DQN targets 1 of 4 solve; target copies every 10,000 steps 0.8M.
 algo: async_q
 env:
   id: CartPole-v1
@@ -17,8 +26,9 @@ dqn:
   loss: huber
   target_update: 2000
   epsilon_start: 1.0
+  epsilon_final: 0.01
   epsilon_steps: 40000
-  epsilon_draw: true
+  epsilon_draw: false
 optim:
   lr: 1.0e-3
   lr_schedule: constant
@@ -27,5 +37,5 @@ optim:
   clip_norm: 40
 runtime:
   threads: 16
-  max_seconds: 300
+  max_seconds: 120
   target_return: auto

@@ -109,6 +109,13 @@ int Finish(const runtime::TrainResult& r, const std::string& run_dir, const std:
   }
   if (!r.error.empty()) std::fprintf(stderr, "asyncrl: %s\n", r.error.c_str());
   if (!r.last_checkpoint.empty()) std::printf("checkpoint: %s\n", r.last_checkpoint.c_str());
+  // the learning curves and report.md (asyncrl report), to look at the run; failing to
+  // draw them does not fail the run
+  try {
+    runtime::WriteReport(run_dir);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "asyncrl: no curves.png: %s\n", e.what());
+  }
   std::printf("%s", DescribeRunDir(run_dir).c_str());
   if (r.stop_reason == "signal" || r.stop_reason == "nonfinite" || r.stop_reason == "error") {
     std::printf("to continue: asyncrl resume %s\n", resume_dir.c_str());

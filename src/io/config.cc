@@ -115,10 +115,12 @@ Field NumberOrAuto(std::string key, RefFn ref, std::string description) {
 
 std::vector<Field> TopFields() {
   return {
-      Choice("algo", Top<&Config::algo>, {"a3c", "dqn", "async_q"},
+      Choice("algo", Top<&Config::algo>, {"a3c", "acer", "dqn", "async_q"},
              "Learning algorithm; its section (e.g. `a3c`) holds its hyperparameters, the "
              "other sections are shared. `a3c`: asynchronous advantage actor-critic, "
              "Mnih et al. 2016, \"Asynchronous Methods for Deep Reinforcement Learning\". "
+             "`acer`: actor-critic with experience replay (discrete actions), Wang et al. "
+             "2017, \"Sample Efficient Actor-Critic with Experience Replay\" (docs/ACER.md). "
              "`dqn`: DQN with a per-worker transition replay (Mnih et al. 2015) and its "
              "Double, Dueling, n-step and prioritized variants; `async_q`: the same Q-learning "
              "without replay, asynchronous one-step Q, n-step Q or one-step Sarsa (Mnih et al. "
@@ -182,7 +184,8 @@ std::vector<Field> ModelFields() {
              "Baselines) makes the initial policy close to uniform, which helps early "
              "exploration."),
       Number("value_gain", S::At<&ModelConfig::value_gain>, AtLeast(0),
-             "Scale of the value head's initial weights (1.0, as in OpenAI Baselines)."),
+             "Scale of the value head's initial weights, and of ACER's Q rows (1.0, as in "
+             "OpenAI Baselines)."),
       Number("log_std_init", S::At<&ModelConfig::log_std_init>, Closed(-20, 2),
              "Continuous actions: initial log standard deviation of the Gaussian policy, a "
              "learned state-independent parameter per action dimension (0: sigma = 1)."),
@@ -212,6 +215,45 @@ std::vector<Field> A3CFields() {
              "Weight of the value (critic) regression loss against the policy loss, for the "
              "torso they share. The paper does not state one; 0.5 is the usual "
              "reimplementation choice (OpenAI Baselines)."),
+  };
+}
+
+std::vector<Field> AcerFields() {
+  using S = In<&Config::acer>;
+  return {
+      Number("t_max", S::At<&AcerConfig::t_max>, Closed(1, 10000),
+             "k: each on-policy call acts for up to k steps (fewer at an episode end) and "
+             "stores them as one trajectory in the worker's replay; 20 in Wang et al. 2017."),
+      Number("gamma", S::At<&AcerConfig::gamma>, Closed(0, 1),
+             "Discount factor of the Retrace targets; 0.99 in Wang et al. 2017."),
+      Number("replay_ratio", S::At<&AcerConfig::replay_ratio>, Closed(0, 64),
+             "Replay calls after each on-policy call: n ~ Poisson(replay_ratio), each on a "
+             "trajectory drawn uniformly from the worker's replay. 4 in Wang et al. 2017 "
+             "(they test 0, 1, 4, 8); 0 makes ACER an on-policy A3C with a Q critic."),
+      Number("replay_capacity", S::At<&AcerConfig::replay_capacity>, Closed(1, 1e9),
+             "Steps each worker's replay holds (a ring: the oldest whole trajectories are "
+             "evicted); 50,000 frames per thread in Wang et al. 2017. Memory is about "
+             "replay_capacity x threads x bytes per step (docs/ACER.md)."),
+      Number("replay_start", S::At<&AcerConfig::replay_start>, AtLeast(0),
+             "Steps a worker's replay must hold before its replay calls begin. Not stated in "
+             "the paper; 1000 as in the stable-baselines ACER."),
+      Number("truncation_c", S::At<&AcerConfig::truncation_c>, Above(0),
+             "c of the truncated importance weight min(c, rho) and of the bias correction "
+             "[1 - c / rho(a)]_+ (eq. 9); 10 in Wang et al. 2017."),
+      Number("entropy_beta", S::At<&AcerConfig::entropy_beta>, AtLeast(0),
+             "Weight of the policy-entropy bonus; 0.001 in Wang et al. 2017 (Atari)."),
+      Number("q_coef", S::At<&AcerConfig::q_coef>, AtLeast(0),
+             "Weight of the critic loss 1/2 (Q_ret - Q(x, a))^2 against the policy loss; "
+             "0.5 as in the stable-baselines ACER (the paper does not state one)."),
+      Flag("trust_region", S::At<&AcerConfig::trust_region>,
+           "The efficient trust region (eq. 12): the policy gradient w.r.t. the softmax "
+           "probabilities is projected so that its component along the gradient of "
+           "KL[pi_avg || pi] is at most trust_region_delta, pi_avg the average policy network."),
+      Number("trust_region_delta", S::At<&AcerConfig::trust_region_delta>, Above(0),
+             "delta of the trust region; 1 in Wang et al. 2017."),
+      Number("average_alpha", S::At<&AcerConfig::average_alpha>, RightOpen(0, 1),
+             "alpha of the average policy network theta_avg <- alpha theta_avg + (1 - alpha) "
+             "theta, applied after every global update; 0.99 in Wang et al. 2017."),
   };
 }
 
@@ -393,6 +435,10 @@ const std::vector<Section>& Sections() {
          "Advantage actor-critic (Mnih et al. 2016, Algorithm S3); used when `algo` is "
          "`a3c`.",
          A3CFields()},
+        {"acer",
+         "Actor-critic with experience replay (Wang et al. 2017; docs/ACER.md); used when "
+         "`algo` is `acer`.",
+         AcerFields()},
         {"dqn",
          "The DQN family (docs/DQN.md); used when `algo` is `dqn` (replay: Mnih et al. 2015 "
          "with Double, Dueling, n-step and prioritized replay) or `async_q` (no replay: the "
@@ -859,6 +905,11 @@ void ValidateWith(const Config& config, const Origins& origins, const std::strin
     Fail(origin("dqn.replay_start"), "dqn.replay_start",
          Format(config.dqn.replay_start, " is more than half of dqn.replay_capacity (",
                 config.dqn.replay_capacity, ")"));
+  }
+  if (config.acer.replay_capacity < config.acer.t_max) {
+    Fail(origin("acer.replay_capacity"), "acer.replay_capacity",
+         Format(config.acer.replay_capacity, " is less than acer.t_max = ", config.acer.t_max,
+                " (the replay must hold one trajectory)"));
   }
   if (config.optim.lr_schedule == "linear" && config.optim.lr_anneal_steps == 0 && config.runtime.max_steps == 0) {
     Fail(origin("optim.lr_schedule"), "optim.lr_schedule",

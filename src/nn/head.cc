@@ -74,7 +74,7 @@ void Head::Init(uint64_t seed) {
       break;
     case HeadKind::kPolicyQ:
       block(0, a, policy_gain_);  // logits
-      block(a, a, policy_gain_);  // q
+      block(a, a, value_gain_);   // q: a value estimate, initialised like the value row
       break;
   }
   b_.setZero();

@@ -1,6 +1,7 @@
 #include "asyncrl/runtime/factory.h"
 
 #include "asyncrl/algo/a3c.h"
+#include "asyncrl/algo/acer.h"
 #include "asyncrl/algo/dqn.h"
 #include "asyncrl/env/pixels.h"
 #include "asyncrl/util/error.h"
@@ -60,6 +61,25 @@ algo::DqnOptions MakeDqnOptions(const io::Config& config) {
   return o;
 }
 
+algo::AcerOptions MakeAcerOptions(const io::Config& config) {
+  algo::AcerOptions o;
+  o.t_max = config.acer.t_max;
+  o.replay_ratio = config.acer.replay_ratio;
+  o.replay_capacity = config.acer.replay_capacity;
+  o.replay_start = config.acer.replay_start;
+  o.loss.gamma = config.acer.gamma;
+  o.loss.truncation_c = config.acer.truncation_c;
+  o.loss.entropy_beta = config.acer.entropy_beta;
+  o.loss.q_coef = config.acer.q_coef;
+  o.loss.trust_region = config.acer.trust_region;
+  o.loss.trust_region_delta = config.acer.trust_region_delta;
+  // pixel observations are stacks of frames x / 255: the replay keeps each uint8 frame once
+  o.frame_stack = config.env.pixels ? config.env.frame_stack : 1;
+  o.uint8_frames = config.env.pixels;
+  o.include_replay = config.checkpoint.include_replay;
+  return o;
+}
+
 [[noreturn]] void UnknownAlgo(const std::string& algo) {
   std::string list;
   for (const auto& a : Algorithms()) list += (list.empty() ? "" : ", ") + a;
@@ -69,7 +89,7 @@ algo::DqnOptions MakeDqnOptions(const io::Config& config) {
 }  // namespace
 
 const std::vector<std::string>& Algorithms() {
-  static const std::vector<std::string> kAlgorithms = {"a3c", "dqn", "async_q"};
+  static const std::vector<std::string> kAlgorithms = {"a3c", "acer", "dqn", "async_q"};
   return kAlgorithms;
 }
 
@@ -98,6 +118,12 @@ nn::ModelSpec MakeModelSpec(const io::Config& config, const env::Space& action_s
   spec.log_std_init = config.model.log_std_init;
   if (config.algo == "a3c") {
     spec.head = algo::HeadFor(action_space);
+  } else if (config.algo == "acer") {
+    if (!action_space.discrete()) {
+      throw InputError("algo: acer needs a discrete action space; this env's is " + action_space.ToString());
+    }
+    if (config.model.lstm > 0) throw InputError("model.lstm: acer needs 0 (its replay keeps no recurrent state)");
+    spec.head = nn::HeadKind::kPolicyQ;
   } else if (IsDqnFamily(config.algo)) {
     if (!action_space.discrete()) {
       throw InputError("algo: " + config.algo + " needs discrete actions; the env's are " + action_space.ToString());
@@ -111,6 +137,11 @@ nn::ModelSpec MakeModelSpec(const io::Config& config, const env::Space& action_s
 
 optim::AuxOptions AuxFor(const io::Config& config) {
   if (config.algo == "a3c") return {};
+  if (config.algo == "acer") {
+    // the average policy network of the trust region
+    if (!config.acer.trust_region) return {};
+    return {optim::AuxOptions::Kind::kAverage, config.acer.average_alpha, 0, "average"};
+  }
   if (IsDqnFamily(config.algo)) {
     // the target network: soft (Polyak) after every update, or a hard copy every
     // target_update env steps
@@ -127,6 +158,9 @@ std::unique_ptr<algo::Worker> MakeWorker(const io::Config& config, const nn::Mod
   const uint64_t worker_seed = DeriveSeed(config.runtime.seed, kStreamWorker + i);
   if (config.algo == "a3c") {
     return std::make_unique<algo::A3CWorker>(MakeA3COptions(config), spec, MakeEnv(config), env_seed, worker_seed);
+  }
+  if (config.algo == "acer") {
+    return std::make_unique<algo::AcerWorker>(MakeAcerOptions(config), spec, MakeEnv(config), env_seed, worker_seed);
   }
   if (IsDqnFamily(config.algo)) {
     return std::make_unique<algo::DqnWorker>(MakeDqnOptions(config), spec, MakeEnv(config), env_seed, worker_seed);

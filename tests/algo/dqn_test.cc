@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -368,7 +369,10 @@ TEST_P(DqnAsyncEnds, OneStepTargetsBootstrapOnlyWhenTruncated) {
   for (int i = 0; i < 3; ++i) {
     int a;
     const float greedy = q.col(i).maxCoeff(&a);
-    const double b = (i == 2 && terminate) ? 0.0 : q.col(i + 1).maxCoeff();
+    // max by hand: GCC 12 warns falsely inside Eigen's AVX-512 maxCoeff here
+    float next_max = q(0, i + 1);
+    for (int r = 1; r < q.rows(); ++r) next_max = std::max(next_max, q(r, i + 1));
+    const double b = (i == 2 && terminate) ? 0.0 : next_max;
     const double e = greedy - (1.0 + 0.9 * b);
     loss += 0.5 * e * e;
   }

@@ -136,7 +136,7 @@ TEST(Cli, TrainWritesTheRunDirectoryAndSaysWhere) {
   const Outcome o = RunCli("train " + config.string() + " --quiet --run-dir " + run_dir.string());
   EXPECT_EQ(o.code, 0) << o.err;
   EXPECT_NE(o.out.find("run directory: " + run_dir.string()), std::string::npos) << o.out;
-  for (const char* f : {"config.yaml", "metrics.csv", "episodes.csv", "summary.json"}) {
+  for (const char* f : {"config.yaml", "metrics.csv", "episodes.csv", "summary.json", "curves.png", "report.md"}) {
     EXPECT_TRUE(fs::exists(run_dir / f)) << f;
     EXPECT_NE(o.out.find(f), std::string::npos) << f;
   }

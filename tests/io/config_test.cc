@@ -50,6 +50,11 @@ Config Modified() {
   c.a3c.gamma = 0.1 + 0.2;
   c.a3c.entropy_beta = 1e-300;
   c.a3c.value_coef = 0.25;
+  c.acer.t_max = 7;
+  c.acer.replay_ratio = 0.1 + 0.2;
+  c.acer.replay_capacity = 123457;
+  c.acer.trust_region = false;
+  c.acer.average_alpha = 0.995;
   c.dqn.target = "sarsa";
   c.dqn.dueling = true;
   c.dqn.n_step = 3;
@@ -433,9 +438,17 @@ TEST(ConfigErrors, OutOfRangeListElement) {
 TEST(ConfigErrors, EnumNotOneOf) {
   EXPECT_EQ(ParseError("optim:\n  lr_schedule: cosine\n"),
             "configs/x.yaml: optim.lr_schedule: 'cosine' is not one of constant, linear");
-  EXPECT_EQ(ParseError("algo: ppo"), "configs/x.yaml: algo: 'ppo' is not one of a3c, dqn, async_q");
+  EXPECT_EQ(ParseError("algo: ppo"), "configs/x.yaml: algo: 'ppo' is not one of a3c, acer, dqn, async_q");
   EXPECT_EQ(ParseError("model: {activation: Tanh}"),
             "configs/x.yaml: model.activation: 'Tanh' is not one of relu, tanh (did you mean tanh?)");
+}
+
+TEST(ConfigErrors, AcerReplayMustHoldOneTrajectory) {
+  EXPECT_EQ(ParseError("algo: acer\nacer: {t_max: 20, replay_capacity: 10}\n"),
+            "configs/x.yaml: acer.replay_capacity: 10 is less than acer.t_max = 20 (the replay must hold one "
+            "trajectory)");
+  EXPECT_EQ(ParseError("acer: {replay_ratio: -1}\n"),
+            "configs/x.yaml: acer.replay_ratio: -1 is out of range [0, 64]");
 }
 
 TEST(ConfigErrors, YamlSyntaxErrorNamesFileAndLine) {

@@ -83,6 +83,17 @@ TEST(Head, InitGainsPerBlock) {
   EXPECT_EQ(head.bias().cwiseAbs().maxCoeff(), 0.0f);
 }
 
+// ACER's head: the logits get policy_gain (a near-uniform first policy), the Q rows
+// value_gain (they estimate returns, like the value row).
+TEST(Head, PolicyQInitGains) {
+  Head head(HeadKind::kPolicyQ, 16, 3, InitKind::kOrthogonal, 0.01f, 1.0f);
+  BoundLayer buf = BindAndInit(head, TestSeed(304));
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(head.weight().row(i).norm(), 0.01f, 1e-6f) << "logit row " << i;
+    EXPECT_NEAR(head.weight().row(3 + i).norm(), 1.0f, 1e-5f) << "q row " << i;
+  }
+}
+
 TEST(Head, Describe) {
   EXPECT_EQ(Head(HeadKind::kPolicyValue, 8, 2).Describe(), "policy_value(2)");
   EXPECT_EQ(Head(HeadKind::kDuelingQ, 8, 3).Describe(), "dueling_q(3)");

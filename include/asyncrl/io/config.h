@@ -42,6 +42,20 @@ struct A3CConfig {
   double value_coef = 0.5;
 };
 
+struct AcerConfig {
+  int t_max = 20;  // k
+  double gamma = 0.99;
+  double replay_ratio = 4.0;
+  int64_t replay_capacity = 50000;  // steps per worker
+  int64_t replay_start = 1000;      // steps per worker
+  double truncation_c = 10.0;
+  double entropy_beta = 0.001;
+  double q_coef = 0.5;
+  bool trust_region = true;
+  double trust_region_delta = 1.0;
+  double average_alpha = 0.99;
+};
+
 // The DQN family: algo dqn (replay) and algo async_q (no replay); see docs/DQN.md.
 struct DqnConfig {
   std::string target = "max";  // max | double | sarsa
@@ -108,6 +122,7 @@ struct Config {
   EnvConfig env;
   ModelConfig model;
   A3CConfig a3c;
+  AcerConfig acer;
   DqnConfig dqn;
   OptimConfig optim;
   RuntimeConfig runtime;

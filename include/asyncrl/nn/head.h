@@ -15,8 +15,8 @@ namespace asyncrl::nn {
 //   kGaussianValue [mean(A); value(1)]    output [mean; log_std; value], log_std a learned
 //                                         state-independent vector broadcast over the batch
 // Params: W (rows x in) column-major, b (rows), then log_std (A) for kGaussianValue.
-// Init: policy logits, Q, advantages and means use policy_gain; values use value_gain;
-// biases zero; log_std = log_std_init.
+// Init: policy logits, DQN Q values, advantages and means use policy_gain; values and
+// ACER's Q values (kPolicyQ) use value_gain; biases zero; log_std = log_std_init.
 class Head : public Layer {
  public:
   Head(HeadKind kind, int in, int num_actions, InitKind init = InitKind::kOrthogonal, float policy_gain = 0.01f,
