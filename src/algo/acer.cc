@@ -238,10 +238,12 @@ void AcerWorker::RunIteration(WorkerContext& ctx) {
   const int A = num_actions_;
 
   // the on-policy rollout, stored in the replay with mu = pi_theta'
+  ctx.timer().Enter(Phase::kReplay);
   replay_.Begin(span_of(obs_));
   bool terminated = false;
   int T = 0;
   while (T < options_.t_max) {
+    ctx.timer().Enter(Phase::kForward);
     const nn::Matrix& out = model_.Forward(obs_);
     const float* z = out.data();
     float m = z[0];
@@ -254,7 +256,9 @@ void AcerWorker::RunIteration(WorkerContext& ctx) {
     for (int i = 0; i < A; ++i) mu_[i] /= total;
     env::Action act;
     act.index = SampleAction(mu_.data());
+    ctx.timer().Enter(Phase::kEnv);
     const env::StepResult res = env_->Step(act, span_of(next_obs_));
+    ctx.timer().Enter(Phase::kReplay);
     replay_.Append(act.index, static_cast<float>(res.reward), mu_, span_of(next_obs_));
     episode_return_ += env::RawReward(*env_, res);  // logged unclipped; trained on res.reward
     ++episode_length_;
@@ -264,11 +268,13 @@ void AcerWorker::RunIteration(WorkerContext& ctx) {
       ctx.EpisodeFinished(episode_return_, episode_length_);
       episode_return_ = 0.0;
       episode_length_ = 0;
+      ctx.timer().Enter(Phase::kEnv);
       env_->Reset(std::nullopt, span_of(obs_));
       break;
     }
     obs_.swap(next_obs_);
   }
+  ctx.timer().Enter(Phase::kReplay);
   replay_.End(terminated);
   Update(ctx, replay_.size() - 1, T);
 
@@ -282,14 +288,18 @@ void AcerWorker::RunIteration(WorkerContext& ctx) {
 }
 
 void AcerWorker::Update(WorkerContext& ctx, size_t i, int64_t env_steps) {
+  ctx.timer().Enter(Phase::kReplay);
   bool terminated = false;
   const int T = replay_.Gather(i, batch_obs_.data(), actions_.data(), rewards_.data(), batch_mu_.data(), &terminated);
   const nn::Matrix* average_out = nullptr;
   if (average_) {
     ctx.SyncAux(average_->params());
+    ctx.timer().Enter(Phase::kForward);
     average_out = &average_->Forward(batch_obs_.leftCols(T + 1));
   }
+  ctx.timer().Enter(Phase::kForward);
   const nn::Matrix& out = model_.Forward(batch_obs_.leftCols(T + 1));
+  ctx.timer().Enter(Phase::kBackward);
   const LossStats stats =
       AcerLossAndGrad(out, average_out, num_actions_, std::span<const int>(actions_.data(), T),
                       std::span<const float>(rewards_.data(), T), batch_mu_.data(), terminated, options_.loss, grad_,
@@ -297,6 +307,7 @@ void AcerWorker::Update(WorkerContext& ctx, size_t i, int64_t env_steps) {
   model_.ZeroGrads();
   model_.Backward(grad_);
   ctx.SubmitGradient(model_.grads(), env_steps, stats);
+  ctx.timer().Enter(Phase::kOther);
 }
 
 namespace {

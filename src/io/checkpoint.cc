@@ -58,11 +58,29 @@ CheckpointHeader ReadHeader(ByteReader& r) {
   return h;
 }
 
-void AddSection(ByteWriter& w, const std::string& name, std::span<const uint8_t> payload) {
+// A section's head: name, payload length, payload CRC-32; the payload follows it.
+void AddSectionHead(ByteWriter& w, const std::string& name, std::span<const uint8_t> payload) {
   w.WriteString(name);
   w.WriteU64(payload.size());
   w.WriteU32(Crc32(payload.data(), payload.size()));
+}
+
+void AddSection(ByteWriter& w, const std::string& name, std::span<const uint8_t> payload) {
+  AddSectionHead(w, name, payload);
   w.WriteRaw(payload);
+}
+
+// The file's bytes up to the first section's payload: magic, format, section count and
+// the whole header section.
+std::vector<uint8_t> EncodePreamble(const Checkpoint& c) {
+  ByteWriter w(64 + c.header.config_yaml.size());
+  w.WriteRaw(std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(kMagic), sizeof kMagic));
+  w.WriteU32(kCheckpointFormat);
+  w.WriteU32(static_cast<uint32_t>(c.sections.size() + 1));
+  ByteWriter header;
+  WriteHeader(header, c.header);
+  AddSection(w, "header", header.bytes());
+  return w.Take();
 }
 
 }  // namespace
@@ -82,12 +100,7 @@ std::vector<uint8_t> EncodeCheckpoint(const Checkpoint& c) {
   size_t total = 64 + c.header.config_yaml.size();
   for (const auto& s : c.sections) total += s.first.size() + s.second.size() + 32;
   ByteWriter w(total);
-  w.WriteRaw(std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(kMagic), sizeof kMagic));
-  w.WriteU32(kCheckpointFormat);
-  w.WriteU32(static_cast<uint32_t>(c.sections.size() + 1));
-  ByteWriter header;
-  WriteHeader(header, c.header);
-  AddSection(w, "header", header.bytes());
+  w.WriteRaw(EncodePreamble(c));
   for (const auto& s : c.sections) AddSection(w, s.first, s.second);
   return w.Take();
 }
@@ -178,8 +191,22 @@ std::string WriteCheckpointFile(const std::string& dir, const Checkpoint& checkp
   if (ec) throw std::runtime_error("cannot create '" + dir + "': " + ec.message());
   const std::string name = "ckpt-" + std::to_string(checkpoint.header.global_steps) + ".bin";
   const std::string path = (fs::path(dir) / name).string();
-  const std::vector<uint8_t> bytes = EncodeCheckpoint(checkpoint);
-  WriteFileAtomic(path, std::string(bytes.begin(), bytes.end()));
+  // the bytes of EncodeCheckpoint, written piece by piece: the payloads (a replay can be
+  // gigabytes) go to the file from where they are held, never copied into one buffer
+  const std::vector<uint8_t> preamble = EncodePreamble(checkpoint);
+  std::vector<std::vector<uint8_t>> heads(checkpoint.sections.size());
+  std::vector<std::span<const uint8_t>> parts;
+  parts.reserve(1 + 2 * heads.size());
+  parts.emplace_back(preamble);
+  for (size_t i = 0; i < heads.size(); ++i) {
+    const auto& [name, payload] = checkpoint.sections[i];
+    ByteWriter w(name.size() + 32);
+    AddSectionHead(w, name, payload);
+    heads[i] = w.Take();
+    parts.emplace_back(heads[i]);
+    parts.emplace_back(payload);
+  }
+  WriteFileAtomic(path, parts);
   WriteFileAtomic((fs::path(dir) / "latest").string(), name + "\n");
   const std::vector<std::string> all = ListCheckpoints(dir);
   for (size_t i = static_cast<size_t>(std::max(keep, 1)); i < all.size(); ++i) fs::remove(all[i], ec);

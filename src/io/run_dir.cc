@@ -50,7 +50,7 @@ void CreateRunDir(const std::string& path) {
   fs::remove(probe, ec);
 }
 
-void WriteFileAtomic(const std::string& path, const std::string& content) {
+void WriteFileAtomic(const std::string& path, std::span<const std::span<const uint8_t>> parts) {
   const fs::path target(path);
   const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
   std::string tmp_name = ".";
@@ -59,17 +59,19 @@ void WriteFileAtomic(const std::string& path, const std::string& content) {
   const std::string tmp = (dir / tmp_name).string();
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   if (fd < 0) throw std::runtime_error("cannot write '" + tmp + "': " + std::strerror(errno));
-  size_t done = 0;
-  while (done < content.size()) {
-    const ssize_t n = ::write(fd, content.data() + done, content.size() - done);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      const std::string reason = std::strerror(errno);
-      ::close(fd);
-      ::unlink(tmp.c_str());
-      throw std::runtime_error("cannot write '" + tmp + "': " + reason);
+  for (const std::span<const uint8_t> content : parts) {
+    size_t done = 0;
+    while (done < content.size()) {
+      const ssize_t n = ::write(fd, content.data() + done, content.size() - done);
+      if (n < 0) {
+        if (errno == EINTR) continue;
+        const std::string reason = std::strerror(errno);
+        ::close(fd);
+        ::unlink(tmp.c_str());
+        throw std::runtime_error("cannot write '" + tmp + "': " + reason);
+      }
+      done += static_cast<size_t>(n);
     }
-    done += static_cast<size_t>(n);
   }
   if (::fsync(fd) != 0 || ::close(fd) != 0) {
     ::unlink(tmp.c_str());
@@ -85,6 +87,11 @@ void WriteFileAtomic(const std::string& path, const std::string& content) {
     ::fsync(dfd);
     ::close(dfd);
   }
+}
+
+void WriteFileAtomic(const std::string& path, const std::string& content) {
+  const std::span<const uint8_t> part(reinterpret_cast<const uint8_t*>(content.data()), content.size());
+  WriteFileAtomic(path, std::span<const std::span<const uint8_t>>(&part, 1));
 }
 
 std::string ReadFile(const std::string& path) {

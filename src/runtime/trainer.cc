@@ -2,6 +2,7 @@
 
 #include <pthread.h>
 #include <sched.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -865,6 +866,10 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
   result.error = shared.error();
   result.params_sha256 = Sha256::Hex(shared.server.params(), shared.server.size() * sizeof(float));
   result.notes = notes;
+  {
+    rusage usage{};  // ru_maxrss: the process's peak resident set, in KiB on Linux
+    if (getrusage(RUSAGE_SELF, &usage) == 0) result.peak_rss_mb = static_cast<double>(usage.ru_maxrss) / 1024.0;
+  }
 
   io::JsonObject summary;
   summary.Add("solved", result.solved)
@@ -888,7 +893,8 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
       .Add("checkpoints_written", result.checkpoints_written)
       .Add("updates_per_s", result.updates_per_s)
       .Add("staleness_mean", result.staleness_mean)
-      .Add("staleness_p95", result.staleness_p95);
+      .Add("staleness_p95", result.staleness_p95)
+      .Add("peak_rss_mib", result.peak_rss_mb);
   for (int p = 0; p < algo::kNumPhases; ++p) {
     summary.Add(std::string("share_") + algo::PhaseName(static_cast<algo::Phase>(p)), result.phase_shares[p]);
   }

@@ -118,6 +118,21 @@ TEST(CheckpointFuzz, RandomMutationsNeverCrash) {
   EXPECT_GT(rejected, iterations * 9 / 10);  // almost every mutation is caught (CRCs)
 }
 
+TEST(CheckpointFiles, TheFileWrittenInPiecesIsTheEncodedCheckpoint) {
+  // WriteCheckpointFile streams the sections from where they are held; its bytes must be
+  // exactly EncodeCheckpoint's, which the reader and the format document describe
+  const fs::path dir = fs::temp_directory_path() / ("asyncrl-ckpt-pieces-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const Checkpoint c = Sample(1234);
+  const std::string path = WriteCheckpointFile(dir.string(), c, 3);
+  const std::string on_disk = ReadFile(path);
+  const std::vector<uint8_t> encoded = EncodeCheckpoint(c);
+  ASSERT_EQ(on_disk.size(), encoded.size());
+  EXPECT_TRUE(std::equal(encoded.begin(), encoded.end(), reinterpret_cast<const uint8_t*>(on_disk.data())));
+  EXPECT_EQ(ReadCheckpointFile(path).header.global_steps, 1234);
+  fs::remove_all(dir);
+}
+
 TEST(CheckpointFiles, KeepsTheNewestKAndFallsBackPastADamagedLatest) {
   const fs::path dir = fs::temp_directory_path() / ("asyncrl-ckpt-" + std::to_string(::getpid()));
   fs::remove_all(dir);

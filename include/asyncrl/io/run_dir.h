@@ -2,7 +2,9 @@
 // whole-file writes, CSV appenders and the one-line JSON writer of summary.json.
 #pragma once
 
+#include <cstdint>
 #include <cstdio>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -19,6 +21,9 @@ void CreateRunDir(const std::string& path);
 // Writes content to path via a temporary file in the same folder: write, fsync, rename,
 // fsync the folder. Readers see the old file or the new one, never half of one.
 void WriteFileAtomic(const std::string& path, const std::string& content);
+// The same for content in pieces, written in order without joining them (a checkpoint's
+// sections are written straight from where they are held, not copied into one buffer).
+void WriteFileAtomic(const std::string& path, std::span<const std::span<const uint8_t>> parts);
 
 // Reads a whole file; throws InputError naming it when it cannot.
 std::string ReadFile(const std::string& path);

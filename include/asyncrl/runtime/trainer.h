@@ -54,6 +54,9 @@ struct TrainResult {
   double staleness_mean = 0.0;
   double staleness_p95 = 0.0;
   std::vector<double> phase_shares;
+  // the process's peak resident set size in MiB (getrusage), read as the run ends and
+  // before the report is drawn; in a process that ran several trainers, the peak of all
+  double peak_rss_mb = 0.0;
 };
 
 // `asyncrl resume`: the run-length keys that may change, everything else comes from
