@@ -9,7 +9,7 @@
 #     row per counted episode (no row duplicated or lost across resumes).
 # Prints a one-line verdict; exits non-zero on any failure.
 #
-#   scripts/crash_test.sh CONFIG [--kills 10] [--threads 16] [--max-steps 40000000] [--interval 1] [--seed S]
+#   scripts/crash_test.sh CONFIG [--kills 10] [--threads 16] [--max-steps 150000000] [--interval 1] [--seed S]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ $# -lt 1 ]; then
@@ -17,7 +17,7 @@ if [ $# -lt 1 ]; then
   exit 2
 fi
 config=$1; shift
-kills=10; threads=16; max_steps=40000000; interval=1; seed=$RANDOM
+kills=10; threads=16; max_steps=150000000; interval=1; seed=$RANDOM
 while [ $# -gt 0 ]; do
   case "$1" in
     --kills) kills=$2; shift 2 ;;

@@ -90,8 +90,9 @@ int RunTrain(const TrainArgs& args) {
   else if (args.plain) options.console = runtime::TrainOptions::Console::kPlain;
 
   runtime::CheckRunnable(config);
-  std::fprintf(stderr, "asyncrl train: %s on %s, %d threads, seed %llu -> %s\n", config.algo.c_str(),
-               config.env.id.c_str(), config.runtime.threads, static_cast<unsigned long long>(config.runtime.seed),
+  std::fprintf(stderr, "asyncrl train: %s on %s, %d %s, seed %llu -> %s\n", config.algo.c_str(),
+               config.env.id.c_str(), config.runtime.threads, config.runtime.threads == 1 ? "thread" : "threads",
+               static_cast<unsigned long long>(config.runtime.seed),
                options.run_dir.c_str());
   return Finish(runtime::Train(config, options), options.run_dir, options.run_dir);
 }
