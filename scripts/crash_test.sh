@@ -40,6 +40,14 @@ fail() { echo "crash_test: FAIL: $*"; echo "  (run directory $dir, log $log)"; e
 "$bin" train "$config" --run-dir "$dir" --threads "$threads" --max-steps "$max_steps" --quiet \
   --set checkpoint.every_seconds="$interval" --set runtime.stop_on_target=false >>"$log" 2>&1 &
 pid=$!
+# the first kill comes after the first checkpoint (before it there is nothing to resume,
+# and a big replay can take longer than the interval to write)
+for ((w = 0; w < 600; w++)); do
+  [ -f "$dir/checkpoints/latest" ] && break
+  kill -0 "$pid" 2>/dev/null || fail "the run ended before its first checkpoint (see log)"
+  sleep 0.1
+done
+[ -f "$dir/checkpoints/latest" ] || fail "no checkpoint within 60 s"
 max_lost=0
 for ((k = 1; k <= kills; k++)); do
   # a random moment 1.5..4 s into this session
