@@ -251,8 +251,10 @@ class Shared {
     s.solved_at_s = solved_at_s_;
     s.solved_at_steps = solved_at_steps_;
     if (drain != nullptr) {
-      drain->assign(pending_.begin(), pending_.end());
-      pending_.clear();
+      // swapped, not copied: the workers wait on this lock for O(1), and both vectors
+      // keep their capacity from one log interval to the next
+      drain->clear();
+      drain->swap(pending_);
     }
     return s;
   }
