@@ -71,9 +71,10 @@ std::vector<std::string> EpisodeRows(const std::string& dir) {
 TEST(AcerConcurrency, SixteenThreadsShortRun) {
   const std::string dir = TempRunDir("sixteen");
   io::Config c = SmallAcer(16, 0, 1);
-  c.runtime.max_seconds = 0.5;
+  c.runtime.max_seconds = 1.5;  // counted from the start: building 16 replays is slow under TSan
   c.acer.replay_start = 20;
-  c.checkpoint.every_steps = 2000;  // snapshots of every worker's replay while they run
+  c.checkpoint.every_steps = 2000;  // snapshots of every worker's replay while they run,
+  c.checkpoint.every_seconds = 0.1;  // also by time: a slow (sanitizer) build may not pass 2000 soon enough
   const TrainResult r = Train(c, Quiet(dir));
   EXPECT_EQ(r.stop_reason, "max_seconds");
   EXPECT_GT(r.global_steps, 2000);
