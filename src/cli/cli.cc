@@ -90,6 +90,7 @@ int RunTrain(const TrainArgs& args) {
   else if (args.plain) options.console = runtime::TrainOptions::Console::kPlain;
 
   runtime::CheckRunnable(config);
+  io::CreateRunDir(options.run_dir);  // before the banner: an unwritable folder is then the only line
   std::fprintf(stderr, "asyncrl train: %s on %s, %d %s, seed %llu -> %s\n", config.algo.c_str(),
                config.env.id.c_str(), config.runtime.threads, config.runtime.threads == 1 ? "thread" : "threads",
                static_cast<unsigned long long>(config.runtime.seed),
