@@ -425,6 +425,26 @@ std::vector<Field> CheckpointFields() {
   };
 }
 
+std::vector<Field> EvalFields() {
+  using S = In<&Config::eval>;
+  return {
+      Number("every_steps", S::At<&EvalConfig::every_steps>, AtLeast(0),
+             "Evaluate during training each time the global env step count passes another "
+             "multiple of this; 0: off. An evaluator thread of its own, with its own env and "
+             "model copy, reads the global parameters and plays `eval.episodes` episodes with "
+             "the policy `asyncrl eval` uses (greedy; epsilon `dqn.eval_epsilon` for `dqn` and "
+             "`async_q`), then appends a row to RUN_DIR/eval.csv. Multiples passed while it is "
+             "still busy are evaluated once, at the latest. It never touches the workers' RNGs: "
+             "training is the same with it on or off."),
+      Number("episodes", S::At<&EvalConfig::episodes>, Closed(1, 100000),
+             "Episodes per evaluation during training (10)."),
+      Number("seed", S::At<&EvalConfig::seed>, Closed(0, 18446744073709551615.0),
+             "Eval seed of the evaluations during training: episode i of every evaluation "
+             "starts from the state `asyncrl eval --seed` with this seed gives its episode i, on "
+             "a stream no training env uses."),
+  };
+}
+
 const std::vector<Section>& Sections() {
   static const std::vector<Section> sections = [] {
     std::vector<Section> s = {
@@ -453,6 +473,10 @@ const std::vector<Section>& Sections() {
          "Crash-safe checkpoints in RUN_DIR/checkpoints, also written on SIGINT/SIGTERM and "
          "at the end; `asyncrl resume RUN_DIR` continues from the newest valid one.",
          CheckpointFields()},
+        {"eval",
+         "Evaluation during training: rows of RUN_DIR/eval.csv (`asyncrl eval` evaluates a "
+         "checkpoint afterwards).",
+         EvalFields()},
     };
     for (Section& section : s) {
       for (Field& f : section.fields) {

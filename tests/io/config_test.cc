@@ -93,6 +93,9 @@ Config Modified() {
   c.runtime.run_dir = "runs/my run: #2 \"quoted\" \\ \t end";
   c.runtime.log_every_s = 0.25;
   c.runtime.max_nonfinite = 7;
+  c.eval.every_steps = 25000;
+  c.eval.episodes = 7;
+  c.eval.seed = 99;
   return c;
 }
 
@@ -121,7 +124,7 @@ TEST(ConfigDefaults, KeysListEveryFieldOnceInOrder) {
   const std::vector<std::string> keys = ConfigKeys();
   ASSERT_FALSE(keys.empty());
   EXPECT_EQ(keys.front(), "algo");
-  EXPECT_EQ(keys.back(), "checkpoint.pause_within_iteration");
+  EXPECT_EQ(keys.back(), "eval.seed");
   std::map<std::string, int> count;
   for (const std::string& k : keys) ++count[k];
   for (const auto& [k, n] : count) EXPECT_EQ(n, 1) << k;
@@ -158,6 +161,7 @@ TEST(ConfigDefaults, TableCoversEveryStructMember) {
   EXPECT_EQ(KeysIn("optim"), MemberCount<OptimConfig>());
   EXPECT_EQ(KeysIn("runtime"), MemberCount<RuntimeConfig>());
   EXPECT_EQ(KeysIn("checkpoint"), MemberCount<CheckpointConfig>());
+  EXPECT_EQ(KeysIn("eval"), MemberCount<EvalConfig>());
   std::map<std::string, int> top_level;  // sections and top-level keys
   for (const std::string& k : ConfigKeys()) top_level[k.substr(0, k.find('.'))] = 1;
   EXPECT_EQ(top_level.size(), MemberCount<Config>());
@@ -429,6 +433,18 @@ TEST(ConfigErrors, OutOfRangeOpenBounds) {
   EXPECT_EQ(ParseError("optim: {lr: 0}"), "configs/x.yaml: optim.lr: 0 is out of range (0, 1]");
   EXPECT_EQ(ParseError("optim: {rms_decay: 1}"), "configs/x.yaml: optim.rms_decay: 1 is out of range [0, 1)");
   EXPECT_EQ(ParseError("runtime: {log_every_s: 0}"), "configs/x.yaml: runtime.log_every_s: 0 is out of range (0, inf)");
+}
+
+TEST(ConfigErrors, EvalKeys) {
+  EXPECT_EQ(ParseError("eval: {episodes: 0}"), "configs/x.yaml: eval.episodes: 0 is out of range [1, 100000]");
+  EXPECT_EQ(ParseError("eval: {every_steps: -5}"), "configs/x.yaml: eval.every_steps: -5 is out of range [0, inf)");
+  EXPECT_EQ(ParseError("eval: {every_steps: 1.5}"), "configs/x.yaml: eval.every_steps: expected an integer, got '1.5'");
+  EXPECT_EQ(ParseError("eval: {episode: 3}"), "configs/x.yaml: eval.episode: unknown key (did you mean eval.episodes?)");
+  const Config c = ParseConfig("eval: {every_steps: 1e5, episodes: 20}", "x.yaml");
+  EXPECT_EQ(c.eval.every_steps, 100000);
+  EXPECT_EQ(c.eval.episodes, 20);
+  EXPECT_EQ(Config{}.eval.every_steps, 0);
+  EXPECT_EQ(Config{}.eval.episodes, 10);
 }
 
 TEST(ConfigErrors, OutOfRangeListElement) {

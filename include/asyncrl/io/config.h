@@ -117,6 +117,15 @@ struct CheckpointConfig {
   std::string pause_within_iteration = "auto";  // auto | on | off
 };
 
+// Evaluation during training (runtime/periodic_eval.h): an evaluator thread of its own
+// plays `episodes` episodes each time the global step count passes a multiple of
+// every_steps and appends a row to RUN_DIR/eval.csv.
+struct EvalConfig {
+  int64_t every_steps = 0;  // 0: off
+  int episodes = 10;
+  uint64_t seed = 0;  // start states as `asyncrl eval --seed` draws them
+};
+
 struct Config {
   std::string algo = "a3c";
   EnvConfig env;
@@ -127,6 +136,7 @@ struct Config {
   OptimConfig optim;
   RuntimeConfig runtime;
   CheckpointConfig checkpoint;
+  EvalConfig eval;
 };
 
 // Parses YAML text (source names the file in messages), then applies "key.path=value"
