@@ -32,6 +32,7 @@
 #include "asyncrl/optim/param_server.h"
 #include "asyncrl/runtime/console.h"
 #include "asyncrl/runtime/factory.h"
+#include "asyncrl/runtime/periodic_eval.h"
 #include "asyncrl/util/byte_io.h"
 #include "asyncrl/util/error.h"
 #include "asyncrl/util/rng.h"
@@ -607,6 +608,39 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
     shared.server.Initialise(model0.params());
   }
   io::WriteFileAtomic((dir / "config.yaml").string(), io::ToYaml(config));
+
+  // evaluation during training: a thread of its own that only reads the step count, the
+  // clock and the global parameters (runtime/periodic_eval.h); eval.csv is cut back to the
+  // checkpoint's rows like the other logs
+  std::unique_ptr<PeriodicEval> evaluator;
+  if (config.eval.every_steps > 0) {
+    const std::string eval_csv = (dir / "eval.csv").string();
+    PeriodicEvalState eval_state;
+    bool append = false;
+    if (resume != nullptr) {
+      std::error_code ec;
+      if (resume->Has("eval")) eval_state = PeriodicEval::RestoreState(resume->Section("eval", resume_what), resume_what);
+      if (fs::exists(eval_csv, ec)) {
+        const int64_t kept = io::TruncateCsv(eval_csv, PeriodicEval::CsvHeader(), eval_state.rows);
+        if (kept < eval_state.rows) {
+          notes.push_back(Format("eval.csv had ", kept, " of the checkpoint's ", eval_state.rows, " rows"));
+        }
+        eval_state.rows = kept;
+        append = true;
+      } else {
+        eval_state.rows = 0;
+      }
+    }
+    EvalSource source;
+    source.global_steps = [&shared] { return shared.server.global_steps(); };
+    source.read_params = [&shared](float* dst) { shared.server.Sync(dst); };
+    source.wall_s = [&shared] { return shared.Elapsed(); };
+    evaluator = std::make_unique<PeriodicEval>(config, eval_csv, std::move(source), append, eval_state,
+                                               [&shared](const std::string& message) {
+                                                 shared.RecordError(message);
+                                                 shared.RequestStop(StopReason::kError);
+                                               });
+  }
   io::CsvWriter metrics((dir / "metrics.csv").string(), kMetricsHeader, resume != nullptr);
   io::CsvWriter episodes_csv((dir / "episodes.csv").string(), kEpisodesHeader, resume != nullptr);
 
@@ -672,6 +706,8 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
       shared.WorkerExited();
     });
   }
+
+  if (evaluator) evaluator->Start();
 
   StatusLine status(ConsoleMode(options.console));
   for (const auto& n : notes) std::fprintf(stderr, "asyncrl: %s\n", n.c_str());
@@ -769,6 +805,7 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
       c.sections.emplace_back(aux.name, std::move(aux_bytes));
     }
     c.sections.emplace_back("episodes", shared.SaveEpisodes());
+    if (evaluator) c.sections.emplace_back("eval", evaluator->SaveState());
     for (int i = 0; i < threads; ++i) {
       Slot& slot = *slots[i];
       if (pause && slot.snapshot_generation == shared.pause_generation()) {
@@ -833,6 +870,12 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
     }
   }
   for (auto& t : pool) t.join();
+  // the evaluator evaluates a multiple passed but not yet evaluated, with the final
+  // parameters, unless the run was interrupted or failed
+  if (evaluator) {
+    const StopReason why = shared.reason();
+    evaluator->Stop(why != StopReason::kSignal && why != StopReason::kError && why != StopReason::kNonFinite);
+  }
   log_interval(true);
   status.Finish();
   checkpoint(false);  // the final state, workers already stopped
