@@ -55,7 +55,8 @@ std::string DescribeRunDir(const std::string& dir) {
     if (name == "summary.json") return "final figures, stop reason, params_sha256";
     if (name == "checkpoints") return "checkpoints";
     if (name == "eval.json") return "the last asyncrl eval: returns, mean, std";
-    if (name == "curves.png") return "learning curves (asyncrl report)";
+    if (name == "eval.csv") return "one row per evaluation during training (eval.every_steps)";
+    if (name == "curves.png") return "learning curves (scripts/plot_run.py)";
     if (name == "report.md") return "the run's figures, curves and config (asyncrl report)";
     return "";
   };
@@ -112,9 +113,10 @@ int Finish(const runtime::TrainResult& r, const std::string& run_dir, const std:
   // the learning curves and report.md (asyncrl report), to look at the run; failing to
   // draw them does not fail the run
   try {
-    runtime::WriteReport(run_dir);
+    const runtime::ReportResult report = runtime::WriteReport(run_dir);
+    if (!report.plotted) std::fprintf(stderr, "asyncrl: %s\n", report.plot_error.c_str());
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "asyncrl: no curves.png: %s\n", e.what());
+    std::fprintf(stderr, "asyncrl: curves.png and report.md were not written: %s\n", e.what());
   }
   std::printf("%s", DescribeRunDir(run_dir).c_str());
   if (r.stop_reason == "signal" || r.stop_reason == "nonfinite" || r.stop_reason == "error") {
@@ -276,7 +278,8 @@ int Main(int argc, char** argv) {
   std::string report_dir;
   runtime::ReportOptions report;
   auto* report_cmd = app.add_subcommand(
-      "report", "draw a run's learning curves into RUN_DIR/curves.png and write RUN_DIR/report.md");
+      "report", "draw a run's learning curves into RUN_DIR/curves.png (scripts/plot_run.py, matplotlib) and write "
+      "RUN_DIR/report.md");
   report_cmd->add_option("run_dir", report_dir, "run directory")->required();
   report_cmd->add_option("--compare", report.compare, "overlay another run directory's curves (repeatable)")
       ->allow_extra_args(false);
@@ -333,10 +336,13 @@ int Main(int argc, char** argv) {
     if (*eval_cmd) return RunEval(eval);
     if (*report_cmd) {
       const runtime::ReportResult r = runtime::WriteReport(report_dir, report);
-      std::printf("curves: %s (%d panels, %lld episodes)\n", r.curves_path.c_str(), r.panels,
-                  static_cast<long long>(r.episodes));
+      if (r.plotted) {
+        std::printf("curves: %s (%lld episodes)\n", r.curves_path.c_str(), static_cast<long long>(r.episodes));
+      } else {
+        std::fprintf(stderr, "asyncrl report: %s\n", r.plot_error.c_str());
+      }
       if (!r.report_path.empty()) std::printf("report: %s\n", r.report_path.c_str());
-      return 0;
+      return r.plotted ? 0 : 1;
     }
     if (*scale_cmd) {
       scale.threads = runtime::ParseThreadList(scale_threads);

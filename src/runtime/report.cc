@@ -13,7 +13,7 @@
 #include <thread>
 
 #include "asyncrl/io/config.h"
-#include "asyncrl/io/plot.h"
+#include "asyncrl/runtime/python.h"
 #include "asyncrl/io/run_dir.h"
 #include "asyncrl/util/error.h"
 
@@ -104,6 +104,7 @@ struct Run {
   Table episodes;
   std::optional<Table> metrics;
   YAML::Node summary, eval;
+  std::optional<Table> eval_csv;  // evaluations during training
   std::optional<io::Config> config;
   std::string config_text;
   std::vector<double> mean100;  // per episode row, in file order: the mean of the last 100 returns
@@ -164,6 +165,12 @@ Run LoadRun(const std::string& dir) {
     run.metrics = ReadCsv((d / "metrics.csv").string());
     for (const char* col : {"wall_s", "global_steps"}) run.metrics->Column(col, (d / "metrics.csv").string());
   }
+  if (fs::exists(d / "eval.csv", ec)) {
+    run.eval_csv = ReadCsv((d / "eval.csv").string());
+    for (const char* col : {"global_steps", "due_steps", "mean_return", "std_return"}) {
+      run.eval_csv->Column(col, (d / "eval.csv").string());
+    }
+  }
   run.summary = ReadJson(d / "summary.json");
   run.eval = ReadJson(d / "eval.json");
   if (fs::exists(d / "config.yaml", ec)) {
@@ -187,13 +194,6 @@ double TargetOf(const Run& run) {
   return NAN;
 }
 
-// matplotlib's first colours, BGR
-const cv::Scalar kPalette[] = {{180, 119, 31},  {14, 127, 255}, {44, 160, 44},   {40, 39, 214},
-                               {189, 103, 148}, {75, 86, 140},  {194, 119, 227}, {127, 127, 127}};
-cv::Scalar Light(const cv::Scalar& c) {
-  return {c[0] * 0.3 + 255 * 0.7, c[1] * 0.3 + 255 * 0.7, c[2] * 0.3 + 255 * 0.7};
-}
-
 std::string Fixed(double v, int decimals) {
   if (!std::isfinite(v)) return "-";
   char buf[64];
@@ -211,127 +211,6 @@ std::string Grouped(int64_t v) {
   return v < 0 ? "-" + out : out;
 }
 
-bool Varies(const std::vector<double>& v) {
-  double lo = INFINITY, hi = -INFINITY;
-  for (double x : v) {
-    if (!std::isfinite(x)) continue;
-    lo = std::min(lo, x);
-    hi = std::max(hi, x);
-  }
-  return lo < hi;
-}
-
-std::vector<io::PlotPanel> BuildPanels(const std::vector<Run>& runs) {
-  const bool overlay = runs.size() > 1;
-  std::vector<io::PlotPanel> panels(2);
-  panels[0].title = "episode return vs env steps";
-  panels[0].x_label = "env steps";
-  panels[1].title = "episode return vs wall time";
-  panels[1].x_label = "wall seconds";
-  // raw dots first (all runs), lines above them
-  for (size_t r = 0; r < runs.size(); ++r) {
-    const Run& run = runs[r];
-    const cv::Scalar color = kPalette[r % std::size(kPalette)];
-    for (int p = 0; p < 2; ++p) {
-      const Run::Curve& curve = p == 0 ? run.by_steps : run.by_wall;
-      io::PlotSeries dots;
-      dots.label = overlay ? "" : "episodes";
-      dots.x = curve.x;
-      dots.y = curve.ret;
-      dots.color = Light(color);
-      dots.style = io::PlotSeries::Style::kDots;
-      dots.thickness = 2;
-      panels[p].series.push_back(std::move(dots));
-    }
-  }
-  for (size_t r = 0; r < runs.size(); ++r) {
-    const Run& run = runs[r];
-    const cv::Scalar color = kPalette[r % std::size(kPalette)];
-    for (int p = 0; p < 2; ++p) {
-      const Run::Curve& curve = p == 0 ? run.by_steps : run.by_wall;
-      io::PlotSeries line;
-      line.label = overlay ? run.name : "mean of the last 100";
-      line.x = curve.x;
-      line.y = curve.mean100;
-      line.color = color;
-      panels[p].series.push_back(std::move(line));
-    }
-    const auto mean = Get<double>(run.eval, "mean_return");
-    const auto steps = Get<double>(run.eval, "global_steps");
-    if (mean && steps) {
-      io::PlotSeries marker;
-      const int n = Get<int>(run.eval, "episodes").value_or(0);
-      marker.label = overlay ? "" : Format("eval: mean +- std of ", n, " episodes");
-      marker.x = {*steps};
-      marker.y = {*mean};
-      marker.y_err = {Get<double>(run.eval, "std_return").value_or(0.0)};
-      marker.color = color;
-      marker.style = io::PlotSeries::Style::kMarker;
-      panels[0].series.push_back(marker);
-      if (const auto wall = Get<double>(run.eval, "train_wall_s")) {
-        marker.x = {*wall};
-        panels[1].series.push_back(std::move(marker));
-      }
-    }
-  }
-  const double target = TargetOf(runs[0]);
-  if (std::isfinite(target)) {
-    for (int p = 0; p < 2; ++p) {
-      panels[p].hlines.push_back(target);
-      panels[p].hline_labels.push_back("target " + io::FormatDouble(target));
-    }
-  }
-
-  // one panel per metrics column that varies in some run, in the first header's order
-  static const std::vector<std::string> kNotPlotted = {"wall_s", "global_steps", "updates", "episodes",
-                                                       "mean_return_100"};
-  std::vector<std::string> columns;
-  for (const Run& run : runs) {
-    if (!run.metrics) continue;
-    for (const auto& name : run.metrics->header) {
-      if (std::find(kNotPlotted.begin(), kNotPlotted.end(), name) != kNotPlotted.end()) continue;
-      if (std::find(columns.begin(), columns.end(), name) != columns.end()) continue;
-      if (Varies(run.metrics->columns[static_cast<size_t>(run.metrics->Find(name))])) columns.push_back(name);
-    }
-  }
-  for (const auto& name : columns) {
-    io::PlotPanel panel;
-    const bool rate = name == "steps_per_s";
-    panel.title = rate ? "env steps per second vs wall time" : name + " vs env steps";
-    panel.x_label = rate ? "wall seconds" : "env steps";
-    for (size_t r = 0; r < runs.size(); ++r) {
-      const Run& run = runs[r];
-      if (!run.metrics || run.metrics->Find(name) < 0) continue;
-      io::PlotSeries line;
-      line.label = overlay ? run.name : "";
-      line.x = run.metrics->Column(rate ? "wall_s" : "global_steps", run.dir);
-      line.y = run.metrics->Column(name, run.dir);
-      line.color = kPalette[r % std::size(kPalette)];
-      line.thickness = 1;
-      panel.series.push_back(std::move(line));
-    }
-    panels.push_back(std::move(panel));
-  }
-  return panels;
-}
-
-std::string FigureTitle(const Run& run) {
-  std::string t = run.name;
-  const std::string algo = Get<std::string>(run.summary, "algo").value_or(run.config ? run.config->algo : "");
-  const std::string env = Get<std::string>(run.summary, "env_id").value_or(run.config ? run.config->env.id : "");
-  if (!algo.empty() || !env.empty()) t += ": " + algo + " on " + env;
-  if (const auto threads = Get<int>(run.summary, "threads"))
-    t += Format(", ", *threads, *threads == 1 ? " thread" : " threads");
-  if (const auto solved = Get<bool>(run.summary, "solved"); solved && run.summary.IsMap()) {
-    if (*solved) {
-      t += ", solved at " + Fixed(Get<double>(run.summary, "solved_at_s").value_or(NAN), 1) + " s";
-    } else {
-      t += ", not solved (" + Get<std::string>(run.summary, "stop_reason").value_or("?") + ")";
-    }
-  }
-  return t;
-}
-
 std::string Hardware() {
   std::ifstream in("/proc/cpuinfo");
   std::string line, model;
@@ -346,7 +225,8 @@ std::string Hardware() {
   return Format(model, ", ", std::thread::hardware_concurrency(), " logical CPUs");
 }
 
-std::string Markdown(const Run& run, const std::string& curves_name) {
+// the curves line of report.md: the image, or why there is none
+std::string Markdown(const Run& run, const std::string& curves_name, const std::string& plot_error) {
   const YAML::Node& s = run.summary;
   std::string md = "# Run report: " + run.name + "\n\n";
   if (!s.IsMap()) {
@@ -427,7 +307,26 @@ std::string Markdown(const Run& run, const std::string& curves_name) {
   } else {
     md += "Not evaluated yet: `asyncrl eval " + run.dir + "` writes eval.json.\n";
   }
-  md += "\n## Curves\n\n![learning curves](" + curves_name + ")\n";
+  if (run.eval_csv && run.eval_csv->rows() > 0) {
+    const Table& e = *run.eval_csv;
+    const std::string path = run.dir + "/eval.csv";
+    const auto& mean = e.Column("mean_return", path);
+    const auto& std_ = e.Column("std_return", path);
+    const auto& steps = e.Column("global_steps", path);
+    const size_t last = e.rows() - 1;
+    size_t best = 0;
+    for (size_t i = 1; i < e.rows(); ++i) {
+      if (mean[i] > mean[best]) best = i;
+    }
+    const int episodes = e.Find("episodes") >= 0 ? static_cast<int>(e.Column("episodes", path)[last]) : 0;
+    md += "\nDuring training (`eval.csv`, " + Format(e.rows()) + " evaluations of " + Format(episodes) +
+          " episodes): last " + Fixed(mean[last], 1) + " ± " + Fixed(std_[last], 1) + " at " +
+          Grouped(static_cast<int64_t>(steps[last])) + " env steps; best " + Fixed(mean[best], 1) + " ± " +
+          Fixed(std_[best], 1) + " at " + Grouped(static_cast<int64_t>(steps[best])) + " env steps.\n";
+  }
+  md += "\n## Curves\n\n";
+  md += plot_error.empty() ? "![learning curves](" + curves_name + ")\n"
+                           : plot_error + " (`scripts/plot_run.py " + run.dir + "` draws it).\n";
   if (!run.config_text.empty()) md += "\n## Config\n\n```yaml\n" + run.config_text + "```\n";
   return md;
 }
@@ -442,14 +341,13 @@ void WriteOrInputError(const std::string& path, const std::string& content) {
   }
 }
 
-}  // namespace
-
-std::vector<io::PlotPanel> CurvePanels(const std::vector<std::string>& run_dirs) {
-  ASYNCRL_CHECK(!run_dirs.empty());
-  std::vector<Run> runs;
-  for (const auto& d : run_dirs) runs.push_back(LoadRun(d));
-  return BuildPanels(runs);
+// the last line a script printed: its error message, without a traceback above it
+std::string LastLine(const std::string& text) {
+  const size_t nl = text.find_last_of('\n');
+  return nl == std::string::npos ? text : text.substr(nl + 1);
 }
+
+}  // namespace
 
 ReportResult WriteReport(const std::string& run_dir, const ReportOptions& options) {
   std::vector<Run> runs;
@@ -457,20 +355,28 @@ ReportResult WriteReport(const std::string& run_dir, const ReportOptions& option
   for (const auto& other : options.compare) runs.push_back(LoadRun(other));
 
   ReportResult result;
-  const std::vector<io::PlotPanel> panels = BuildPanels(runs);
-  std::string title = FigureTitle(runs[0]);
-  if (runs.size() > 1) title = Format(runs.size(), " runs: ") + runs[0].name + " and others";
-  const cv::Mat image = io::DrawPanels(panels, 2, cv::Size(640, 360), title);
   result.curves_path = options.curves_path.empty() ? (fs::path(run_dir) / "curves.png").string() : options.curves_path;
-  io::WritePng(result.curves_path, image);
+  const std::string script = options.plot_script.empty() ? FindScript("plot_run.py") : options.plot_script;
+  std::vector<std::string> args = {run_dir};
+  args.insert(args.end(), options.compare.begin(), options.compare.end());
+  args.push_back("--out");
+  args.push_back(result.curves_path);
+  const ScriptResult plot = RunPythonScript(script, args);
+  std::error_code ec;
+  if (plot.exit_code == 2) throw InputError(LastLine(plot.output));  // e.g. an unwritable --out
+  result.plotted = plot.ok && fs::exists(result.curves_path, ec);
+  if (!result.plotted) {
+    std::string why = LastLine(plot.output);
+    if (why.empty()) why = plot.exit_code < 0 ? "it did not run" : Format("it exited with ", plot.exit_code);
+    result.plot_error = "curves.png was not drawn: " + PythonInterpreter() + " " + script + ": " + why;
+  }
   if (options.markdown) {
     result.report_path = (fs::path(run_dir) / "report.md").string();
-    std::error_code ec;
     const fs::path rel = fs::relative(result.curves_path, run_dir, ec);
-    WriteOrInputError(result.report_path, Markdown(runs[0], ec || rel.empty() ? result.curves_path : rel.string()));
+    WriteOrInputError(result.report_path, Markdown(runs[0], ec || rel.empty() ? result.curves_path : rel.string(),
+                                                   result.plot_error));
   }
   for (const Run& run : runs) result.episodes += static_cast<int64_t>(run.episodes.rows());
-  result.panels = static_cast<int>(panels.size());
   return result;
 }
 

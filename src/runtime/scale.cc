@@ -16,6 +16,7 @@
 #include "asyncrl/algo/phase.h"
 #include "asyncrl/io/config.h"
 #include "asyncrl/io/run_dir.h"
+#include "asyncrl/runtime/python.h"
 #include "asyncrl/util/error.h"
 #include "asyncrl/util/sha256.h"
 
@@ -65,26 +66,6 @@ std::string Fixed(double v, int digits) {
 }
 
 std::string Millions(double v) { return std::isfinite(v) ? Fixed(v / 1e6, 3) + "M" : "-"; }
-
-std::string FindPlotScript(const std::string& given) {
-  if (!given.empty()) return given;
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    for (const fs::path& p : {exe.parent_path() / ".." / "scripts" / "plot_scale.py",
-                              exe.parent_path() / ".." / "share" / "asyncrl" / "plot_scale.py"}) {
-      if (fs::exists(p, ec)) return fs::weakly_canonical(p, ec).string();
-    }
-  }
-  return "scripts/plot_scale.py";
-}
-
-// single-quoted for /bin/sh
-std::string ShellQuote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
 
 }  // namespace
 
@@ -262,22 +243,12 @@ ScaleResult RunScale(const ScaleOptions& options, std::ostream& progress) {
   io::WriteFileAtomic((fs::path(out.out_dir) / "scale.md").string(), md.str());
 
   // ---- scale.png through the plotting helper ----
-  const std::string script = FindPlotScript(options.plot_script);
+  const std::string script = options.plot_script.empty() ? FindScript("plot_scale.py") : options.plot_script;
   const std::string png = (fs::path(out.out_dir) / "scale.png").string();
-  // Debian's interpreter, which has python3-matplotlib, before whatever python3 PATH names
-  const std::string python = fs::exists("/usr/bin/python3", ec) ? "/usr/bin/python3" : "python3";
-  const std::string cmd = python + " " + ShellQuote(script) + " " + ShellQuote(csv_path) + " " + ShellQuote(png) +
-                          " --ncores " + std::to_string(ncores) + " 2>&1";
-  std::string output;
-  if (FILE* pipe = popen(cmd.c_str(), "r")) {
-    char buf[512];
-    while (std::fgets(buf, sizeof buf, pipe) != nullptr) output += buf;
-    const int status = pclose(pipe);
-    out.plotted = status == 0 && fs::exists(png, ec);
-  }
+  const ScriptResult plot = RunPythonScript(script, {csv_path, png, "--ncores", std::to_string(ncores)});
+  out.plotted = plot.ok && fs::exists(png, ec);
   if (!out.plotted) {
-    while (!output.empty() && output.back() == '\n') output.pop_back();
-    out.plot_error = "could not draw scale.png with " + script + (output.empty() ? "" : ": " + output);
+    out.plot_error = "could not draw scale.png with " + script + (plot.output.empty() ? "" : ": " + plot.output);
   }
   return out;
 }

@@ -38,16 +38,25 @@ fs::path Scratch() {
   return dir;
 }
 
-Outcome RunCli(const std::string& args) {
+// `env` is put before the command, e.g. "ASYNCRL_PYTHON=/bin/false"
+Outcome RunCommand(const std::string& command, const std::string& env = "") {
   const fs::path out = Scratch() / "stdout.txt", err = Scratch() / "stderr.txt";
-  const std::string cmd =
-      "{ " + std::string(ASYNCRL_CLI_PATH) + " " + args + "; } >" + out.string() + " 2>" + err.string();
+  const std::string cmd = "{ " + env + (env.empty() ? "" : " ") + command + "; } >" + out.string() + " 2>" + err.string();
   const int status = std::system(cmd.c_str());
   Outcome o;
   o.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   o.out = Slurp(out);
   o.err = Slurp(err);
   return o;
+}
+
+Outcome RunCli(const std::string& args, const std::string& env = "") {
+  return RunCommand(std::string(ASYNCRL_CLI_PATH) + " " + args, env);
+}
+
+Outcome RunPlotRun(const std::string& args) {
+  const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+  return RunCommand(python + " " + std::string(ASYNCRL_SOURCE_DIR) + "/scripts/plot_run.py " + args);
 }
 
 fs::path WriteConfig(const std::string& name, const std::string& text) {
@@ -99,6 +108,9 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"cnn_on_vector", "model:\n  torso: nature_cnn\n", "", "nature_cnn"},
         BadCase{"set_without_value", "", "--set a3c.t_max", "a3c.t_max"},
         BadCase{"set_unknown_key", "", "--set optim.learning_rate=0.1", "optim.learning_rate"},
+        BadCase{"eval_episodes_zero", "", "--set eval.episodes=0", "eval.episodes: 0 is out of range [1, 100000]"},
+        BadCase{"eval_every_negative", "eval:\n  every_steps: -1000\n", "", "eval.every_steps: -1000 is out of range"},
+        BadCase{"eval_every_fraction", "", "--set eval.every_steps=0.5", "eval.every_steps: expected an integer"},
         BadCase{"unwritable_run_dir", "", "--run-dir /proc/asyncrl-cannot-write", "/proc/asyncrl-cannot-write"}),
     [](const auto& info) { return info.param.name; });
 
@@ -351,6 +363,57 @@ TEST(Cli, ReportOfAMissingOrForeignDirectoryIsBadInput) {
   EXPECT_EQ(o.code, 2);
   EXPECT_NE(o.err.find("no episodes.csv"), std::string::npos) << o.err;
   EXPECT_TRUE(fs::is_empty(foreign));
+}
+
+// Without Python or matplotlib, training still succeeds: one line says why there is no
+// curves.png, and report.md is written.
+TEST(Cli, TrainWithoutMatplotlibSucceedsAndSaysWhyThereAreNoCurves) {
+  const fs::path config = WriteConfig("no-python.yaml", kGood);
+  const fs::path run_dir = Scratch() / "run-no-python";
+  const Outcome o = RunCli("train " + config.string() + " --quiet --run-dir " + run_dir.string(),
+                           "ASYNCRL_PYTHON=/nonexistent-asyncrl/python3");
+  EXPECT_EQ(o.code, 0) << o.err;
+  EXPECT_EQ(std::count(o.err.begin(), o.err.end(), '\n'), 2) << o.err;  // the train line and this one
+  EXPECT_NE(o.err.find("asyncrl: curves.png was not drawn: /nonexistent-asyncrl/python3 "), std::string::npos) << o.err;
+  EXPECT_FALSE(fs::exists(run_dir / "curves.png"));
+  EXPECT_NE(Slurp(run_dir / "report.md").find("curves.png was not drawn"), std::string::npos);
+}
+
+TEST(Cli, TrainWithEvalEveryStepsWritesEvalCsv) {
+  const fs::path config = WriteConfig("eval-on.yaml", kGood);
+  const fs::path run_dir = Scratch() / "run-eval-on";
+  const Outcome o = RunCli("train " + config.string() + " --quiet --max-steps 3000 --run-dir " + run_dir.string() +
+                           " --set eval.every_steps=1000 --set eval.episodes=2");
+  EXPECT_EQ(o.code, 0) << o.err;
+  const std::string csv = Slurp(run_dir / "eval.csv");
+  EXPECT_EQ(csv.rfind("global_steps,wall_s,due_steps,episodes,mean_return,", 0), 0u) << csv;
+  EXPECT_NE(csv.find(",3000,2,"), std::string::npos) << "no row for the multiple 3000:\n" << csv;
+  EXPECT_NE(o.out.find("eval.csv"), std::string::npos) << o.out;
+  EXPECT_NE(Slurp(run_dir / "report.md").find("During training (`eval.csv`"), std::string::npos);
+}
+
+TEST(Cli, PlotRunRejectsWhatIsNotARunDirectoryWithExitTwo) {
+  const fs::path foreign = Scratch() / "plot-not-a-run";
+  fs::create_directories(foreign);
+  for (const fs::path& p : {foreign, Scratch() / "plot-no-such-dir"}) {
+    const Outcome o = RunPlotRun(p.string());
+    EXPECT_EQ(o.code, 2) << o.out << o.err;
+    EXPECT_EQ(std::count(o.err.begin(), o.err.end(), '\n'), 1) << o.err;
+    EXPECT_NE(o.err.find("is not a run directory"), std::string::npos) << o.err;
+  }
+  EXPECT_TRUE(fs::is_empty(foreign));
+}
+
+TEST(Cli, PlotRunOverlaysTwoRuns) {
+  const fs::path a = FinishedRun("plot-a"), b = FinishedRun("plot-b");
+  const fs::path out = Scratch() / "plot-overlay.png";
+  const Outcome o = RunPlotRun(a.string() + " " + b.string() + " --out " + out.string());
+  EXPECT_EQ(o.code, 0) << o.err;
+  EXPECT_NE(o.out.find("curves: " + out.string()), std::string::npos) << o.out;
+  EXPECT_NE(o.out.find("2 runs"), std::string::npos) << o.out;
+  EXPECT_GT(fs::file_size(out), 20000u);
+  // the PNG signature
+  EXPECT_EQ(Slurp(out).substr(0, 8), std::string("\x89PNG\r\n\x1a\n"));
 }
 
 }  // namespace

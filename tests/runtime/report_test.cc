@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -41,7 +42,8 @@ std::string TrainedRun(const std::string& name, uint64_t seed, bool solve) {
   // limited by steps, not seconds: one thread is deterministic, whatever the machine's load
   const std::vector<std::string> overrides = {"runtime.threads=1", "runtime.seed=" + std::to_string(seed),
                                               "runtime.max_seconds=0", "runtime.log_every_s=0.1",
-                                              solve ? "runtime.max_steps=3000000" : "runtime.max_steps=20000"};
+                                              solve ? "runtime.max_steps=3000000" : "runtime.max_steps=20000",
+                                              "eval.every_steps=200000"};
   const io::Config c = io::LoadConfigFile(std::string(ASYNCRL_SOURCE_DIR) + "/configs/cartpole_a3c.yaml", overrides);
   TrainOptions o;
   o.run_dir = d;
@@ -52,57 +54,52 @@ std::string TrainedRun(const std::string& name, uint64_t seed, bool solve) {
   return d;
 }
 
-// pixels of exactly this BGR colour inside a rectangle
-int CountColour(const cv::Mat& img, const cv::Scalar& bgr, cv::Rect where) {
+// pixels within 12 per channel of this BGR colour inside a rectangle (matplotlib
+// antialiases its lines)
+int CountNear(const cv::Mat& img, const cv::Scalar& bgr, cv::Rect where) {
   int n = 0;
-  const cv::Vec3b c(static_cast<uint8_t>(bgr[0]), static_cast<uint8_t>(bgr[1]), static_cast<uint8_t>(bgr[2]));
+  where &= cv::Rect(0, 0, img.cols, img.rows);
   for (int y = where.y; y < where.y + where.height; ++y) {
-    for (int x = where.x; x < where.x + where.width; ++x) n += img.at<cv::Vec3b>(y, x) == c ? 1 : 0;
+    for (int x = where.x; x < where.x + where.width; ++x) {
+      const cv::Vec3b p = img.at<cv::Vec3b>(y, x);
+      bool near = true;
+      for (int c = 0; c < 3; ++c) near = near && std::abs(p[c] - static_cast<int>(bgr[c])) <= 12;
+      n += near ? 1 : 0;
+    }
   }
   return n;
 }
 
-const cv::Scalar kFirstRun(180, 119, 31);   // the first palette colour (BGR)
-const cv::Scalar kSecondRun(14, 127, 255);  // the second
+const cv::Scalar kFirstRun(180, 119, 31);   // matplotlib's tab:blue (BGR)
+const cv::Scalar kSecondRun(14, 127, 255);  // tab:orange
 
-// A solved CartPole run: the mean-100 curve of the return panels starts low and rises to
-// the target; curves.png is drawn with it; report.md has the figures and the eval.
-TEST(Report, SolvedCartPoleCurvesRiseToTheTarget) {
+// the top-left panel of curves.png (return against env steps): 13 x 3.6 inches per row at 90 dpi
+cv::Rect FirstPanel(const cv::Mat& img) { return {0, 0, img.cols / 2, 324}; }
+
+// A solved CartPole run evaluated during training and afterwards: curves.png is a real
+// PNG of two panels per row with the first run's colour in the return panel; report.md
+// refers to it and has the figures, both evaluations and the config.
+TEST(Report, SolvedCartPoleCurvesAndReport) {
   const std::string run = TrainedRun("solved", 5, true);  // solves at 557,855 steps
   const Policy p = LoadPolicy(run);
   const EvalResult e = Evaluate(p, {});
   std::ofstream(fs::path(run) / "eval.json") << EvalJson(p, {}, e);
 
-  const std::vector<io::PlotPanel> panels = CurvePanels({run});
-  ASSERT_GE(panels.size(), 3u);  // two return panels and at least the losses
-  for (int i = 0; i < 2; ++i) {
-    const io::PlotPanel& panel = panels[static_cast<size_t>(i)];
-    ASSERT_EQ(panel.series.size(), 3u);  // dots, mean-100 line, eval marker
-    EXPECT_EQ(panel.series[0].style, io::PlotSeries::Style::kDots);
-    const io::PlotSeries& mean = panel.series[1];
-    ASSERT_GT(mean.y.size(), 100u);
-    EXPECT_LT(mean.y.front(), 100.0);
-    EXPECT_GE(mean.y.back(), 475.0);
-    EXPECT_EQ(panel.hlines, std::vector<double>{475.0});
-    EXPECT_EQ(panel.series[2].y, std::vector<double>{500.0});  // the eval marker
-  }
-  EXPECT_EQ(panels[0].series[0].x.size(), panels[0].series[0].y.size());
-
   const ReportResult r = WriteReport(run);
+  ASSERT_TRUE(r.plotted) << r.plot_error;
   EXPECT_EQ(r.curves_path, (fs::path(run) / "curves.png").string());
-  EXPECT_EQ(r.panels, static_cast<int>(panels.size()));
+  EXPECT_GT(fs::file_size(r.curves_path), 30000u);
   const cv::Mat img = cv::imread(r.curves_path);
   ASSERT_FALSE(img.empty());
-  EXPECT_EQ(img.cols, 1280);
-  EXPECT_EQ(img.rows, 38 + 360 * ((r.panels + 1) / 2));
-  // panel 0 spans x [0, 640), y [38, 398); its plot area starts 30 px below its top, 288 px high
-  const int top = 38 + 30, height = 360 - 30 - 42;
-  const cv::Rect bottom_half(66, top + height / 2, 640 - 66 - 18, height / 2);
-  EXPECT_GT(CountColour(img, kFirstRun, bottom_half), 10) << "the mean-100 line is not drawn";
+  EXPECT_EQ(img.cols, 1170);
+  EXPECT_GE(img.rows, 2 * 324);  // the return panels and at least one row of losses
+  EXPECT_EQ(img.rows % 324, 0);
+  EXPECT_GT(CountNear(img, kFirstRun, FirstPanel(img)), 200) << "no mean-100 line";
+  EXPECT_GT(r.episodes, 100);
 
   const std::string md = Slurp(r.report_path);
   for (const char* s : {"# Run report: solved", "| solved | yes", "final / best mean100", "Mean return 500.0",
-                        "![learning curves](curves.png)", "```yaml\nalgo: a3c"}) {
+                        "During training (`eval.csv`, ", "![learning curves](curves.png)", "```yaml\nalgo: a3c"}) {
     EXPECT_NE(md.find(s), std::string::npos) << s << " missing from:\n" << md;
   }
 }
@@ -115,12 +112,12 @@ TEST(Report, OverlaysRunsInTheirOwnColours) {
   o.curves_path = (Scratch() / "compare.png").string();
   o.markdown = false;
   const ReportResult r = WriteReport(a, o);
+  ASSERT_TRUE(r.plotted) << r.plot_error;
   EXPECT_TRUE(r.report_path.empty());
   const cv::Mat img = cv::imread(o.curves_path);
   ASSERT_FALSE(img.empty());
-  const cv::Rect panel0(0, 38, 640, 360);
-  EXPECT_GT(CountColour(img, kFirstRun, panel0), 50);
-  EXPECT_GT(CountColour(img, kSecondRun, panel0), 50);
+  EXPECT_GT(CountNear(img, kFirstRun, FirstPanel(img)), 100);
+  EXPECT_GT(CountNear(img, kSecondRun, FirstPanel(img)), 100);
   EXPECT_FALSE(fs::exists(fs::path(a) / "curves.png"));
 }
 
@@ -129,24 +126,42 @@ TEST(Report, ARunWithoutEpisodesOrSummaryStillReports) {
   fs::create_directories(run);
   std::ofstream(run / "episodes.csv") << "wall_s,global_steps,worker,return,length\n";
   const ReportResult r = WriteReport(run.string());
+  EXPECT_TRUE(r.plotted) << r.plot_error;
   EXPECT_TRUE(fs::exists(r.curves_path));
   EXPECT_EQ(r.episodes, 0);
   EXPECT_NE(Slurp(r.report_path).find("No summary.json yet"), std::string::npos);
 }
 
-// A worker descheduled between stamping an episode and reporting it leaves its row late
-// in episodes.csv; the curves are drawn in steps (and wall) order all the same.
-TEST(Report, CurvesFollowStepsOrderEvenWhenRowsDoNot) {
-  const fs::path run = Scratch() / "unsorted";
+// A killed run leaves a cut-off last line in its CSVs: the complete rows are drawn.
+TEST(Report, PartialCsvsOfAKilledRunAreDrawn) {
+  const fs::path run = Scratch() / "killed";
   fs::create_directories(run);
   std::ofstream(run / "episodes.csv") << "wall_s,global_steps,worker,return,length\n"
-                                         "0.1,100,0,10,10\n0.3,300,0,30,30\n0.05,50,1,5,5\n0.4,400,1,40,40\n";
-  const std::vector<io::PlotPanel> panels = CurvePanels({run.string()});
-  ASSERT_EQ(panels.size(), 2u);
-  EXPECT_EQ(panels[0].series[1].x, (std::vector<double>{50, 100, 300, 400}));
-  EXPECT_EQ(panels[0].series[1].y, (std::vector<double>{5, 7.5, 15, 21.25}));
-  EXPECT_EQ(panels[1].series[1].x, (std::vector<double>{0.05, 0.1, 0.3, 0.4}));
-  EXPECT_TRUE(panels[0].hlines.empty());  // no summary, no config: no target
+                                         "0.1,100,0,10,10\n0.3,300,0,30,30\n0.05,50,1,5,5\n0.4,400,1,4";
+  std::ofstream(run / "metrics.csv") << "wall_s,global_steps,updates,episodes,mean_return_100,steps_per_s,policy_loss\n"
+                                        "0.1,100,5,1,10,1000,0.5\n0.2,200,10,2,20,1100,0.4\n0.3,30";
+  std::ofstream(run / "eval.csv") << "global_steps,wall_s,due_steps,episodes,mean_return,std_return,min_return,"
+                                     "max_return,mean_length,eval_s,policy,epsilon\n200,0.2,200,3,9,1,8,10,9,0.01,gre";
+  const ReportResult r = WriteReport(run.string());
+  EXPECT_TRUE(r.plotted) << r.plot_error;
+  EXPECT_EQ(r.episodes, 3);
+}
+
+// Without Python (or matplotlib) there is no plot, but report.md is written and says why.
+TEST(Report, WithoutPythonReportMdSaysWhyThereIsNoPlot) {
+  const fs::path run = Scratch() / "no-python";
+  fs::create_directories(run);
+  std::ofstream(run / "episodes.csv") << "wall_s,global_steps,worker,return,length\n0.1,100,0,10,10\n";
+  ::setenv("ASYNCRL_PYTHON", "/nonexistent/python3", 1);
+  const ReportResult r = WriteReport(run.string());
+  ::unsetenv("ASYNCRL_PYTHON");
+  EXPECT_FALSE(r.plotted);
+  EXPECT_FALSE(fs::exists(run / "curves.png"));
+  EXPECT_EQ(r.plot_error.rfind("curves.png was not drawn: /nonexistent/python3 ", 0), 0u) << r.plot_error;
+  EXPECT_EQ(r.plot_error.find('\n'), std::string::npos) << r.plot_error;
+  const std::string md = Slurp(r.report_path);
+  EXPECT_NE(md.find("curves.png was not drawn"), std::string::npos) << md;
+  EXPECT_EQ(md.find("![learning curves]"), std::string::npos) << md;
 }
 
 TEST(Report, BadInputIsAnInputErrorNamingTheProblem) {
@@ -171,7 +186,12 @@ TEST(Report, BadInputIsAnInputErrorNamingTheProblem) {
   std::ofstream(fresh / "episodes.csv") << "wall_s,global_steps,worker,return,length\n";
   ReportOptions o;
   o.curves_path = "/proc/asyncrl-cannot-write.png";
-  EXPECT_THROW(WriteReport(fresh.string(), o), InputError);
+  try {
+    WriteReport(fresh.string(), o);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("/proc/asyncrl-cannot-write.png"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

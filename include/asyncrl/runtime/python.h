@@ -1,0 +1,27 @@
+// Running the project's Python helpers (scripts/plot_run.py, scripts/plot_scale.py): where
+// a script is, which interpreter runs it, and what it said.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace asyncrl::runtime {
+
+// The path of scripts/<name>: beside the executable (<exe>/../scripts, an installed
+// <exe>/../share/asyncrl), else relative to the working directory ("scripts/<name>").
+std::string FindScript(const std::string& name);
+
+// The interpreter: $ASYNCRL_PYTHON when set, else Debian's /usr/bin/python3 (which has
+// python3-matplotlib) when it exists, else whatever python3 PATH names.
+std::string PythonInterpreter();
+
+struct ScriptResult {
+  bool ok = false;     // ran and exited 0
+  int exit_code = -1;  // -1: did not run or was killed
+  std::string output;  // stdout and stderr together, trailing newlines removed
+};
+
+// Runs `python script args...` through /bin/sh, every argument quoted; never throws.
+ScriptResult RunPythonScript(const std::string& script, const std::vector<std::string>& args);
+
+}  // namespace asyncrl::runtime
