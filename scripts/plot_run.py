@@ -8,9 +8,10 @@ Panels, two per row:
     (episodes.csv) a light dot, the mean of the last 100 a line, the target return
     dashed, the evaluations during training (eval.csv) as mean +- std error bars and the
     last `asyncrl eval` (eval.json) as a diamond at its checkpoint's steps;
-  then every metrics.csv column that varies (policy and value loss, entropy, gradient
-    norm, learning rate, updates/s, staleness, phase shares...) against env steps, and
-    env steps/s against wall time.
+  then the policy and value loss and the entropy, and every other metrics.csv column that
+    varies (gradient norm, learning rate, updates/s, staleness, phase shares...), against
+    env steps, and env steps/s against wall time (a run with 20 log rows or fewer has
+    every row marked).
 Several run directories overlay in the same panels, one colour each, with a legend naming
 each by its folder name (to compare seeds or algorithms). The PNG goes to
 RUN_DIR/curves.png of the first run unless --out says otherwise.
@@ -164,7 +165,10 @@ def draw(runs, out_path, plt):
     for run in runs:
         header, table = run["metrics"]
         for name in header:
-            if name not in NOT_PLOTTED and name not in columns and varies(table[name]):
+            if name in NOT_PLOTTED or name in columns:
+                continue
+            # the losses and entropy even from a single row (a run of a few seconds)
+            if varies(table[name]) or (name in FIRST and any(math.isfinite(v) for v in table[name])):
                 columns.append(name)
     columns.sort(key=lambda n: FIRST.index(n) if n in FIRST else len(FIRST))
     panels = 2 + len(columns)
@@ -219,8 +223,10 @@ def draw(runs, out_path, plt):
             header, table = run["metrics"]
             if name not in table:
                 continue
-            ax.plot(table[xkey], table[name], "-", color=colours[r % len(colours)], lw=1.2,
+            few = len(table[name]) <= 20  # a short run: mark every logged row
+            ax.plot(table[xkey], table[name], "o-" if few else "-", ms=3, color=colours[r % len(colours)], lw=1.2,
                     label=run["name"] if overlay else None)
+        ax.set_xlim(left=0)  # from the start of the run, also with few rows
         ax.set_title("env steps per second vs wall time" if rate else f"{name} vs env steps")
         ax.set_xlabel("wall seconds" if rate else "env steps")
         ax.grid(alpha=0.3)
