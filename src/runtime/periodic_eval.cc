@@ -17,9 +17,9 @@ constexpr auto kPollInterval = std::chrono::milliseconds(2);
 }  // namespace
 
 const std::vector<std::string>& PeriodicEval::CsvHeader() {
-  static const std::vector<std::string> header = {
-      "global_steps", "wall_s",      "due_steps",   "episodes",    "mean_return", "std_return",
-      "min_return",   "max_return",  "mean_length", "eval_s",      "policy",      "epsilon"};
+  static const std::vector<std::string> header = {"global_steps", "wall_s",     "due_steps",  "episodes",
+                                                  "mean_return",  "std_return", "min_return", "max_return",
+                                                  "mean_length",  "eval_s",     "policy",     "epsilon"};
   return header;
 }
 
@@ -123,10 +123,10 @@ void PeriodicEval::Evaluate(int64_t steps) {
     if (abandon_.load(std::memory_order_relaxed)) throw Cancelled{};
   };
   const EvalResult r = evaluator_.Run(params_, options_, on_episode);
-  csv_.Row({std::to_string(steps), io::FormatDouble(wall), std::to_string(due),
-            std::to_string(r.episodes.size()), io::FormatDouble(r.stats.mean), io::FormatDouble(r.stats.std),
-            io::FormatDouble(r.stats.min), io::FormatDouble(r.stats.max), io::FormatDouble(r.stats.mean_length),
-            io::FormatDouble(r.wall_s), EvalModeName(options_.mode), io::FormatDouble(options_.epsilon)});
+  csv_.Row({std::to_string(steps), io::FormatDouble(wall), std::to_string(due), std::to_string(r.episodes.size()),
+            io::FormatDouble(r.stats.mean), io::FormatDouble(r.stats.std), io::FormatDouble(r.stats.min),
+            io::FormatDouble(r.stats.max), io::FormatDouble(r.stats.mean_length), io::FormatDouble(r.wall_s),
+            EvalModeName(options_.mode), io::FormatDouble(options_.epsilon)});
   csv_.Flush();
   std::lock_guard<std::mutex> lock(mu_);
   ++state_.rows;

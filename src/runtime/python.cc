@@ -24,8 +24,8 @@ std::string FindScript(const std::string& name) {
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   if (!ec) {
-    for (const fs::path& p : {exe.parent_path() / ".." / "scripts" / name,
-                              exe.parent_path() / ".." / "share" / "asyncrl" / name}) {
+    for (const fs::path& p :
+         {exe.parent_path() / ".." / "scripts" / name, exe.parent_path() / ".." / "share" / "asyncrl" / name}) {
       if (fs::exists(p, ec)) return fs::weakly_canonical(p, ec).string();
     }
   }

@@ -13,8 +13,8 @@
 #include <thread>
 
 #include "asyncrl/io/config.h"
-#include "asyncrl/runtime/python.h"
 #include "asyncrl/io/run_dir.h"
+#include "asyncrl/runtime/python.h"
 #include "asyncrl/util/error.h"
 
 namespace asyncrl::runtime {
@@ -373,8 +373,8 @@ ReportResult WriteReport(const std::string& run_dir, const ReportOptions& option
   if (options.markdown) {
     result.report_path = (fs::path(run_dir) / "report.md").string();
     const fs::path rel = fs::relative(result.curves_path, run_dir, ec);
-    WriteOrInputError(result.report_path, Markdown(runs[0], ec || rel.empty() ? result.curves_path : rel.string(),
-                                                   result.plot_error));
+    WriteOrInputError(result.report_path,
+                      Markdown(runs[0], ec || rel.empty() ? result.curves_path : rel.string(), result.plot_error));
   }
   for (const Run& run : runs) result.episodes += static_cast<int64_t>(run.episodes.rows());
   return result;

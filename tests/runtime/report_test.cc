@@ -40,8 +40,10 @@ std::string Slurp(const fs::path& p) {
 std::string TrainedRun(const std::string& name, uint64_t seed, bool solve) {
   const std::string d = (Scratch() / name).string();
   // limited by steps, not seconds: one thread is deterministic, whatever the machine's load
-  const std::vector<std::string> overrides = {"runtime.threads=1", "runtime.seed=" + std::to_string(seed),
-                                              "runtime.max_seconds=0", "runtime.log_every_s=0.1",
+  const std::vector<std::string> overrides = {"runtime.threads=1",
+                                              "runtime.seed=" + std::to_string(seed),
+                                              "runtime.max_seconds=0",
+                                              "runtime.log_every_s=0.1",
                                               solve ? "runtime.max_steps=3000000" : "runtime.max_steps=20000",
                                               "eval.every_steps=200000"};
   const io::Config c = io::LoadConfigFile(std::string(ASYNCRL_SOURCE_DIR) + "/configs/cartpole_a3c.yaml", overrides);

@@ -88,9 +88,9 @@ class PeriodicEval {
   const EvalOptions options_;
   EvalSource source_;
   std::function<void(const std::string&)> on_error_;
-  Evaluator evaluator_;          // owned by the evaluator thread once started
-  std::vector<float> params_;    // owned by the evaluator thread once started
-  io::CsvWriter csv_;            // owned by the evaluator thread once started
+  Evaluator evaluator_;        // owned by the evaluator thread once started
+  std::vector<float> params_;  // owned by the evaluator thread once started
+  io::CsvWriter csv_;          // owned by the evaluator thread once started
   std::thread thread_;
 
   mutable std::mutex mu_;         // guards state_, stop_, finish_
