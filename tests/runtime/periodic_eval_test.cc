@@ -300,5 +300,32 @@ TEST(PeriodicEvalTraining, SolvedPolicyScoresAsAsyncrlEvalReportsIt) {
   EXPECT_GE(std::stod(rows[0][kMean]), 475.0) << "min " << rows[0][kMin];
 }
 
+// The evaluator beside 16 workers, with checkpoints taken while both run: what the
+// ThreadSanitizer build checks (scripts/test.sh runs the *Concurrency* suites there).
+TEST(PeriodicEvalConcurrency, SixteenWorkersBesideTheEvaluatorAndCheckpoints) {
+  io::Config c = SmallCartPole();
+  c.runtime.threads = 16;
+  c.runtime.max_steps = 60000;
+  c.eval.every_steps = 500;
+  c.eval.episodes = 2;
+  c.checkpoint.every_seconds = 0.05;
+  const std::string dir = (Scratch() / "sixteen").string();
+  const TrainResult r = Train(c, Quiet(dir));
+  EXPECT_EQ(r.stop_reason, "max_steps");
+  EXPECT_EQ(r.nonfinite_updates, 0);
+  const auto rows = ReadRows(fs::path(dir) / "eval.csv", nullptr);
+  ASSERT_FALSE(rows.empty());
+  int64_t last = 0;
+  for (const auto& row : rows) {
+    const int64_t due = std::stoll(row[kDue]);
+    EXPECT_EQ(due % 500, 0) << due;
+    EXPECT_GT(due, last);  // each multiple at most once, in order
+    EXPECT_GE(std::stoll(row[kGlobalSteps]), due);
+    EXPECT_EQ(row[kEpisodes], "2");
+    last = due;
+  }
+  EXPECT_LE(last, r.global_steps);
+}
+
 }  // namespace
 }  // namespace asyncrl::runtime
