@@ -1,12 +1,8 @@
 # A3C with a Gaussian policy on LunarLanderContinuous-v3 (main engine, lateral engine in
 # [-1, 1]), 16 threads. Solved: mean of the last 100 episodes >= 200.
-# DOES NOT LEARN YET (issue 7): the settings of the discrete config, with the Gaussian's
-# state-independent log sigma starting at -0.5 (sigma 0.61 on a [-1, 1] box). Measured
-# 2026-12-15 (seed 0, 14M steps, 16 threads): mean100 stays at -1000 to -1180 from the
-# start; eval of its checkpoint: -1184 both greedy and sampled, against -251 for random
-# actions on the same seeds. The policy's mean runs outside the action box, where the env
-# sees the clipped action and nothing pulls the mean back: full thrust, off the screen.
-# Next to try: a bounded mean (tanh) or a penalty on the mean beyond the box.
+# Tuned on this 2-core machine (docs/BENCHMARKS.md): the discrete config's lr of 7e-4
+# drives the Gaussian's mean outside the action box (full thrust, mean100 ~-1100 for 14M
+# steps); 3e-4 with no entropy bonus and sigma starting at 1 learns.
 algo: a3c
 env:
   id: LunarLanderContinuous-v3
@@ -14,14 +10,14 @@ model:
   torso: mlp
   hidden: [128, 128]
   activation: relu
-  log_std_init: -0.5
+  log_std_init: 0.0
 a3c:
   t_max: 20
   gamma: 0.99
-  entropy_beta: 0.001
+  entropy_beta: 0.0
   value_coef: 0.5
 optim:
-  lr: 7.0e-4
+  lr: 3.0e-4
   lr_schedule: linear   # to 0 at runtime.max_steps
   rms_decay: 0.99
   rms_eps: 0.1
