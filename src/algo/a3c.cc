@@ -1,4 +1,5 @@
 #include "asyncrl/algo/a3c.h"
+#include "asyncrl/algo/worker_state.h"
 
 #include <algorithm>
 #include <cmath>
@@ -241,26 +242,10 @@ void A3CWorker::RunIteration(WorkerContext& ctx) {
 
 namespace {
 constexpr uint32_t kA3CStateVersion = 1;
-
-void WriteVector(ByteWriter& w, const nn::Vector& v) {
-  w.WriteU64(static_cast<uint64_t>(v.size()));
-  for (int i = 0; i < v.size(); ++i) w.WriteF32(v[i]);
-}
-
-void ReadVectorInto(ByteReader& r, nn::Vector& v, const char* what) {
-  const uint64_t n = r.ReadU64();
-  if (n != static_cast<uint64_t>(v.size())) r.Fail(Format(what, " has ", n, " values, this worker needs ", v.size()));
-  for (int i = 0; i < v.size(); ++i) v[i] = r.ReadF32();
-}
 }  // namespace
 
 void A3CWorker::SaveState(ByteWriter& w) const {
-  w.WriteU32(kA3CStateVersion);
-  env::WriteRng(w, rng_);
-  w.WriteBlob(env_->SaveState());
-  WriteVector(w, obs_);
-  w.WriteF64(episode_return_);
-  w.WriteI64(episode_length_);
+  WriteEpisodeState(w, kA3CStateVersion, rng_, *env_, obs_, episode_return_, episode_length_);
   w.WriteBool(episode_start_);
   w.WriteBool(model_.recurrent());
   if (model_.recurrent()) {
@@ -270,14 +255,7 @@ void A3CWorker::SaveState(ByteWriter& w) const {
 }
 
 void A3CWorker::RestoreState(ByteReader& r) {
-  const uint32_t version = r.ReadU32();
-  if (version != kA3CStateVersion) r.Fail(Format("a3c worker state version ", version, ", expected ", kA3CStateVersion));
-  const Rng::State rng_state = env::ReadRng(r);
-  const auto env_state = r.ReadBlob();
-  nn::Vector obs(obs_.size());
-  ReadVectorInto(r, obs, "observation");
-  const double episode_return = r.ReadF64();
-  const int64_t episode_length = r.ReadI64();
+  const EpisodeState e = ReadEpisodeState(r, "a3c", kA3CStateVersion, static_cast<int>(obs_.size()));
   const bool episode_start = r.ReadBool();
   const bool recurrent = r.ReadBool();
   if (recurrent != model_.recurrent()) r.Fail("recurrent state does not match the model");
@@ -286,13 +264,12 @@ void A3CWorker::RestoreState(ByteReader& r) {
     ReadVectorInto(r, state.h, "LSTM h");
     ReadVectorInto(r, state.c, "LSTM c");
   }
-  if (episode_length < 0) r.Fail("negative episode length");
   // everything decoded: now change the worker
-  env_->RestoreState(env_state);
-  rng_.set_state(rng_state);
-  obs_ = obs;
-  episode_return_ = episode_return;
-  episode_length_ = episode_length;
+  env_->RestoreState(e.env_state);
+  rng_.set_state(e.rng);
+  obs_ = e.obs;
+  episode_return_ = e.episode_return;
+  episode_length_ = e.episode_length;
   episode_start_ = episode_start;
   state_ = state;
 }

@@ -1,4 +1,5 @@
 #include "asyncrl/algo/acer.h"
+#include "asyncrl/algo/worker_state.h"
 
 #include <algorithm>
 #include <cmath>
@@ -312,43 +313,18 @@ void AcerWorker::Update(WorkerContext& ctx, size_t i, int64_t env_steps) {
 
 namespace {
 constexpr uint32_t kAcerStateVersion = 1;
-
-void WriteVector(ByteWriter& w, const nn::Vector& v) {
-  w.WriteU64(static_cast<uint64_t>(v.size()));
-  for (int i = 0; i < v.size(); ++i) w.WriteF32(v[i]);
-}
-
-void ReadVectorInto(ByteReader& r, nn::Vector& v, const char* what) {
-  const uint64_t n = r.ReadU64();
-  if (n != static_cast<uint64_t>(v.size())) r.Fail(Format(what, " has ", n, " values, this worker needs ", v.size()));
-  for (int i = 0; i < v.size(); ++i) v[i] = r.ReadF32();
-}
 }  // namespace
 
-// Layout: u32 version, 4 u64 RNG state, blob env state, u64 n + n f32 observation,
-// f64 episode return, i64 episode length, u8 has_replay, then the replay
+// Layout: the episode state (worker_state.h), u8 has_replay, then the replay
 // (TrajectoryReplay::Save) when has_replay.
 void AcerWorker::SaveState(ByteWriter& w) const {
-  w.WriteU32(kAcerStateVersion);
-  env::WriteRng(w, rng_);
-  w.WriteBlob(env_->SaveState());
-  WriteVector(w, obs_);
-  w.WriteF64(episode_return_);
-  w.WriteI64(episode_length_);
+  WriteEpisodeState(w, kAcerStateVersion, rng_, *env_, obs_, episode_return_, episode_length_);
   w.WriteBool(options_.include_replay);
   if (options_.include_replay) replay_.Save(w);
 }
 
 void AcerWorker::RestoreState(ByteReader& r) {
-  const uint32_t version = r.ReadU32();
-  if (version != kAcerStateVersion) r.Fail(Format("acer worker state version ", version, ", expected ", kAcerStateVersion));
-  const Rng::State rng_state = env::ReadRng(r);
-  const auto env_state = r.ReadBlob();
-  nn::Vector obs(obs_.size());
-  ReadVectorInto(r, obs, "observation");
-  const double episode_return = r.ReadF64();
-  const int64_t episode_length = r.ReadI64();
-  if (episode_length < 0) r.Fail("negative episode length");
+  const EpisodeState e = ReadEpisodeState(r, "acer", kAcerStateVersion, static_cast<int>(obs_.size()));
   const bool has_replay = r.ReadBool();
   // the replay checks everything before it changes; the rest changes only after it
   if (has_replay) {
@@ -356,11 +332,11 @@ void AcerWorker::RestoreState(ByteReader& r) {
   } else {
     replay_.Clear();
   }
-  env_->RestoreState(env_state);
-  rng_.set_state(rng_state);
-  obs_ = obs;
-  episode_return_ = episode_return;
-  episode_length_ = episode_length;
+  env_->RestoreState(e.env_state);
+  rng_.set_state(e.rng);
+  obs_ = e.obs;
+  episode_return_ = e.episode_return;
+  episode_length_ = e.episode_length;
 }
 
 }  // namespace asyncrl::algo

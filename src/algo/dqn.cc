@@ -1,4 +1,5 @@
 #include "asyncrl/algo/dqn.h"
+#include "asyncrl/algo/worker_state.h"
 
 #include <algorithm>
 #include <cmath>
@@ -351,26 +352,10 @@ void DqnWorker::RunAsyncIteration(WorkerContext& ctx) {
 
 namespace {
 constexpr uint32_t kDqnStateVersion = 1;
-
-void WriteVector(ByteWriter& w, const nn::Vector& v) {
-  w.WriteU64(static_cast<uint64_t>(v.size()));
-  for (int i = 0; i < v.size(); ++i) w.WriteF32(v[i]);
-}
-
-void ReadVectorInto(ByteReader& r, nn::Vector& v, const char* what) {
-  const uint64_t n = r.ReadU64();
-  if (n != static_cast<uint64_t>(v.size())) r.Fail(Format(what, " has ", n, " values, this worker needs ", v.size()));
-  for (int i = 0; i < v.size(); ++i) v[i] = r.ReadF32();
-}
 }  // namespace
 
 void DqnWorker::SaveState(ByteWriter& w) const {
-  w.WriteU32(kDqnStateVersion);
-  env::WriteRng(w, rng_);
-  w.WriteBlob(env_->SaveState());
-  WriteVector(w, obs_);
-  w.WriteF64(episode_return_);
-  w.WriteI64(episode_length_);
+  WriteEpisodeState(w, kDqnStateVersion, rng_, *env_, obs_, episode_return_, episode_length_);
   w.WriteI64(pending_steps_);
   w.WriteF64(final_epsilon_);
   w.WriteI32(next_action_);
@@ -383,21 +368,13 @@ void DqnWorker::SaveState(ByteWriter& w) const {
 }
 
 void DqnWorker::RestoreState(ByteReader& r) {
-  const uint32_t version = r.ReadU32();
-  if (version != kDqnStateVersion)
-    r.Fail(Format("dqn worker state version ", version, ", expected ", kDqnStateVersion));
-  const Rng::State rng_state = env::ReadRng(r);
-  const auto env_state = r.ReadBlob();
-  nn::Vector obs(obs_.size());
-  ReadVectorInto(r, obs, "observation");
-  const double episode_return = r.ReadF64();
-  const int64_t episode_length = r.ReadI64();
+  const EpisodeState e = ReadEpisodeState(r, "dqn", kDqnStateVersion, static_cast<int>(obs_.size()));
   const int64_t pending_steps = r.ReadI64();
   const double final_epsilon = r.ReadF64();
   const int next_action = r.ReadI32();
   const bool recording = r.ReadBool();
   const bool has_replay = r.ReadBool();
-  if (episode_length < 0 || pending_steps < 0) r.Fail("negative episode length or step count");
+  if (pending_steps < 0) r.Fail("negative step count");
   if (!(final_epsilon >= 0.0 && final_epsilon <= 1.0)) r.Fail(Format("final epsilon ", final_epsilon));
   if (next_action < -1 || next_action >= num_actions_) r.Fail(Format("next action ", next_action));
   if (has_replay != (replay_ != nullptr)) {
@@ -410,11 +387,11 @@ void DqnWorker::RestoreState(ByteReader& r) {
     if (replay_restored) replay_->Restore(r);  // checks its bytes before changing anything
   }
   // everything decoded: now change the worker
-  env_->RestoreState(env_state);
-  rng_.set_state(rng_state);
-  obs_ = obs;
-  episode_return_ = episode_return;
-  episode_length_ = episode_length;
+  env_->RestoreState(e.env_state);
+  rng_.set_state(e.rng);
+  obs_ = e.obs;
+  episode_return_ = e.episode_return;
+  episode_length_ = e.episode_length;
   pending_steps_ = pending_steps;
   final_epsilon_ = final_epsilon;
   next_action_ = next_action;
