@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "algo/worker_test_util.h"
+
 #include <cmath>
 #include <vector>
 
@@ -136,69 +138,9 @@ TEST(A3CLoss, ModelGradientMatchesFiniteDifferences) {
   EXPECT_GT(checked, 20);
 }
 
-// A scripted env: observation = [step, 1], reward 1 per step; ends after `length` steps,
-// terminated or truncated as configured.
-class ScriptedEnv : public env::Env {
- public:
-  ScriptedEnv(int length, bool terminate) : length_(length), terminate_(terminate) {
-    spec_.id = "Scripted-v0";
-    obs_space_ = env::Space::Box({2}, {-1e9f, -1e9f}, {1e9f, 1e9f});
-    act_space_ = env::Space::Discrete(2);
-  }
-  const env::EnvSpec& spec() const override { return spec_; }
-  const env::Space& observation_space() const override { return obs_space_; }
-  const env::Space& action_space() const override { return act_space_; }
-  void Reset(std::optional<uint64_t>, std::span<float> obs) override {
-    t_ = 0;
-    Write(obs);
-  }
-  env::StepResult Step(const env::Action&, std::span<float> obs) override {
-    ++t_;
-    Write(obs);
-    env::StepResult r;
-    r.reward = 1.0;
-    if (t_ == length_) (terminate_ ? r.terminated : r.truncated) = true;
-    return r;
-  }
-  cv::Mat Render() const override { return cv::Mat(); }
-  std::vector<uint8_t> SaveState() const override { return {}; }
-  void RestoreState(std::span<const uint8_t>) override {}
 
- private:
-  void Write(std::span<float> obs) const {
-    obs[0] = static_cast<float>(t_) * 0.1f;
-    obs[1] = 1.0f;
-  }
-  env::EnvSpec spec_;
-  env::Space obs_space_, act_space_;
-  int length_, t_ = 0;
-  bool terminate_;
-};
-
-// A context that serves fixed parameters and records what the worker submits.
-class RecordingContext : public WorkerContext {
- public:
-  explicit RecordingContext(std::vector<float> params) : params_(std::move(params)) {}
-  void SyncParams(float* dst) override { std::copy(params_.begin(), params_.end(), dst); }
-  bool SubmitGradient(float*, int64_t env_steps, const LossStats& stats) override {
-    steps.push_back(env_steps);
-    value_losses.push_back(stats.value_loss);
-    return true;
-  }
-  void EpisodeFinished(double ret, int64_t length) override { episodes.emplace_back(ret, length); }
-  void SyncAux(float*) override { ADD_FAILURE() << "A3C has no auxiliary network"; }
-  int64_t GlobalSteps() override {
-    int64_t t = 0;
-    for (int64_t s : steps) t += s;
-    return t;
-  }
-  std::vector<int64_t> steps;
-  std::vector<double> value_losses;
-  std::vector<std::pair<double, int64_t>> episodes;
-
- private:
-  std::vector<float> params_;
-};
+using test_util::RecordingContext;
+using test_util::ScriptedEnv;
 
 // Expected value loss of a 3-step episode from the model's own values: terminated
 // bootstraps 0, truncated bootstraps V(s_3).
@@ -230,7 +172,7 @@ TEST_P(A3CWorkerBootstrap, EpisodeEndBootstrapsOnlyWhenTruncated) {
   A3CWorker worker(options, spec, std::make_unique<ScriptedEnv>(3, terminate), 1, 2);
   worker.model().Init(3);
   std::vector<float> params(worker.model().params(), worker.model().params() + worker.num_params());
-  RecordingContext ctx(params);
+  RecordingContext ctx(params, /*has_aux=*/false);
   worker.RunIteration(ctx);
   ASSERT_EQ(ctx.steps.size(), 1u);
   EXPECT_EQ(ctx.steps[0], 3);
@@ -255,7 +197,7 @@ TEST(A3CWorker, RolloutsAreCutAtTmaxAndBootstrapMidEpisode) {
   A3CWorker worker(options, spec, std::make_unique<ScriptedEnv>(5, true), 1, 2);
   worker.model().Init(4);
   std::vector<float> params(worker.model().params(), worker.model().params() + worker.num_params());
-  RecordingContext ctx(params);
+  RecordingContext ctx(params, /*has_aux=*/false);
   for (int i = 0; i < 3; ++i) worker.RunIteration(ctx);
   EXPECT_EQ(ctx.steps, (std::vector<int64_t>{2, 2, 1}));  // 5-step episode in rollouts of 2, 2, 1
   ASSERT_EQ(ctx.episodes.size(), 1u);
@@ -345,7 +287,7 @@ TEST(A3CWorker, ContinuousActionsAreClippedOnlyWhenSentToTheEnv) {
   A3CWorker worker(options, spec, env::Make("LunarLanderContinuous-v3"), 1, 2);
   worker.model().Init(5);
   std::vector<float> params(worker.model().params(), worker.model().params() + worker.num_params());
-  RecordingContext ctx(params);
+  RecordingContext ctx(params, /*has_aux=*/false);
   for (int i = 0; i < 20; ++i) worker.RunIteration(ctx);
   EXPECT_EQ(ctx.steps.size(), 20u);
   for (double v : ctx.value_losses) EXPECT_TRUE(std::isfinite(v));

@@ -9,7 +9,7 @@
 #include "asyncrl/env/pixels.h"
 #include "asyncrl/util/error.h"
 #include "asyncrl/util/rng.h"
-#include "asyncrl/util/sha256.h"
+#include "algo/worker_test_util.h"
 #include "nn/gradcheck.h"
 
 namespace asyncrl::algo {
@@ -348,75 +348,9 @@ TEST(AcerPoisson, MeanAndVarianceMatchTheRatio) {
 
 // ---- the worker ----
 
-// A scripted env: observation = [step * 0.1, 1], reward 1 per step; ends after `length`
-// steps, terminated or truncated as configured. Its state is the step counter.
-class ScriptedEnv : public env::Env {
- public:
-  ScriptedEnv(int length, bool terminate) : length_(length), terminate_(terminate) {
-    spec_.id = "Scripted-v0";
-    obs_space_ = env::Space::Box({2}, {-1e9f, -1e9f}, {1e9f, 1e9f});
-    act_space_ = env::Space::Discrete(2);
-  }
-  const env::EnvSpec& spec() const override { return spec_; }
-  const env::Space& observation_space() const override { return obs_space_; }
-  const env::Space& action_space() const override { return act_space_; }
-  void Reset(std::optional<uint64_t>, std::span<float> obs) override {
-    t_ = 0;
-    Write(obs);
-  }
-  env::StepResult Step(const env::Action&, std::span<float> obs) override {
-    ++t_;
-    Write(obs);
-    env::StepResult r;
-    r.reward = 1.0;
-    if (t_ == length_) (terminate_ ? r.terminated : r.truncated) = true;
-    return r;
-  }
-  cv::Mat Render() const override { return cv::Mat(); }
-  std::vector<uint8_t> SaveState() const override { return {static_cast<uint8_t>(t_)}; }
-  void RestoreState(std::span<const uint8_t> bytes) override { t_ = bytes.empty() ? 0 : bytes[0]; }
 
- private:
-  void Write(std::span<float> obs) const {
-    obs[0] = static_cast<float>(t_) * 0.1f;
-    obs[1] = 1.0f;
-  }
-  env::EnvSpec spec_;
-  env::Space obs_space_, act_space_;
-  int length_, t_ = 0;
-  bool terminate_;
-};
-
-// Serves fixed parameters (and the same as the average network), records submissions.
-class RecordingContext : public WorkerContext {
- public:
-  explicit RecordingContext(std::vector<float> params) : params_(std::move(params)) {}
-  void SyncParams(float* dst) override { std::copy(params_.begin(), params_.end(), dst); }
-  void SyncAux(float* dst) override {
-    ++aux_syncs;
-    std::copy(params_.begin(), params_.end(), dst);
-  }
-  bool SubmitGradient(float* grad, int64_t env_steps, const LossStats& stats) override {
-    steps.push_back(env_steps);
-    value_losses.push_back(stats.value_loss);
-    grad_hashes.push_back(Sha256::Hex(grad, params_.size() * sizeof(float)));
-    return true;
-  }
-  void EpisodeFinished(double ret, int64_t length) override { episodes.emplace_back(ret, length); }
-  int64_t GlobalSteps() override {
-    int64_t t = 0;
-    for (int64_t s : steps) t += s;
-    return t;
-  }
-  std::vector<int64_t> steps;
-  std::vector<double> value_losses;
-  std::vector<std::string> grad_hashes;
-  std::vector<std::pair<double, int64_t>> episodes;
-  int aux_syncs = 0;
-
- private:
-  std::vector<float> params_;
-};
+using test_util::RecordingContext;
+using test_util::ScriptedEnv;
 
 nn::ModelSpec SmallSpec() {
   nn::ModelSpec spec;
@@ -547,13 +481,13 @@ TEST(AcerWorker, SaveAndRestoreContinueExactly) {
   ByteReader r(bytes, "acer state");
   b.RestoreState(r);
   r.ExpectEnd();
-  ctx_a.grad_hashes.clear();
+  ctx_a.grads.clear();
   for (int i = 0; i < 10; ++i) {
     a.RunIteration(ctx_a);
     b.RunIteration(ctx_b);
   }
-  EXPECT_EQ(ctx_a.grad_hashes, ctx_b.grad_hashes);
-  EXPECT_GT(ctx_a.grad_hashes.size(), 10u);
+  EXPECT_EQ(ctx_a.grads, ctx_b.grads);
+  EXPECT_GT(ctx_a.grads.size(), 10u);
 }
 
 TEST(AcerWorker, StateWithoutReplayRestoresAnEmptyReplay) {

@@ -16,6 +16,7 @@
 #include "asyncrl/runtime/factory.h"
 #include "asyncrl/util/error.h"
 #include "asyncrl/util/rng.h"
+#include "algo/worker_test_util.h"
 #include "nn/gradcheck.h"
 
 namespace asyncrl::algo {
@@ -257,83 +258,9 @@ TEST(DqnTargetNetwork, SoftUpdateAfterEveryUpdate) {
 
 // ---- the worker ----
 
-// observation = [step / 10, 1], reward 1 per step; ends after `length` steps
-class ScriptedEnv : public env::Env {
- public:
-  ScriptedEnv(int length, bool terminate) : length_(length), terminate_(terminate) {
-    spec_.id = "Scripted-v0";
-    obs_space_ = env::Space::Box({2}, {-1e9f, -1e9f}, {1e9f, 1e9f});
-    act_space_ = env::Space::Discrete(2);
-  }
-  const env::EnvSpec& spec() const override { return spec_; }
-  const env::Space& observation_space() const override { return obs_space_; }
-  const env::Space& action_space() const override { return act_space_; }
-  void Reset(std::optional<uint64_t>, std::span<float> obs) override {
-    t_ = 0;
-    Write(obs);
-  }
-  env::StepResult Step(const env::Action&, std::span<float> obs) override {
-    ++t_;
-    Write(obs);
-    env::StepResult r;
-    r.reward = 1.0;
-    if (t_ == length_) (terminate_ ? r.terminated : r.truncated) = true;
-    return r;
-  }
-  cv::Mat Render() const override { return cv::Mat(); }
-  std::vector<uint8_t> SaveState() const override {
-    ByteWriter w;
-    w.WriteI32(t_);
-    return w.Take();
-  }
-  void RestoreState(std::span<const uint8_t> b) override {
-    ByteReader r(b, "scripted");
-    t_ = r.ReadI32();
-  }
 
- private:
-  void Write(std::span<float> obs) const {
-    obs[0] = static_cast<float>(t_) * 0.1f;
-    obs[1] = 1.0f;
-  }
-  env::EnvSpec spec_;
-  env::Space obs_space_, act_space_;
-  int length_, t_ = 0;
-  bool terminate_;
-};
-
-// Serves fixed parameters (and the same as the target) and records what the worker does.
-class RecordingContext : public WorkerContext {
- public:
-  explicit RecordingContext(std::vector<float> params) : params_(std::move(params)) {}
-  void SyncParams(float* dst) override { std::copy(params_.begin(), params_.end(), dst); }
-  void SyncAux(float* dst) override {
-    ++aux_syncs;
-    std::copy(params_.begin(), params_.end(), dst);
-  }
-  bool SubmitGradient(float* grad, int64_t env_steps, const LossStats& stats) override {
-    t += env_steps;
-    steps.push_back(env_steps);
-    losses.push_back(stats.value_loss);
-    grads.emplace_back(grad, grad + params_.size());
-    return true;
-  }
-  void AddSteps(int64_t env_steps) override {
-    t += env_steps;
-    added.push_back(env_steps);
-  }
-  void EpisodeFinished(double ret, int64_t length) override { episodes.emplace_back(ret, length); }
-  int64_t GlobalSteps() override { return t; }
-  int64_t t = 0;
-  int aux_syncs = 0;
-  std::vector<int64_t> steps, added;
-  std::vector<double> losses;
-  std::vector<std::vector<float>> grads;
-  std::vector<std::pair<double, int64_t>> episodes;
-
- private:
-  std::vector<float> params_;
-};
+using test_util::RecordingContext;
+using test_util::ScriptedEnv;
 
 nn::ModelSpec SmallQ(nn::HeadKind head = nn::HeadKind::kQ) {
   nn::ModelSpec spec;
@@ -376,7 +303,7 @@ TEST_P(DqnAsyncEnds, OneStepTargetsBootstrapOnlyWhenTruncated) {
     const double e = greedy - (1.0 + 0.9 * b);
     loss += 0.5 * e * e;
   }
-  EXPECT_NEAR(ctx.losses[0], loss, 1e-4);
+  EXPECT_NEAR(ctx.value_losses[0], loss, 1e-4);
 }
 
 INSTANTIATE_TEST_SUITE_P(EndKinds, DqnAsyncEnds, ::testing::Values(true, false), [](const auto& info) {
@@ -415,7 +342,7 @@ TEST(DqnWorker, ReplayWarmsUpThenUpdatesEveryUpdateEverySteps) {
   EXPECT_EQ(ctx.t, 16);
   EXPECT_EQ(ctx.aux_syncs, 4);
   EXPECT_EQ(ctx.episodes.size(), 2u);  // 16 steps of 7-step episodes
-  for (double l : ctx.losses) EXPECT_TRUE(std::isfinite(l));
+  for (double l : ctx.value_losses) EXPECT_TRUE(std::isfinite(l));
 }
 
 // Two workers of one seed; one is saved after k iterations and restored into a third,
