@@ -11,17 +11,17 @@
 
 #include "asyncrl/io/config.h"
 #include "asyncrl/runtime/trainer.h"
+#include "runtime/runtime_test_util.h"
 
 namespace asyncrl::runtime {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string TempRunDir(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("asyncrl-acer-" + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(p);
-  return p.string();
-}
+using test_util::TempRunDir;
+using test_util::Quiet;
+using test_util::QuietResume;
+using test_util::EpisodeRows;
+using test_util::ExpectStopAndResumeIsTheSameRun;
 
 io::Config SmallAcer(int threads, int64_t max_steps, uint64_t seed = 3) {
   io::Config c;
@@ -41,30 +41,6 @@ io::Config SmallAcer(int threads, int64_t max_steps, uint64_t seed = 3) {
   c.runtime.log_every_s = 0.05;
   c.checkpoint.every_seconds = 0;
   return c;
-}
-
-TrainOptions Quiet(const std::string& dir) {
-  TrainOptions o;
-  o.run_dir = dir;
-  o.console = TrainOptions::Console::kQuiet;
-  o.handle_signals = false;
-  return o;
-}
-
-ResumeOptions QuietResume(const std::string& dir) {
-  ResumeOptions o;
-  o.run_dir = dir;
-  o.console = TrainOptions::Console::kQuiet;
-  o.handle_signals = false;
-  return o;
-}
-
-std::vector<std::string> EpisodeRows(const std::string& dir) {
-  std::ifstream in(fs::path(dir) / "episodes.csv");
-  std::vector<std::string> rows;
-  std::string line;
-  while (std::getline(in, line)) rows.push_back(line.substr(line.find(',') + 1));
-  return rows;
 }
 
 // 16 ACER workers with replay, the average network and checkpoints taken while they run.
@@ -109,25 +85,7 @@ TEST(AcerTrainer, OneThreadIsBitForBitReproducible) {
 
 // Training to N in one go, and to N/2, stopping, resuming to N: the same parameters and
 // episodes, because every worker's replay (and the average network) is in the checkpoint.
-TEST(AcerResume, StopAndResumeIsBitForBitTheSameRun) {
-  const int64_t n = 8000;
-  const std::string once = TempRunDir("once"), split = TempRunDir("split");
-  const TrainResult a = Train(SmallAcer(1, n), Quiet(once));
-  const TrainResult half = Train(SmallAcer(1, n / 2), Quiet(split));
-  ASSERT_EQ(half.stop_reason, "max_steps");
-  ASSERT_NE(half.params_sha256, a.params_sha256);
-  ResumeOptions r = QuietResume(split);
-  r.max_steps = n;
-  const TrainResult b = Resume(r);
-  EXPECT_EQ(b.stop_reason, "max_steps");
-  EXPECT_EQ(b.global_steps, a.global_steps);
-  EXPECT_EQ(b.updates, a.updates);
-  EXPECT_EQ(b.episodes, a.episodes);
-  EXPECT_EQ(b.params_sha256, a.params_sha256);
-  EXPECT_EQ(EpisodeRows(once), EpisodeRows(split));
-  fs::remove_all(once);
-  fs::remove_all(split);
-}
+TEST(AcerResume, StopAndResumeIsBitForBitTheSameRun) { ExpectStopAndResumeIsTheSameRun(SmallAcer(1, 0), 8000, "acer"); }
 
 // checkpoint.include_replay = false: small checkpoints, and a resumed run starts with empty
 // replays (so it is not the same run, but it runs).

@@ -12,34 +12,17 @@
 #include "asyncrl/io/config.h"
 #include "asyncrl/runtime/trainer.h"
 #include "asyncrl/util/error.h"
+#include "runtime/runtime_test_util.h"
 
 namespace asyncrl::runtime {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string TempRunDir(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("asyncrl-dqn-" + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(p);
-  return p.string();
-}
-
-TrainOptions Quiet(const std::string& dir) {
-  TrainOptions o;
-  o.run_dir = dir;
-  o.console = TrainOptions::Console::kQuiet;
-  o.handle_signals = false;
-  return o;
-}
-
-ResumeOptions QuietResume(const std::string& dir, int64_t max_steps) {
-  ResumeOptions o;
-  o.run_dir = dir;
-  o.max_steps = max_steps;
-  o.console = TrainOptions::Console::kQuiet;
-  o.handle_signals = false;
-  return o;
-}
+using test_util::TempRunDir;
+using test_util::Quiet;
+using test_util::QuietResume;
+using test_util::EpisodeRows;
+using test_util::ExpectStopAndResumeIsTheSameRun;
 
 // Replay DQN with every option on: Double, dueling, 3-step returns, prioritized replay
 // that wraps around, a hard target copy every 250 steps.
@@ -98,15 +81,6 @@ int CountLines(const fs::path& p) {
   return n;
 }
 
-// episodes.csv rows without the wall-clock column
-std::vector<std::string> EpisodeRows(const std::string& dir) {
-  std::ifstream in(fs::path(dir) / "episodes.csv");
-  std::vector<std::string> rows;
-  std::string line;
-  while (std::getline(in, line)) rows.push_back(line.substr(line.find(',') + 1));
-  return rows;
-}
-
 // 16 asynchronous n-step Q workers on one server with a soft target (also run under
 // ThreadSanitizer by scripts/test.sh).
 TEST(DqnConcurrency, SixteenThreadsAsyncQ) {
@@ -150,30 +124,6 @@ TEST(DqnTrainer, OneThreadIsBitForBitReproducible) {
   EXPECT_EQ(EpisodeRows(a), EpisodeRows(b));
   EXPECT_NE(ra.params_sha256, rc.params_sha256);
   for (const auto& d : {a, b, c}) fs::remove_all(d);
-}
-
-// The design's promise for the replay path: N steps in one go and N/2, stop, resume to N
-// give the same parameters and episodes. The replay (wrapped around, with its priorities),
-// the n-step bookkeeping, the epsilon and beta schedules and the target network all
-// cross the checkpoint.
-void ExpectStopAndResumeIsTheSameRun(const io::Config& config, int64_t n, const std::string& name) {
-  const std::string once = TempRunDir(name + "-once"), split = TempRunDir(name + "-split");
-  io::Config full = config, half = config;
-  full.runtime.max_steps = n;
-  half.runtime.max_steps = n / 2;
-  const TrainResult a = Train(full, Quiet(once));
-  const TrainResult h = Train(half, Quiet(split));
-  ASSERT_EQ(h.stop_reason, "max_steps");
-  ASSERT_NE(h.params_sha256, a.params_sha256);
-  const TrainResult b = Resume(QuietResume(split, n));
-  EXPECT_EQ(b.stop_reason, "max_steps");
-  EXPECT_EQ(b.global_steps, a.global_steps);
-  EXPECT_EQ(b.updates, a.updates);
-  EXPECT_EQ(b.episodes, a.episodes);
-  EXPECT_EQ(b.params_sha256, a.params_sha256);
-  EXPECT_EQ(EpisodeRows(once), EpisodeRows(split));
-  fs::remove_all(once);
-  fs::remove_all(split);
 }
 
 TEST(DqnResume, ReplayDqnStopAndResumeIsBitForBitTheSameRun) {

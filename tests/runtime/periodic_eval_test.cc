@@ -1,4 +1,5 @@
 #include "asyncrl/runtime/periodic_eval.h"
+#include "runtime/runtime_test_util.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -22,6 +23,7 @@ namespace asyncrl::runtime {
 namespace {
 
 namespace fs = std::filesystem;
+using test_util::Quiet;
 
 fs::path Scratch() {
   static const fs::path dir = [] {
@@ -186,14 +188,6 @@ TEST(PeriodicEval, DqnFamilyEvaluatesWithTheEvalEpsilon) {
   EXPECT_EQ(PeriodicEval::OptionsFor(c).mode, EvalMode::kGreedy);
   c.algo = "a3c";
   EXPECT_EQ(PeriodicEval::OptionsFor(c).epsilon, 0.0);
-}
-
-TrainOptions Quiet(const std::string& dir) {
-  TrainOptions o;
-  o.run_dir = dir;
-  o.console = TrainOptions::Console::kQuiet;
-  o.handle_signals = false;
-  return o;
 }
 
 // The evaluator reads the global parameters and draws from no worker's RNG: one thread,

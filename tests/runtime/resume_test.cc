@@ -13,17 +13,17 @@
 #include "asyncrl/io/run_dir.h"
 #include "asyncrl/runtime/trainer.h"
 #include "asyncrl/util/error.h"
+#include "runtime/runtime_test_util.h"
 
 namespace asyncrl::runtime {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string TempRunDir(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("asyncrl-resume-" + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(p);
-  return p.string();
-}
+using test_util::TempRunDir;
+using test_util::Quiet;
+using test_util::QuietResume;
+using test_util::EpisodeRows;
+using test_util::ExpectStopAndResumeIsTheSameRun;
 
 io::Config Small(int64_t max_steps) {
   io::Config c;
@@ -40,54 +40,9 @@ io::Config Small(int64_t max_steps) {
   return c;
 }
 
-TrainOptions Quiet(const std::string& dir) {
-  TrainOptions o;
-  o.run_dir = dir;
-  o.console = TrainOptions::Console::kQuiet;
-  o.handle_signals = false;
-  return o;
-}
-
-ResumeOptions QuietResume(const std::string& dir) {
-  ResumeOptions o;
-  o.run_dir = dir;
-  o.console = TrainOptions::Console::kQuiet;
-  o.handle_signals = false;
-  return o;
-}
-
-// episodes.csv rows without the wall-clock column
-std::vector<std::string> EpisodeRows(const std::string& dir) {
-  std::ifstream in(fs::path(dir) / "episodes.csv");
-  std::vector<std::string> rows;
-  std::string line;
-  while (std::getline(in, line)) rows.push_back(line.substr(line.find(',') + 1));
-  return rows;
-}
-
 // The design's promise: with one thread, training to N in one go and training to N/2,
 // stopping and resuming to N give the same parameters and the same episodes.
-TEST(Resume, StopAndResumeIsBitForBitTheSameRun) {
-  const int64_t n = 60000;
-  const std::string once = TempRunDir("once"), split = TempRunDir("split");
-  const TrainResult a = Train(Small(n), Quiet(once));
-  const TrainResult half = Train(Small(n / 2), Quiet(split));
-  ASSERT_EQ(half.stop_reason, "max_steps");
-  ASSERT_NE(half.params_sha256, a.params_sha256);
-  ResumeOptions r = QuietResume(split);
-  r.max_steps = n;
-  const TrainResult b = Resume(r);
-  EXPECT_EQ(b.stop_reason, "max_steps");
-  EXPECT_EQ(b.global_steps, a.global_steps);
-  EXPECT_EQ(b.updates, a.updates);
-  EXPECT_EQ(b.episodes, a.episodes);
-  EXPECT_EQ(b.params_sha256, a.params_sha256);
-  const auto rows_a = EpisodeRows(once), rows_b = EpisodeRows(split);
-  EXPECT_EQ(rows_a.size(), static_cast<size_t>(a.episodes) + 1);
-  EXPECT_EQ(rows_a, rows_b);
-  fs::remove_all(once);
-  fs::remove_all(split);
-}
+TEST(Resume, StopAndResumeIsBitForBitTheSameRun) { ExpectStopAndResumeIsTheSameRun(Small(0), 60000, "resume"); }
 
 // checkpoint.pause_within_iteration: a snapshot taken while the worker is paused inside an
 // iteration holds the state from that iteration's start; resuming from it redoes the

@@ -1,4 +1,5 @@
 #include "asyncrl/runtime/trainer.h"
+#include "runtime/runtime_test_util.h"
 
 #include <gtest/gtest.h>
 
@@ -14,12 +15,7 @@ namespace asyncrl::runtime {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string TempRunDir(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("asyncrl-test-" + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(p);
-  return p.string();
-}
+using test_util::TempRunDir;
 
 std::string Slurp(const fs::path& p) {
   std::ifstream in(p);
