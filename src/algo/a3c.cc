@@ -20,34 +20,43 @@ void NStepReturns(std::span<const float> rewards, double bootstrap, double gamma
   }
 }
 
-LossStats A3CLossAndGrad(const nn::Matrix& output, int num_actions, std::span<const int> actions,
-                         std::span<const float> returns, double entropy_beta, double value_coef, nn::Matrix& grad) {
+LossStats A3CLossAndGrad(const Eigen::Ref<const nn::Matrix>& output, int num_actions, std::span<const int> actions,
+                         std::span<const float> returns, double entropy_beta, double value_coef, nn::Buffer& grad) {
   const int T = static_cast<int>(actions.size());
   ASYNCRL_CHECK_EQ(output.rows(), num_actions + 1);
   ASYNCRL_CHECK_LE(T, output.cols());
   ASYNCRL_CHECK_EQ(returns.size(), actions.size());
   grad.setZero(output.rows(), output.cols());
-  const auto logits = output.topLeftCorner(num_actions, T);
-  nn::Matrix logp;
-  nn::LogSoftmax(logits, logp);
-  const Eigen::RowVectorXf entropy = nn::Entropy(logits);
   LossStats stats;
   stats.samples = T;
   const float beta = static_cast<float>(entropy_beta);
   const float cv = static_cast<float>(value_coef);
   for (int t = 0; t < T; ++t) {
+    // log softmax and entropy of column t (as nn::LogSoftmax and nn::Entropy compute them),
+    // in place in grad's column: no allocation per rollout
+    const float* z = output.col(t).data();
+    float m = z[0];
+    for (int i = 1; i < num_actions; ++i) m = std::max(m, z[i]);
+    float s = 0.0f, sz = 0.0f;
+    for (int i = 0; i < num_actions; ++i) {
+      const float e = std::exp(z[i] - m);
+      s += e;
+      sz += e * (z[i] - m);
+    }
+    const float lse = std::log(s);
+    const float h = lse - sz / s;
     const int a = actions[t];
     ASYNCRL_DCHECK(a >= 0 && a < num_actions);
     const float v = output(num_actions, t);
     const float adv = returns[t] - v;
-    const float h = entropy[t];
-    stats.policy_loss += -logp(a, t) * adv - beta * h;
+    stats.policy_loss += -(z[a] - m - lse) * adv - beta * h;
     stats.value_loss += cv * adv * adv;
     stats.entropy += h;
     for (int i = 0; i < num_actions; ++i) {
-      const float p = std::exp(logp(i, t));
+      const float logp = z[i] - m - lse;
+      const float p = std::exp(logp);
       // d(-log pi(a) * adv)/dz_i = (p_i - [i == a]) * adv;  d(-beta H)/dz_i = beta p_i (log p_i + H)
-      grad(i, t) = (p - (i == a ? 1.0f : 0.0f)) * adv + beta * p * (logp(i, t) + h);
+      grad(i, t) = (p - (i == a ? 1.0f : 0.0f)) * adv + beta * p * (logp + h);
     }
     grad(num_actions, t) = -2.0f * cv * adv;
   }
@@ -55,9 +64,9 @@ LossStats A3CLossAndGrad(const nn::Matrix& output, int num_actions, std::span<co
   return stats;
 }
 
-LossStats GaussianA3CLossAndGrad(const nn::Matrix& output, int action_dims, const nn::Matrix& actions,
+LossStats GaussianA3CLossAndGrad(const Eigen::Ref<const nn::Matrix>& output, int action_dims, const nn::Matrix& actions,
                                  std::span<const float> returns, double entropy_beta, double value_coef,
-                                 nn::Matrix& grad) {
+                                 nn::Buffer& grad) {
   const int A = action_dims;
   const int T = static_cast<int>(returns.size());
   ASYNCRL_CHECK_EQ(output.rows(), 2 * A + 1);
@@ -179,7 +188,7 @@ void A3CWorker::RunIteration(WorkerContext& ctx) {
     rollout_starts_[T] = episode_start_ ? 1 : 0;
     episode_start_ = false;
     ctx.timer().Enter(Phase::kForward);
-    const nn::Matrix& out = model_.Forward(obs_, recurrent ? &state_ : nullptr);
+    const nn::MatrixMap& out = model_.Forward(obs_, recurrent ? &state_ : nullptr);
     env::Action act;
     if (continuous_) {
       // sample from N(mu, sigma); the env gets the action clipped to its box, the loss the sample
@@ -219,7 +228,7 @@ void A3CWorker::RunIteration(WorkerContext& ctx) {
 
   // one batched forward over the rollout plus the bootstrap state, one backward
   ctx.timer().Enter(Phase::kForward);
-  const nn::Matrix& out = model_.Forward(rollout_obs_.leftCols(T + 1), recurrent ? &train_state_ : nullptr,
+  const nn::MatrixMap& out = model_.Forward(rollout_obs_.leftCols(T + 1), recurrent ? &train_state_ : nullptr,
                                          rollout_starts_.data());
   const int value_row = continuous_ ? 2 * num_actions_ : num_actions_;
   const double bootstrap = terminal ? 0.0 : static_cast<double>(out(value_row, T));

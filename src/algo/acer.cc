@@ -2,6 +2,7 @@
 #include "asyncrl/algo/worker_state.h"
 
 #include <algorithm>
+#include <optional>
 #include <cmath>
 #include <limits>
 
@@ -58,7 +59,7 @@ void SoftmaxColumn(const float* z, int A, double* p, double* logp) {
 }
 }  // namespace
 
-LossStats AcerLossAndGrad(const nn::Matrix& output, const nn::Matrix* average_output, int num_actions,
+LossStats AcerLossAndGrad(const Eigen::Ref<const nn::Matrix>& output, const Eigen::Ref<const nn::Matrix>* average_output, int num_actions,
                           std::span<const int> actions, std::span<const float> rewards, const float* mu,
                           bool terminated, const AcerLossOptions& o, nn::Matrix& grad, AcerTerms* terms) {
   const int A = num_actions;
@@ -245,7 +246,7 @@ void AcerWorker::RunIteration(WorkerContext& ctx) {
   int T = 0;
   while (T < options_.t_max) {
     ctx.timer().Enter(Phase::kForward);
-    const nn::Matrix& out = model_.Forward(obs_);
+    const nn::MatrixMap& out = model_.Forward(obs_);
     const float* z = out.data();
     float m = z[0];
     for (int i = 1; i < A; ++i) m = std::max(m, z[i]);
@@ -292,17 +293,17 @@ void AcerWorker::Update(WorkerContext& ctx, size_t i, int64_t env_steps) {
   ctx.timer().Enter(Phase::kReplay);
   bool terminated = false;
   const int T = replay_.Gather(i, batch_obs_.data(), actions_.data(), rewards_.data(), batch_mu_.data(), &terminated);
-  const nn::Matrix* average_out = nullptr;
+  std::optional<Eigen::Ref<const nn::Matrix>> average_out;
   if (average_) {
     ctx.SyncAux(average_->params());
     ctx.timer().Enter(Phase::kForward);
-    average_out = &average_->Forward(batch_obs_.leftCols(T + 1));
+    average_out.emplace(average_->Forward(batch_obs_.leftCols(T + 1)));
   }
   ctx.timer().Enter(Phase::kForward);
-  const nn::Matrix& out = model_.Forward(batch_obs_.leftCols(T + 1));
+  const nn::MatrixMap& out = model_.Forward(batch_obs_.leftCols(T + 1));
   ctx.timer().Enter(Phase::kBackward);
   const LossStats stats =
-      AcerLossAndGrad(out, average_out, num_actions_, std::span<const int>(actions_.data(), T),
+      AcerLossAndGrad(out, average_out ? &*average_out : nullptr, num_actions_, std::span<const int>(actions_.data(), T),
                       std::span<const float>(rewards_.data(), T), batch_mu_.data(), terminated, options_.loss, grad_,
                       &terms_);
   model_.ZeroGrads();

@@ -266,16 +266,16 @@ void DqnWorker::RunReplayIteration(WorkerContext& ctx) {
     replay_->SampleUniform(options_.batch_size, rng_, batch_);
   }
   ctx.timer().Enter(Phase::kForward);
-  const nn::Matrix& q_next_target = target_.Forward(batch_.next_obs);
+  const nn::MatrixMap& q_next_target = target_.Forward(batch_.next_obs);
   if (options_.target == DqnTarget::kDouble) {
-    const nn::Matrix& q_next_online = model_.Forward(batch_.next_obs);
+    const nn::MatrixMap& q_next_online = model_.Forward(batch_.next_obs);
     BootstrapValues(options_.target, q_next_target, q_next_online, {}, bootstraps_);
   } else {
     BootstrapValues(options_.target, q_next_target, q_next_target, {}, bootstraps_);
   }
   const int b = options_.batch_size;
   for (int j = 0; j < b; ++j) targets_[j] = batch_.returns[j] + batch_.discounts[j] * bootstraps_[j];
-  const nn::Matrix& q = model_.Forward(batch_.obs);
+  const nn::MatrixMap& q = model_.Forward(batch_.obs);
   const std::span<const float> weights =
       options_.prioritized ? std::span<const float>(batch_.weights) : std::span<const float>();
   ctx.timer().Enter(Phase::kBackward);
@@ -322,7 +322,7 @@ void DqnWorker::RunAsyncIteration(WorkerContext& ctx) {
 
   // one batched forward over s_0..s_T (s_T only for argmax / Sarsa's a_T), eqs. (3) and (4)
   ctx.timer().Enter(Phase::kForward);
-  const nn::Matrix& q = model_.Forward(rollout_obs_.leftCols(T + 1));
+  const nn::MatrixMap& q = model_.Forward(rollout_obs_.leftCols(T + 1));
   if (options_.target == DqnTarget::kSarsa) {
     next_actions_.assign(actions_.begin() + 1, actions_.end());
     int a_last = 0;
@@ -334,7 +334,7 @@ void DqnWorker::RunAsyncIteration(WorkerContext& ctx) {
     }
     next_actions_.push_back(a_last);
   }
-  const nn::Matrix& q_next_target = target_.Forward(rollout_obs_.middleCols(1, T));
+  const nn::MatrixMap& q_next_target = target_.Forward(rollout_obs_.middleCols(1, T));
   bootstraps_.resize(T);
   BootstrapValues(options_.target, q_next_target, q.middleCols(1, T), next_actions_, bootstraps_);
   if (terminal) bootstraps_[T - 1] = 0.0f;

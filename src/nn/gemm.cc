@@ -20,6 +20,21 @@ void Kernel(Index m, Index n, Index k, const float* a, Index lda, const float* b
 
 }  // namespace
 
+void Gemm::Blocking::Fit(Index m, Index n, Index k) {
+  if (m == m_ && n == n_ && k == k_) return;
+  m_ = m;
+  n_ = n;
+  k_ = k;
+  m_mc = m;
+  m_nc = n;
+  m_kc = k;
+  Eigen::internal::computeProductBlockingSizes<float, float, 1, Index>(m_kc, m_mc, m_nc, 1);
+  if (a_.size() < m_mc * m_kc) a_.resize(m_mc * m_kc);
+  if (b_.size() < m_kc * m_nc) b_.resize(m_kc * m_nc);
+  m_blockA = a_.data();
+  m_blockB = b_.data();
+}
+
 void Gemm::Run(bool trans_a, bool trans_b, Index m, Index n, Index k, const float* a, Index lda, const float* b,
                Index ldb, float* c, Index ldc) {
   if (m == 0 || n == 0 || k == 0) return;
@@ -39,23 +54,17 @@ void Gemm::Run(bool trans_a, bool trans_b, Index m, Index n, Index k, const floa
     }
     return;
   }
-  if (!blocking_ || m != m_ || n != n_ || k != k_) {
-    blocking_ = std::make_unique<Blocking>(m, n, k, 1, true);
-    blocking_->allocateAll();
-    m_ = m;
-    n_ = n;
-    k_ = k;
-  }
+  blocking_.Fit(m, n, k);
   // a column-major matrix read as row-major is its transpose
   constexpr int kN = Eigen::ColMajor, kT = Eigen::RowMajor;
   if (trans_a && trans_b) {
-    Kernel<kT, kT>(m, n, k, a, lda, b, ldb, c, ldc, *blocking_);
+    Kernel<kT, kT>(m, n, k, a, lda, b, ldb, c, ldc, blocking_);
   } else if (trans_a) {
-    Kernel<kT, kN>(m, n, k, a, lda, b, ldb, c, ldc, *blocking_);
+    Kernel<kT, kN>(m, n, k, a, lda, b, ldb, c, ldc, blocking_);
   } else if (trans_b) {
-    Kernel<kN, kT>(m, n, k, a, lda, b, ldb, c, ldc, *blocking_);
+    Kernel<kN, kT>(m, n, k, a, lda, b, ldb, c, ldc, blocking_);
   } else {
-    Kernel<kN, kN>(m, n, k, a, lda, b, ldb, c, ldc, *blocking_);
+    Kernel<kN, kN>(m, n, k, a, lda, b, ldb, c, ldc, blocking_);
   }
 }
 

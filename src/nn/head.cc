@@ -140,7 +140,7 @@ ConstView Head::Backward(ConstView grad_out, bool want_input_grad) {
   return View(dx_);
 }
 
-const Matrix& Head::output() const { return Identity(kind_) ? z_ : y_; }
+const MatrixMap& Head::output() const { return Identity(kind_) ? z_ : y_; }
 
 double Head::ForwardFlops(int batch) const {
   double combine = 0.0;

@@ -70,7 +70,7 @@ struct Model::Impl {
   std::vector<Layer*> all;       // torso, lstm, head in order
   std::vector<bool> input_grad;  // per layer of all: whether Backward needs d / d input
   bool copy_input = false;       // the first computing layer keeps a view of its input
-  Matrix input;                  // the copy of obs when copy_input
+  Buffer input;                  // the copy of obs when copy_input
   Eigen::Index batch = 0;        // of the last Forward
 };
 
@@ -221,7 +221,7 @@ std::string Model::Signature() const {
   return s;
 }
 
-const Matrix& Model::Forward(const Eigen::Ref<const Matrix>& obs, RecurrentState* state, const uint8_t* episode_start) {
+const MatrixMap& Model::Forward(const Eigen::Ref<const Matrix>& obs, RecurrentState* state, const uint8_t* episode_start) {
   const int expected = obs_shape_.Size();
   if (obs.rows() != expected) {
     throw InputError(Format("Model::Forward: observation has ", obs.rows(), " rows, model expects ", expected,

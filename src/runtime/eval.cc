@@ -252,7 +252,7 @@ EvalResult Evaluator::Run(std::span<const float> params, const EvalOptions& opti
     if (recording) record();
     while (true) {
       env::Action act;
-      const nn::Matrix* out = use_model ? &model_->Forward(obs, model_->recurrent() ? &state : nullptr) : nullptr;
+      const nn::MatrixMap* out = use_model ? &model_->Forward(obs, model_->recurrent() ? &state : nullptr) : nullptr;
       const bool random = !use_model || (options.epsilon > 0.0 && rng.Uniform() < options.epsilon);
       if (!continuous) {
         if (random) {

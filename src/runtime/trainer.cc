@@ -18,6 +18,7 @@
 #include <deque>
 #include <exception>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <thread>
@@ -336,7 +337,8 @@ class Shared {
 };
 
 // One worker thread's end of the runtime.
-class Slot : public algo::WorkerContext {
+// alignas: each worker writes its slot at every update; no slot shares a cache line
+class alignas(64) Slot : public algo::WorkerContext {
  public:
   Slot(Shared& shared, int id, float clip_norm, int max_nonfinite, bool pause_within_iteration, bool phase_timers)
       : shared_(shared),
@@ -501,6 +503,90 @@ void PinToCore(int i) {
   pthread_setaffinity_np(pthread_self(), sizeof(one), &one);
 }
 
+// The worker threads of a session. Each thread first runs build(i), then waits at a gate
+// until Start hands it the loop to run, or until the session ends before that (a bad
+// checkpoint, an unwritable run directory: the destructor lets the threads go and joins
+// them). A build that throws is rethrown by the constructor once every thread is built.
+class WorkerThreads {
+ public:
+  WorkerThreads(int n, bool pin, const std::function<void(int)>& build) {
+    std::vector<std::exception_ptr> errors(static_cast<size_t>(n));
+    int built = 0;
+    threads_.reserve(static_cast<size_t>(n));
+    try {
+      Spawn(n, pin, build, errors, built);
+    } catch (...) {
+      Release();  // the system refused a thread: let the ones started go
+      throw;
+    }
+    {
+      std::unique_lock<std::mutex> lock(mu_);
+      cv_.wait(lock, [&] { return built == n; });
+    }
+    for (auto& e : errors) {
+      if (e) {
+        Release();
+        std::rethrow_exception(e);
+      }
+    }
+  }
+  WorkerThreads(const WorkerThreads&) = delete;
+  WorkerThreads& operator=(const WorkerThreads&) = delete;
+  ~WorkerThreads() { Release(); }
+
+  void Start(std::function<void(int)> loop) {
+    std::lock_guard<std::mutex> lock(mu_);
+    loop_ = std::move(loop);
+    run_ = true;
+    opened_ = true;
+    cv_.notify_all();
+  }
+  void Join() {
+    for (auto& t : threads_) {
+      if (t.joinable()) t.join();
+    }
+  }
+
+ private:
+  void Spawn(int n, bool pin, const std::function<void(int)>& build, std::vector<std::exception_ptr>& errors,
+             int& built) {
+    for (int i = 0; i < n; ++i) {
+      threads_.emplace_back([this, i, pin, &build, &errors, &built] {
+        if (pin) PinToCore(i);
+        try {
+          build(i);
+        } catch (...) {
+          errors[static_cast<size_t>(i)] = std::current_exception();
+        }
+        std::function<void(int)>* run = nullptr;
+        {
+          std::unique_lock<std::mutex> lock(mu_);
+          ++built;
+          cv_.notify_all();
+          cv_.wait(lock, [this] { return opened_; });
+          run = run_ ? &loop_ : nullptr;
+        }
+        if (run != nullptr) (*run)(i);
+      });
+    }
+  }
+  void Release() {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      opened_ = true;
+      cv_.notify_all();
+    }
+    Join();
+  }
+
+  std::vector<std::thread> threads_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  bool opened_ = false;  // guarded by mu_
+  bool run_ = false;     // guarded by mu_
+  std::function<void(int)> loop_;
+};
+
 void ReadFloatsInto(std::span<const uint8_t> bytes, float* out, size_t n, const std::string& what) {
   ByteReader r(bytes, what);
   if (bytes.size() != n * 4) r.Fail(Format("has ", bytes.size() / 4, " floats, the model has ", n));
@@ -527,29 +613,15 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
   const fs::path dir(options.run_dir);
   const std::string ckpt_dir = (dir / "checkpoints").string();
 
-  // build everything a worker needs before any thread starts: nothing allocates inside
-  // the rollout loop
-  // Each worker is built on a thread of its own, so its env, model and buffers come from
-  // that thread's malloc arena: no two workers' hot data share a cache line (measured:
-  // 3-8% more steps/s with 2 workers on CartPole).
+  // Each worker thread builds its own worker (env, model, buffers) and then waits at the
+  // gate until the session is set up: everything a worker allocates, at build time and
+  // after, comes from its own thread's malloc arena, so no two workers' hot data share a
+  // cache line. Built on short-lived builder threads instead, the arenas of the exited
+  // builders were handed to the worker threads crosswise, and with one arena for all
+  // (MALLOC_ARENA_MAX=1) 2 workers ran 15-25% slower on CartPole (docs/BENCHMARKS.md).
   std::vector<std::unique_ptr<algo::Worker>> workers(threads);
-  {
-    std::vector<std::exception_ptr> errors(threads);
-    std::vector<std::thread> builders;
-    for (int i = 0; i < threads; ++i) {
-      builders.emplace_back([&, i] {
-        try {
-          workers[i] = MakeWorker(config, model_spec, i);
-        } catch (...) {
-          errors[i] = std::current_exception();
-        }
-      });
-    }
-    for (auto& b : builders) b.join();
-    for (auto& e : errors) {
-      if (e) std::rethrow_exception(e);
-    }
-  }
+  WorkerThreads pool(threads, config.runtime.pin,
+                     [&](int i) { workers[static_cast<size_t>(i)] = MakeWorker(config, model_spec, i); });
   nn::Model& model0 = workers[0]->model();
   const std::string signature = model0.Signature();
 
@@ -677,37 +749,32 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
     shared.RequestStop(StopReason::kMaxSeconds);
   }
 
-  std::vector<std::thread> pool;
-  pool.reserve(threads);
-  for (int i = 0; i < threads; ++i) {
-    pool.emplace_back([&shared, &workers, &slots, i, pin = config.runtime.pin] {
-      if (pin) PinToCore(i);
-      try {
-        while (!shared.stopping()) {
-          if (shared.pause_requested()) {
-            Slot& slot = *slots[i];
-            const int64_t generation = shared.pause_generation();
-            if (slot.snapshot_generation != generation) {
-              ByteWriter w;
-              workers[i]->SaveState(w);
-              slot.snapshot = w.Take();
-              slot.snapshot_generation = generation;
-            }
-            const uint64_t t0 = algo::Ticks();
-            shared.PauseHere();
-            slot.AddWait(algo::Ticks() - t0);
-            continue;
+  pool.Start([&shared, &workers, &slots](int i) {
+    try {
+      while (!shared.stopping()) {
+        if (shared.pause_requested()) {
+          Slot& slot = *slots[i];
+          const int64_t generation = shared.pause_generation();
+          if (slot.snapshot_generation != generation) {
+            ByteWriter w;
+            workers[i]->SaveState(w);
+            slot.snapshot = w.Take();
+            slot.snapshot_generation = generation;
           }
-          if (slots[i]->pause_within_iteration()) slots[i]->SaveIterationStart(*workers[i]);
-          slots[i]->RunIteration(*workers[i]);
+          const uint64_t t0 = algo::Ticks();
+          shared.PauseHere();
+          slot.AddWait(algo::Ticks() - t0);
+          continue;
         }
-      } catch (const std::exception& e) {
-        shared.RecordError(Format("worker ", i, ": ", e.what()));
-        shared.RequestStop(StopReason::kError);
+        if (slots[i]->pause_within_iteration()) slots[i]->SaveIterationStart(*workers[i]);
+        slots[i]->RunIteration(*workers[i]);
       }
-      shared.WorkerExited();
-    });
-  }
+    } catch (const std::exception& e) {
+      shared.RecordError(Format("worker ", i, ": ", e.what()));
+      shared.RequestStop(StopReason::kError);
+    }
+    shared.WorkerExited();
+  });
 
   if (evaluator) evaluator->Start();
 
@@ -871,7 +938,7 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
       }
     }
   }
-  for (auto& t : pool) t.join();
+  pool.Join();
   // the evaluator evaluates a multiple passed but not yet evaluated, with the final
   // parameters, unless the run was interrupted or failed
   if (evaluator) {

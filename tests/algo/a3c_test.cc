@@ -76,7 +76,7 @@ TEST(A3CLoss, GradientMatchesFiniteDifferences) {
   const std::vector<int> actions = {0, 2, 1, 2};
   const std::vector<float> returns = {1.5f, -0.5f, 0.3f, 2.0f};
   const double beta = 0.05, cv = 0.5;
-  nn::Matrix grad;
+  nn::Buffer grad;
   const LossStats stats = A3CLossAndGrad(out, A, actions, returns, beta, cv, grad);
   std::vector<double> adv(T);
   for (int t = 0; t < T; ++t) adv[t] = returns[t] - out(A, t);
@@ -117,7 +117,7 @@ TEST(A3CLoss, ModelGradientMatchesFiniteDifferences) {
   const nn::Matrix out = model.Forward(obs);
   std::vector<double> adv(T);
   for (int t = 0; t < T; ++t) adv[t] = returns[t] - out(2, t);
-  nn::Matrix grad_out;
+  nn::Buffer grad_out;
   A3CLossAndGrad(out, 2, actions, returns, 0.01, 0.5, grad_out);
   model.ZeroGrads();
   model.Backward(grad_out);
@@ -249,7 +249,7 @@ TEST(A3CLoss, GaussianGradientMatchesFiniteDifferences) {
   for (int i = 0; i < actions.size(); ++i) actions.data()[i] = static_cast<float>(rng.Normal());
   const std::vector<float> returns = {0.4f, -1.2f, 2.0f};
   const double beta = 0.03, cv = 0.5;
-  nn::Matrix grad;
+  nn::Buffer grad;
   const LossStats stats = GaussianA3CLossAndGrad(out, A, actions, returns, beta, cv, grad);
   std::vector<double> adv(T);
   for (int t = 0; t < T; ++t) adv[t] = returns[t] - out(2 * A, t);

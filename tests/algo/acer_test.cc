@@ -281,8 +281,9 @@ void CheckFullGradient(bool trust_region, bool terminated, double delta) {
   o.trust_region_delta = delta;
   nn::Matrix grad;
   AcerTerms terms;
+  const Eigen::Ref<const nn::Matrix> avg(c.avg);
   const LossStats stats =
-      AcerLossAndGrad(c.out, trust_region ? &c.avg : nullptr, c.A, c.actions, c.rewards, c.mu.data(), c.terminated, o,
+      AcerLossAndGrad(c.out, trust_region ? &avg : nullptr, c.A, c.actions, c.rewards, c.mu.data(), c.terminated, o,
                       grad, &terms);
   EXPECT_EQ(stats.samples, c.T);
   const Consts k = ConstantsOf(c, o);
@@ -324,7 +325,8 @@ TEST(AcerLoss, InactiveTrustRegionChangesNothing) {
   o.trust_region_delta = 1e9;
   nn::Matrix with, without;
   o.trust_region = true;
-  AcerLossAndGrad(c.out, &c.out, c.A, c.actions, c.rewards, c.mu.data(), false, o, with);
+  const Eigen::Ref<const nn::Matrix> same(c.out);
+  AcerLossAndGrad(c.out, &same, c.A, c.actions, c.rewards, c.mu.data(), false, o, with);
   o.trust_region = false;
   AcerLossAndGrad(c.out, nullptr, c.A, c.actions, c.rewards, c.mu.data(), false, o, without);
   EXPECT_EQ(with, without);

@@ -87,5 +87,49 @@ TEST(Model, NoAllocationInSteadyState) {
 #endif
 }
 
+// The workers alternate batch sizes: 1 to act, the rollout (t_max + 1, shorter at an
+// episode's end) to learn. Once the largest size has been seen, any mix of sizes up to it
+// allocates nothing either (the activations keep their storage, the GEMM
+// packing buffers only grow).
+TEST(Model, NoAllocationWhenTheBatchSizeAlternates) {
+#ifndef ASYNCRL_TEST_COUNTS_MALLOC
+  GTEST_SKIP() << "malloc is not counted in this build (sanitizer or not glibc)";
+#else
+  const uint64_t seed = TestSeed(702);
+  struct Case {
+    const char* activation;
+    HeadKind head;
+  };
+  const Case cases[] = {
+      {"relu", HeadKind::kPolicyValue},
+      {"tanh", HeadKind::kDuelingQ},
+      {"relu", HeadKind::kGaussianValue},
+      {"tanh", HeadKind::kPolicyQ},
+  };
+  for (const Case& c : cases) {
+    ModelSpec spec;
+    spec.torso = "mlp";
+    spec.hidden = {64, 64};
+    spec.activation = c.activation;
+    spec.head = c.head;
+    Model m(spec, Shape{{4}}, 3);
+    m.Init(seed);
+    Rng rng(seed);
+    const Matrix obs = RandomNormal(4, 6, rng);
+    const Matrix g = RandomNormal(m.output_rows(), 6, rng);
+    const auto step = [&](int batch) {
+      m.Forward(obs.leftCols(batch));
+      m.Backward(g.leftCols(batch));
+    };
+    step(6);  // the largest batch: every buffer has its capacity now
+    g_mallocs = 0;
+    g_counting = true;
+    for (int b : {1, 6, 1, 3, 6, 1, 2}) step(b);
+    g_counting = false;
+    EXPECT_EQ(g_mallocs.load(), 0) << m.Signature();
+  }
+#endif
+}
+
 }  // namespace
 }  // namespace asyncrl::nn

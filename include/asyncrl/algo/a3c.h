@@ -50,8 +50,8 @@ void NStepReturns(std::span<const float> rewards, double bootstrap, double gamma
 // The A3C loss over the first T columns of a policy_value output (A + 1 rows: logits,
 // value), and its gradient with respect to those outputs written into grad (same shape
 // as output; columns >= T are zeroed). Returns the summed losses.
-LossStats A3CLossAndGrad(const nn::Matrix& output, int num_actions, std::span<const int> actions,
-                         std::span<const float> returns, double entropy_beta, double value_coef, nn::Matrix& grad);
+LossStats A3CLossAndGrad(const Eigen::Ref<const nn::Matrix>& output, int num_actions, std::span<const int> actions,
+                         std::span<const float> returns, double entropy_beta, double value_coef, nn::Buffer& grad);
 
 // The Gaussian-policy A3C loss for continuous actions (Mnih et al. 2016, §5 MuJoCo; the
 // paper's differential entropy) over the first T columns of a kGaussianValue output
@@ -60,9 +60,9 @@ LossStats A3CLossAndGrad(const nn::Matrix& output, int num_actions, std::span<co
 //   log pi(a|s) = sum_i [ -0.5 ((a_i - mu_i) / sigma_i)^2 - log sigma_i - 0.5 log(2 pi) ]
 //   H(pi(.|s))  = sum_i [ log sigma_i + 0.5 log(2 pi e) ]
 // with the same policy, entropy and value terms as the discrete loss.
-LossStats GaussianA3CLossAndGrad(const nn::Matrix& output, int action_dims, const nn::Matrix& actions,
+LossStats GaussianA3CLossAndGrad(const Eigen::Ref<const nn::Matrix>& output, int action_dims, const nn::Matrix& actions,
                                  std::span<const float> returns, double entropy_beta, double value_coef,
-                                 nn::Matrix& grad);
+                                 nn::Buffer& grad);
 
 // The head A3C needs for an env's action space.
 nn::HeadKind HeadFor(const env::Space& action_space);
@@ -108,7 +108,7 @@ class A3CWorker : public Worker {
   std::vector<float> action_low_, action_high_;
   std::vector<float> rewards_;
   std::vector<float> returns_;
-  nn::Matrix grad_out_;
+  nn::Buffer grad_out_;
   nn::RecurrentState train_state_;
   std::vector<float> probs_;
 };

@@ -98,7 +98,7 @@ struct AcerTerms {
 // average_output holds the average network's output on the same columns; it is read
 // (logit rows only) iff options.trust_region. Returns the summed losses; terms, if given,
 // receives the per-step quantities.
-LossStats AcerLossAndGrad(const nn::Matrix& output, const nn::Matrix* average_output, int num_actions,
+LossStats AcerLossAndGrad(const Eigen::Ref<const nn::Matrix>& output, const Eigen::Ref<const nn::Matrix>* average_output, int num_actions,
                           std::span<const int> actions, std::span<const float> rewards, const float* mu,
                           bool terminated, const AcerLossOptions& options, nn::Matrix& grad,
                           AcerTerms* terms = nullptr);

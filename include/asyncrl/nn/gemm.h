@@ -10,7 +10,6 @@
 // through Eigen's GEMV, which never needs packing buffers.
 #pragma once
 
-#include <memory>
 
 #include "asyncrl/nn/eigen.h"  // Eigen, minus GCC 12 false warnings (see there)
 #include "asyncrl/util/error.h"
@@ -39,10 +38,27 @@ class Gemm {
            const float* b, Eigen::Index ldb, float* c, Eigen::Index ldc);
 
  private:
-  using Blocking = Eigen::internal::gemm_blocking_space<Eigen::ColMajor, float, float, Eigen::Dynamic, Eigen::Dynamic,
-                                                        Eigen::Dynamic>;
-  std::unique_ptr<Blocking> blocking_;
-  Eigen::Index m_ = -1, n_ = -1, k_ = -1;
+  // Eigen's blocking sizes for the product at hand, over packing buffers that only grow:
+  // the shapes of one call site change from call to call (a rollout cut short by the end
+  // of an episode, a replay batch), and reallocating at every change put malloc and free
+  // in the hot loop. The sizes are those of Eigen's own gemm_blocking_space (one thread,
+  // L3 blocking), so the products are the same as Eigen's.
+  class Blocking : public Eigen::internal::level3_blocking<float, float> {
+   public:
+    Blocking() = default;
+    // a copy starts empty: the block pointers point into the storage of the original
+    Blocking(const Blocking&) {}
+    Blocking& operator=(const Blocking&) {
+      m_blockA = m_blockB = nullptr;
+      m_ = n_ = k_ = -1;
+      return *this;
+    }
+    void Fit(Eigen::Index m, Eigen::Index n, Eigen::Index k);
+   private:
+    Eigen::VectorXf a_, b_;  // aligned, capacity kept
+    Eigen::Index m_ = -1, n_ = -1, k_ = -1;  // the shape of the sizes above
+  };
+  Blocking blocking_;
 };
 
 }  // namespace asyncrl::nn

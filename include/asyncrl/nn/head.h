@@ -36,7 +36,7 @@ class Head : public Layer {
 
   HeadKind kind() const { return kind_; }
   // The matrix the last Forward's view points at.
-  const Matrix& output() const;
+  const MatrixMap& output() const;
   int linear_rows() const { return rows_; }
   MatrixMap& weight() { return w_; }
   VectorMap& bias() { return b_; }
@@ -51,7 +51,7 @@ class Head : public Layer {
   VectorMap b_{nullptr, 0}, db_{nullptr, 0};
   VectorMap log_std_{nullptr, 0}, dlog_std_{nullptr, 0};
   ConstView x_ = Empty();
-  Matrix z_, y_, dz_, dx_;
+  Buffer z_, y_, dz_, dx_;
   Gemm gemm_z_, gemm_dw_, gemm_dx_;
 };
 

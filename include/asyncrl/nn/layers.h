@@ -24,10 +24,12 @@ namespace asyncrl::nn {
 
 // A read-only view of a column-major float matrix (any outer stride).
 using ConstView = Eigen::Map<const Matrix, Eigen::Unaligned, Eigen::OuterStride<>>;
-using MatrixMap = Eigen::Map<Matrix>;
 using VectorMap = Eigen::Map<Vector>;
 
 inline ConstView View(const Matrix& m) {
+  return ConstView(m.data(), m.rows(), m.cols(), Eigen::OuterStride<>(m.rows()));
+}
+inline ConstView View(const MatrixMap& m) {
   return ConstView(m.data(), m.rows(), m.cols(), Eigen::OuterStride<>(m.rows()));
 }
 inline ConstView View(const Eigen::Ref<const Matrix>& m) {
@@ -102,7 +104,7 @@ class Linear : public Layer {
   MatrixMap w_{nullptr, 0, 0}, dw_{nullptr, 0, 0};
   VectorMap b_{nullptr, 0}, db_{nullptr, 0};
   ConstView x_ = Empty();
-  Matrix y_, dx_;
+  Buffer y_, dx_;
   Gemm gemm_y_, gemm_dw_, gemm_dx_;
 };
 
@@ -179,7 +181,7 @@ class ReLU : public Layer {
  public:
   explicit ReLU(int size) : size_(size) {}
   // The output of the last Forward.
-  const Matrix& output() const { return y_; }
+  const MatrixMap& output() const { return y_; }
   std::string Describe() const override { return "relu"; }
   int input_rows() const override { return size_; }
   int output_rows() const override { return size_; }
@@ -190,7 +192,7 @@ class ReLU : public Layer {
 
  private:
   int size_;
-  Matrix y_, dx_;
+  Buffer y_, dx_;
 };
 
 // Element-wise tanh; Backward uses 1 - y^2 of the kept output.
@@ -207,7 +209,7 @@ class Tanh : public Layer {
 
  private:
   int size_;
-  Matrix y_, dx_;
+  Buffer y_, dx_;
 };
 
 // Marks an image becoming a feature vector. A column already is the flat image, so

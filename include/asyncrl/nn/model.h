@@ -9,6 +9,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <new>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,38 @@ namespace asyncrl::nn {
 
 using Matrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor>;
 using Vector = Eigen::VectorXf;
+using MatrixMap = Eigen::Map<Matrix>;
+
+// A matrix whose storage only grows, used as the Map it is: resize to a shape that fits
+// reuses the storage, where an Eigen::Matrix reallocates at every change of size. The
+// activations of a forward pass alternate between batches of 1 (acting) and of the
+// rollout (learning); with Matrix buffers every layer allocated twice per rollout.
+// Assignment does not resize: resize first, as for a Map.
+class Buffer : public MatrixMap {
+ public:
+  Buffer() : MatrixMap(nullptr, 0, 0) {}
+  Buffer(const Buffer& other) : Buffer() { *this = other; }
+  Buffer& operator=(const Buffer& other) {
+    if (this != &other) {
+      resize(other.rows(), other.cols());
+      MatrixMap::operator=(other);
+    }
+    return *this;
+  }
+  using MatrixMap::operator=;
+  void resize(Eigen::Index rows, Eigen::Index cols) {
+    if (storage_.size() < rows * cols) storage_.resize(rows * cols);
+    new (static_cast<MatrixMap*>(this)) MatrixMap(storage_.data(), rows, cols);
+  }
+  void setZero(Eigen::Index rows, Eigen::Index cols) {
+    resize(rows, cols);
+    MatrixMap::setZero();
+  }
+  using MatrixMap::setZero;
+
+ private:
+  Vector storage_;
+};
 
 // What the network outputs, per column (rows listed top to bottom); A = num_actions
 // (action dimensions for the Gaussian head).
@@ -102,7 +135,7 @@ class Model {
   // Recurrent models: columns are consecutive steps of one sequence; *state is the state
   // before column 0 and is updated to the state after the last column; when episode_start
   // is given and episode_start[t] != 0, the state is zeroed before step t.
-  const Matrix& Forward(const Eigen::Ref<const Matrix>& obs, RecurrentState* state = nullptr,
+  const MatrixMap& Forward(const Eigen::Ref<const Matrix>& obs, RecurrentState* state = nullptr,
                         const uint8_t* episode_start = nullptr);
 
   // Adds d loss / d params into grads(), given d loss / d output of the last Forward
