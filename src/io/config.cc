@@ -347,6 +347,12 @@ std::vector<Field> OptimFields() {
       Number("lr_anneal_steps", S::At<&OptimConfig::lr_anneal_steps>, AtLeast(0),
              "Global steps over which the linear schedule reaches 0; 0: runtime.max_steps "
              "(one of the two must then be set). Ignored by `constant`."),
+      Number("lr_warmup_steps", S::At<&OptimConfig::lr_warmup_steps>, AtLeast(0),
+             "Global steps over which the learning rate rises linearly from 0 to the "
+             "schedule's value; 0: off (the papers). The shared RMSProp average starts at 0, "
+             "so its first updates are up to 1/sqrt(1 - alpha) = 10x larger than later ones; a "
+             "warm-up lets the average fill first (it kept LunarLander's policy from "
+             "collapsing in its first second, docs/BENCHMARKS.md)."),
       Number("rms_decay", S::At<&OptimConfig::rms_decay>, RightOpen(0, 1),
              "RMSProp decay alpha of the shared squared-gradient average "
              "`g = alpha * g + (1 - alpha) * grad^2`; 0.99 in Mnih et al. 2016."),

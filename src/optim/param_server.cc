@@ -135,7 +135,9 @@ void ParamServer::Apply(const float* grad, float lr) {
   }
 }
 
-LrSchedule::LrSchedule(Kind kind, double lr, int64_t horizon) : kind_(kind), lr_(lr), horizon_(horizon) {
+LrSchedule::LrSchedule(Kind kind, double lr, int64_t horizon, int64_t warmup)
+    : kind_(kind), lr_(lr), horizon_(horizon), warmup_(warmup) {
+  if (warmup_ < 0) throw InputError(Format("optim.lr_warmup_steps = ", warmup_, " must be >= 0"));
   if (kind_ == Kind::kLinear && horizon_ <= 0) {
     throw InputError(Format("optim.lr_schedule: linear needs a horizon > 0 (optim.lr_anneal_steps or runtime.max_steps), got ",
                             horizon_));
@@ -149,9 +151,10 @@ LrSchedule::Kind LrSchedule::Parse(const std::string& name) {
 }
 
 float LrSchedule::At(int64_t t) const {
-  if (kind_ == Kind::kConstant) return static_cast<float>(lr_);
-  const double frac = 1.0 - static_cast<double>(t) / static_cast<double>(horizon_);
-  return static_cast<float>(lr_ * std::max(0.0, frac));
+  double lr = lr_;
+  if (kind_ == Kind::kLinear) lr *= std::max(0.0, 1.0 - static_cast<double>(t) / static_cast<double>(horizon_));
+  if (t < warmup_) lr *= static_cast<double>(std::max<int64_t>(t, 0)) / static_cast<double>(warmup_);
+  return static_cast<float>(lr);
 }
 
 float ClipByGlobalNorm(float* grad, size_t n, float max_norm) {

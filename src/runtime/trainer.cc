@@ -151,7 +151,7 @@ class Shared {
   Shared(const io::Config& config, size_t num_params, double wall_offset, int workers)
       : server(num_params, {static_cast<float>(config.optim.rms_decay), static_cast<float>(config.optim.rms_eps)}),
         schedule(optim::LrSchedule::Parse(config.optim.lr_schedule), config.optim.lr,
-                 config.optim.lr_anneal_steps),
+                 config.optim.lr_anneal_steps, config.optim.lr_warmup_steps),
         start_(Clock::now()),
         wall_offset_(wall_offset),
         target_(config.runtime.target_return),
@@ -1050,7 +1050,7 @@ void CheckRunnable(const io::Config& config) {
   AuxFor(config);
   const io::Config resolved = Resolve(config);
   optim::LrSchedule(optim::LrSchedule::Parse(resolved.optim.lr_schedule), resolved.optim.lr,
-                    resolved.optim.lr_anneal_steps);
+                    resolved.optim.lr_anneal_steps, resolved.optim.lr_warmup_steps);
 }
 
 int ExitCode(const TrainResult& result) {

@@ -174,6 +174,21 @@ TEST(LrSchedule, ConstantAndLinear) {
   EXPECT_THROW(LrSchedule::Parse("cosine"), InputError);
 }
 
+// optim.lr_warmup_steps: the rate rises linearly from 0, times the schedule's own value.
+TEST(LrSchedule, WarmupRisesLinearlyThenFollowsTheSchedule) {
+  LrSchedule c(LrSchedule::Kind::kConstant, 1e-3, 0, 100);
+  EXPECT_FLOAT_EQ(c.At(0), 0.0f);
+  EXPECT_FLOAT_EQ(c.At(25), 0.25e-3f);
+  EXPECT_FLOAT_EQ(c.At(99), 0.99e-3f);
+  EXPECT_FLOAT_EQ(c.At(100), 1e-3f);
+  EXPECT_FLOAT_EQ(c.At(10'000), 1e-3f);
+  LrSchedule l(LrSchedule::Kind::kLinear, 1e-3, 1000, 200);
+  EXPECT_FLOAT_EQ(l.At(100), 1e-3f * 0.9f * 0.5f);  // annealed by 10%, half warmed up
+  EXPECT_FLOAT_EQ(l.At(200), 0.8e-3f);
+  EXPECT_FLOAT_EQ(l.At(500), 0.5e-3f);
+  EXPECT_THROW(LrSchedule(LrSchedule::Kind::kConstant, 1e-3, 0, -1), InputError);
+}
+
 TEST(ClipByGlobalNorm, ScalesOnlyAboveThreshold) {
   std::vector<float> g = {3.0f, 4.0f};  // norm 5
   EXPECT_FLOAT_EQ(ClipByGlobalNorm(g.data(), 2, 10.0f), 5.0f);

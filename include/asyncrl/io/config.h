@@ -90,6 +90,7 @@ struct OptimConfig {
   double lr = 7e-4;
   std::string lr_schedule = "constant";  // constant | linear
   int64_t lr_anneal_steps = 0;           // linear: 0 means the run's max_steps
+  int64_t lr_warmup_steps = 0;           // lr rises linearly from 0 over these steps; 0: off
   double rms_decay = 0.99;
   double rms_eps = 0.1;
   double clip_norm = 40.0;  // 0 disables clipping

@@ -127,11 +127,12 @@ void CopyRacy(float* dst, const float* src, size_t n);
 // avg <- alpha * avg + (1 - alpha) * src
 void AverageRacy(float* avg, const float* src, size_t n, float alpha);
 
-// Learning rate at global step t: constant, or linear from lr at t = 0 to 0 at t = horizon.
+// Learning rate at global step t: constant, or linear from lr at t = 0 to 0 at t = horizon;
+// times t / warmup while t < warmup (warmup 0: no warm-up).
 class LrSchedule {
  public:
   enum class Kind { kConstant, kLinear };
-  LrSchedule(Kind kind, double lr, int64_t horizon);
+  LrSchedule(Kind kind, double lr, int64_t horizon, int64_t warmup = 0);
   // Throws InputError for an unknown name.
   static Kind Parse(const std::string& name);
   float At(int64_t t) const;
@@ -141,6 +142,7 @@ class LrSchedule {
   Kind kind_;
   double lr_;
   int64_t horizon_;
+  int64_t warmup_;
 };
 
 // Scales grad in place so that its L2 norm is at most max_norm (0 disables). Returns the
