@@ -75,7 +75,7 @@ void NStepTargets(std::span<const float> rewards, std::span<const float> bootstr
   }
 }
 
-LossStats TdLossAndGrad(const nn::Matrix& q, std::span<const int> actions, std::span<const float> targets,
+LossStats TdLossAndGrad(const Eigen::Ref<const nn::Matrix>& q, std::span<const int> actions, std::span<const float> targets,
                         std::span<const float> weights, DqnLoss loss, double huber_delta, double scale,
                         nn::Matrix& grad, std::span<float> td_errors) {
   const int b = static_cast<int>(actions.size());

@@ -111,7 +111,7 @@ void NStepTargets(std::span<const float> rewards, std::span<const float> bootstr
 // only the rows of the taken actions are non-zero, columns >= B are zero). weights empty:
 // all 1. td_errors (size B) receives q(a_j, j) - y_j. stats.value_loss is the weighted loss
 // before scale, summed over the samples.
-LossStats TdLossAndGrad(const nn::Matrix& q, std::span<const int> actions, std::span<const float> targets,
+LossStats TdLossAndGrad(const Eigen::Ref<const nn::Matrix>& q, std::span<const int> actions, std::span<const float> targets,
                         std::span<const float> weights, DqnLoss loss, double huber_delta, double scale,
                         nn::Matrix& grad, std::span<float> td_errors);
 
