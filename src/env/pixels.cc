@@ -579,14 +579,19 @@ double RawReward(const Env& env, const StepResult& result) {
 
 std::optional<Action> NoopActionOf(const std::string& id) {
   static constexpr float kZero2[2] = {0.0f, 0.0f};
+  static constexpr float kZero3[3] = {0.0f, 0.0f, 0.0f};
   Action a;
   if (id == "Acrobot-v1" || id == "MountainCar-v0") {
     a.index = 1;  // zero torque; no push
     return a;
   }
-  if (id == "LunarLander-v3") return a;  // 0: do nothing
+  if (id == "LunarLander-v3" || id == "CarRacingDiscrete-v3") return a;  // 0: do nothing
   if (id == "LunarLanderContinuous-v3") {
     a.values = kZero2;  // main engine off (<= 0), side engines off (|x| <= 0.5)
+    return a;
+  }
+  if (id == "CarRacing-v3") {
+    a.values = kZero3;  // no steering, gas or brake
     return a;
   }
   return std::nullopt;

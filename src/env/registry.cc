@@ -3,6 +3,7 @@
 #include <span>
 
 #include "asyncrl/env/acrobot.h"
+#include "asyncrl/env/car_racing.h"
 #include "asyncrl/env/cartpole.h"
 #include "asyncrl/env/lunar_lander.h"
 #include "asyncrl/env/mountain_car.h"
@@ -28,6 +29,10 @@ std::unique_ptr<Env> MakeLunarLanderContinuous() {
   return std::make_unique<LunarLander>(LunarLanderOptions{.continuous = true});
 }
 
+std::unique_ptr<Env> MakeCarRacingDiscrete() {
+  return std::make_unique<CarRacing>(CarRacingOptions{.continuous = false});
+}
+
 // in the order RegisteredIds lists them
 constexpr Registration kRegistry[] = {
     {&CartPole::Spec, &MakeEnv<CartPole>},
@@ -35,6 +40,8 @@ constexpr Registration kRegistry[] = {
     {&MountainCar::Spec, &MakeEnv<MountainCar>},
     {&LunarLander::Spec, &MakeEnv<LunarLander>},
     {&LunarLander::ContinuousSpec, &MakeLunarLanderContinuous},
+    {&CarRacing::Spec, &MakeEnv<CarRacing>},
+    {&CarRacing::DiscreteSpec, &MakeCarRacingDiscrete},
 };
 
 const Registration& Find(const std::string& id) {

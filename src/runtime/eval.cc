@@ -97,7 +97,7 @@ uint64_t EvalEpisodeSeed(uint64_t seed, int episode) {
 double DefaultFps(const io::Config& config) {
   const std::string& id = config.env.id;
   double fps = 30.0;
-  if (id.rfind("CartPole", 0) == 0 || id.rfind("LunarLander", 0) == 0)
+  if (id.rfind("CartPole", 0) == 0 || id.rfind("LunarLander", 0) == 0 || id.rfind("CarRacing", 0) == 0)
     fps = 50.0;
   else if (id.rfind("Acrobot", 0) == 0)
     fps = 15.0;

@@ -10,7 +10,7 @@ namespace {
 
 TEST(Registry, ListsTheRegisteredEnvs) {
   EXPECT_EQ(RegisteredIds(), (std::vector<std::string>{"CartPole-v1", "Acrobot-v1", "MountainCar-v0", "LunarLander-v3",
-                                                       "LunarLanderContinuous-v3"}));
+                                                       "LunarLanderContinuous-v3", "CarRacing-v3", "CarRacingDiscrete-v3"}));
 }
 
 TEST(Registry, SpecOfGivesLimitsAndThresholds) {
@@ -25,6 +25,10 @@ TEST(Registry, SpecOfGivesLimitsAndThresholds) {
   for (const char* id : {"LunarLander-v3", "LunarLanderContinuous-v3"}) {
     EXPECT_EQ(SpecOf(id).max_episode_steps, 1000) << id;
     EXPECT_EQ(SpecOf(id).reward_threshold, 200.0) << id;
+  }
+  for (const char* id : {"CarRacing-v3", "CarRacingDiscrete-v3"}) {
+    EXPECT_EQ(SpecOf(id).max_episode_steps, 1000) << id;
+    EXPECT_EQ(SpecOf(id).reward_threshold, 900.0) << id;
   }
 }
 
@@ -50,7 +54,7 @@ TEST(Registry, UnknownIdNamesTheNearestAndAll) {
   } catch (const InputError& e) {
     EXPECT_STREQ(e.what(),
                  "unknown env id 'CartPol-v1' (did you mean CartPole-v1?); registered: CartPole-v1, "
-                 "Acrobot-v1, MountainCar-v0, LunarLander-v3, LunarLanderContinuous-v3");
+                 "Acrobot-v1, MountainCar-v0, LunarLander-v3, LunarLanderContinuous-v3, CarRacing-v3, CarRacingDiscrete-v3");
   }
   try {
     SpecOf("Pong-v5");
@@ -58,7 +62,7 @@ TEST(Registry, UnknownIdNamesTheNearestAndAll) {
   } catch (const InputError& e) {
     EXPECT_STREQ(e.what(),
                  "unknown env id 'Pong-v5'; registered: CartPole-v1, Acrobot-v1, MountainCar-v0, LunarLander-v3, "
-                 "LunarLanderContinuous-v3");
+                 "LunarLanderContinuous-v3, CarRacing-v3, CarRacingDiscrete-v3");
   }
   EXPECT_THROW(MakeUnwrapped("acrobot"), InputError);
 }

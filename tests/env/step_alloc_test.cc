@@ -34,7 +34,10 @@ namespace {
 // Envs that build a new Box2D world on every Reset, as Gymnasium v3 does (a reused world
 // keeps broad-phase and contact order from earlier episodes, so a seed's trajectory would
 // depend on history). Their Reset allocates the world; their Step still must not.
-bool NewWorldPerReset(const std::string& id) { return id == "LunarLander-v3" || id == "LunarLanderContinuous-v3"; }
+bool NewWorldPerReset(const std::string& id) {
+  return id == "LunarLander-v3" || id == "LunarLanderContinuous-v3" || id == "CarRacing-v3" ||
+         id == "CarRacingDiscrete-v3";
+}
 
 TEST(StepAllocations, NoneInStepOrReset) {
   for (const std::string& id : RegisteredIds()) {

@@ -55,7 +55,7 @@ void ValidateEvalOptions(const EvalOptions& options);
 uint64_t EvalEpisodeSeed(uint64_t seed, int episode);
 
 // Frames per second that play an env's renders in real time: its simulation rate
-// (CartPole 50, Acrobot 15, MountainCar 30, LunarLander 50, else 30), divided by the
+// (CartPole 50, Acrobot 15, MountainCar 30, LunarLander 50, CarRacing 50, else 30), divided by the
 // action repeat of a pixel env (one render per agent step).
 double DefaultFps(const io::Config& config);
 
