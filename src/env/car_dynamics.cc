@@ -10,7 +10,7 @@ namespace {
 // the hull outline, four convex pieces, in pixels (x kSize)
 constexpr double kHullPoly1[4][2] = {{-60, 130}, {60, 130}, {60, 110}, {-60, 110}};
 constexpr double kHullPoly2[4][2] = {{-15, 120}, {15, 120}, {20, 20}, {-20, 20}};
-constexpr double kHullPoly3[8][2] = {{25, 20}, {50, -10}, {50, -40}, {20, -90},
+constexpr double kHullPoly3[8][2] = {{25, 20},   {50, -10},  {50, -40},  {20, -90},
                                      {-20, -90}, {-50, -40}, {-50, -10}, {-25, 20}};
 constexpr double kHullPoly4[4][2] = {{-50, -120}, {50, -120}, {50, -90}, {-50, -90}};
 

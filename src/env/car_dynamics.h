@@ -7,6 +7,7 @@
 #include <box2d/box2d.h>
 
 #include <array>
+#include <cstdint>
 
 namespace asyncrl::env::detail {
 
@@ -22,14 +23,15 @@ struct CarWheel {
 class Car {
  public:
   static constexpr double kSize = 0.02;
-  static constexpr double kEnginePower = 100000000.0 * kSize * kSize;         // 40000
-  static constexpr double kWheelMomentOfInertia = 4000.0 * kSize * kSize;     // 1.6
-  static constexpr double kFrictionLimit = 1000000.0 * kSize * kSize;         // 400
-  static constexpr double kWheelR = 27.0, kWheelW = 14.0;                     // pixels (x kSize)
-  static constexpr double kBrakeForce = 15.0;                                 // rad/s per unit brake
-  static constexpr double kTyreStiffness = 205000.0 * kSize * kSize;          // 82
-  static constexpr double kMaxMotorTorque = 180.0 * 900.0 * kSize * kSize;    // 64.8
-  static constexpr double kWheelPos[4][2] = {{-55, 80}, {55, 80}, {-55, -82}, {55, -82}};  // x kSize
+  static constexpr double kEnginePower = 100000000.0 * kSize * kSize;       // 40000
+  static constexpr double kWheelMomentOfInertia = 4000.0 * kSize * kSize;   // 1.6
+  static constexpr double kFrictionLimit = 1000000.0 * kSize * kSize;       // 400
+  static constexpr double kWheelR = 27.0, kWheelW = 14.0;                   // pixels (x kSize)
+  static constexpr double kBrakeForce = 15.0;                               // rad/s per unit brake
+  static constexpr double kTyreStiffness = 205000.0 * kSize * kSize;        // 82
+  static constexpr double kMaxMotorTorque = 180.0 * 900.0 * kSize * kSize;  // 64.8
+  // wheel centres on the hull, front left, front right, rear left, rear right (x kSize)
+  static constexpr double kWheelPos[4][2] = {{-55, 80}, {55, 80}, {-55, -82}, {55, -82}};
   // The body userData of wheel w is kWheelTag + w (tiles use other values; the hull 0).
   static constexpr uintptr_t kWheelTag = 0x10;
 

@@ -9,12 +9,12 @@
 #include <numbers>
 #include <optional>
 
+#include "asyncrl/env/raster.h"
 #include "asyncrl/env/state_io.h"
 #include "asyncrl/util/error.h"
 #include "asyncrl/util/rng.h"
 #include "car_dynamics.h"
 #include "common.h"
-#include "asyncrl/env/raster.h"
 
 namespace asyncrl::env {
 
@@ -45,11 +45,11 @@ using TrackPoint = CarRacing::TrackPoint;
 
 constexpr double kPi = std::numbers::pi;
 constexpr double kDt = 1.0 / CR::kFps;
-constexpr int kNoFreeze = 2500;                  // track generation steps at most
+constexpr int kNoFreeze = 2500;                   // track generation steps at most
 constexpr std::size_t kMaxTrack = kNoFreeze + 8;  // reserve: no track is longer
-constexpr std::size_t kActionLogReserve = 1024;  // covers a TimeLimit(1000) episode
-constexpr int kMaxTrackAttempts = 10000;         // Gymnasium retries forever; a failure this often is a bug
-constexpr uintptr_t kTileTag = 0x1000;           // body userData of tile i: kTileTag + i
+constexpr std::size_t kActionLogReserve = 1024;   // covers a TimeLimit(1000) episode
+constexpr int kMaxTrackAttempts = 10000;          // Gymnasium retries forever; a failure this often is a bug
+constexpr uintptr_t kTileTag = 0x1000;            // body userData of tile i: kTileTag + i
 
 // One action as Step received it: three continuous values, or the discrete index in a[0].
 struct LoggedAction {
@@ -463,7 +463,7 @@ void CarRacing::Episode::Draw(Raster& raster, int width, int height, double show
   raster.Begin(width, height, 0, 0, 0);  // pygame's new surface is black
   RasterPoint q[8];
   // a quad of q in colour c + add, truncated to integers as Gymnasium's int(c)
-  auto fill_quad = [&](const double (&c)[3], double add) {
+  auto fill_quad = [&](const double(&c)[3], double add) {
     raster.Fill(std::span(q, 4), static_cast<float>(std::floor(c[0] + add)), static_cast<float>(std::floor(c[1] + add)),
                 static_cast<float>(std::floor(c[2] + add)));
   };
@@ -705,8 +705,15 @@ CarRacing::WheelState CarRacing::wheel_state(int wheel) const {
   RequireStarted(episode_->sim);
   ASYNCRL_CHECK(wheel >= 0 && wheel < 4, "wheel ", wheel);
   const detail::CarWheel& w = episode_->sim->car->wheels()[static_cast<std::size_t>(wheel)];
-  return {w.gas,   w.brake, w.steer, w.phase, w.omega, w.joint->GetJointAngle(),
-          w.tiles, w.body->GetPosition().x, w.body->GetPosition().y};
+  return {w.gas,
+          w.brake,
+          w.steer,
+          w.phase,
+          w.omega,
+          w.joint->GetJointAngle(),
+          w.tiles,
+          w.body->GetPosition().x,
+          w.body->GetPosition().y};
 }
 
 double CarRacing::total_reward() const { return episode_->reward; }

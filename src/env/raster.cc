@@ -91,8 +91,8 @@ void Raster::Edge(RasterPoint a, RasterPoint b) {
       if (t > 0.0 && t < 1.0) ts[n++] = t;
     }
   }
+  if (n == 3 && ts[1] > ts[2]) std::swap(ts[1], ts[2]);  // both crossings, in order
   ts[n++] = 1.0;
-  std::sort(ts + 1, ts + n - 1);
   for (int k = 0; k + 1 < n; ++k) {
     const double t0 = ts[k], t1 = ts[k + 1];
     const double xa = a.x + dx * t0, xb = a.x + dx * t1;

@@ -24,8 +24,8 @@ using testing::Act;
 using testing::TestSeed;
 
 constexpr double kPi = std::numbers::pi;
-constexpr double kTileStep = 21.0 / 6.0;       // TRACK_DETAIL_STEP
-constexpr double kPlayfield = 2000.0 / 6.0;    // PLAYFIELD
+constexpr double kTileStep = 21.0 / 6.0;     // TRACK_DETAIL_STEP
+constexpr double kPlayfield = 2000.0 / 6.0;  // PLAYFIELD
 
 Action Values(const std::array<float, 3>& v) {
   Action a;
@@ -306,6 +306,12 @@ TEST(CarRacing, DrivingALapTerminatesTheEpisode) {
     const float brake = speed > 32.0 ? 0.3f : 0.0f;
     r = env.Step(Values({steer, gas, brake}), obs);
     sum += r.reward;
+    if (t == 700 && WriteFrames()) {
+      cv::Mat big;
+      cv::resize(env.state_frame(), big, cv::Size(384, 384), 0, 0, cv::INTER_NEAREST);
+      WritePng(big, "/tmp/car_racing_lap_state_x4.png");
+      WritePng(env.Render(), "/tmp/car_racing_lap_video.png");
+    }
   }
   ASSERT_TRUE(r.terminated) << "no lap after " << t << " steps (" << env.progress().visited_count() << " of " << n
                             << " tiles)";
@@ -431,7 +437,7 @@ TEST(CarRacing, SaveRestoreReplaysTheEpisode) {
     bad[bad.size() - 1] ^= 0x01;  // a bit of the saved hull angle
     EXPECT_THROW(copy.RestoreState(bad), InputError);
     bad = saved;
-    constexpr std::size_t kAfterActions = 32 + 1 + 8 + 8 + 3 * 4;  // RNG, needs_reset, reward, time, hull
+    constexpr std::size_t kAfterActions = 32 + 1 + 8 + 8 + 3 * 4;     // RNG, needs_reset, reward, time, hull
     bad[bad.size() - kAfterActions - 1] ^= continuous ? 0x40 : 0x01;  // the last logged action
     EXPECT_THROW(copy.RestoreState(bad), InputError);
     EXPECT_EQ(copy.SaveState(), before);
@@ -471,7 +477,8 @@ TEST(CarRacingAlignment, FixedActionReturns) {
     std::array<float, 3> action;
     double expected;
   };
-  for (const Case& c : {Case{{0.0f, 0.5f, 0.0f}, 65.0}, Case{{0.1f, 0.3f, 0.0f}, 18.5}, Case{{0.0f, 0.7f, 0.1f}, 42.7}}) {
+  for (const Case& c :
+       {Case{{0.0f, 0.5f, 0.0f}, 65.0}, Case{{0.1f, 0.3f, 0.0f}, 18.5}, Case{{0.0f, 0.7f, 0.1f}, 42.7}}) {
     const double mean = FixedActionMean(c.action, seeds);
     std::cout << "[ measure  ] CarRacing-v3 action (" << c.action[0] << ", " << c.action[1] << ", " << c.action[2]
               << "): mean return of 100 steps " << mean << " over " << seeds << " seeds (reference " << c.expected

@@ -50,7 +50,8 @@ TEST(Raster, CoverageIsTheAreaInsideEachPixel) {
   const std::vector<double> c = Coverage(r);
   const double expected[3][5] = {{0, 0.375, 0.5, 0.375, 0}, {0, 0.75, 1, 0.75, 0}, {0, 0.375, 0.5, 0.375, 0}};
   for (int y = 0; y < 3; ++y) {
-    for (int x = 0; x < 5; ++x) EXPECT_NEAR(c[static_cast<std::size_t>(y * 5 + x)], expected[y][x], 0.5 / 255) << x << "," << y;
+    for (int x = 0; x < 5; ++x)
+      EXPECT_NEAR(c[static_cast<std::size_t>(y * 5 + x)], expected[y][x], 0.5 / 255) << x << "," << y;
   }
 }
 

@@ -9,8 +9,9 @@ namespace asyncrl::env {
 namespace {
 
 TEST(Registry, ListsTheRegisteredEnvs) {
-  EXPECT_EQ(RegisteredIds(), (std::vector<std::string>{"CartPole-v1", "Acrobot-v1", "MountainCar-v0", "LunarLander-v3",
-                                                       "LunarLanderContinuous-v3", "CarRacing-v3", "CarRacingDiscrete-v3"}));
+  EXPECT_EQ(RegisteredIds(),
+            (std::vector<std::string>{"CartPole-v1", "Acrobot-v1", "MountainCar-v0", "LunarLander-v3",
+                                      "LunarLanderContinuous-v3", "CarRacing-v3", "CarRacingDiscrete-v3"}));
 }
 
 TEST(Registry, SpecOfGivesLimitsAndThresholds) {
@@ -52,9 +53,10 @@ TEST(Registry, UnknownIdNamesTheNearestAndAll) {
     Make("CartPol-v1");
     FAIL() << "expected InputError";
   } catch (const InputError& e) {
-    EXPECT_STREQ(e.what(),
-                 "unknown env id 'CartPol-v1' (did you mean CartPole-v1?); registered: CartPole-v1, "
-                 "Acrobot-v1, MountainCar-v0, LunarLander-v3, LunarLanderContinuous-v3, CarRacing-v3, CarRacingDiscrete-v3");
+    EXPECT_STREQ(
+        e.what(),
+        "unknown env id 'CartPol-v1' (did you mean CartPole-v1?); registered: CartPole-v1, "
+        "Acrobot-v1, MountainCar-v0, LunarLander-v3, LunarLanderContinuous-v3, CarRacing-v3, CarRacingDiscrete-v3");
   }
   try {
     SpecOf("Pong-v5");

@@ -95,7 +95,7 @@ class CarRacing final : public Env {
   static constexpr int kVideoW = 600, kVideoH = 400;
   static constexpr int kWindowW = 1000, kWindowH = 800;
   static constexpr double kScale = 6.0;
-  static constexpr double kTrackRad = 900.0 / kScale;   // 150 m
+  static constexpr double kTrackRad = 900.0 / kScale;    // 150 m
   static constexpr double kPlayfield = 2000.0 / kScale;  // 333.3 m
   static constexpr double kFps = 50.0;
   static constexpr double kZoom = 2.7;

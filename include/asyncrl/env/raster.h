@@ -46,9 +46,9 @@ class Raster {
   void Segment(double x0, double y0, double x1, double y1);
 
   int w_ = 0, h_ = 0;
-  std::vector<float> acc_;    // (w + 2) x h signed-area differences, all zero between Fills
-  std::vector<float> layer_;  // w x h x 4: coverage, coverage * r, * g, * b
-  std::vector<float> image_;  // w x h x 3
+  std::vector<float> acc_;                       // (w + 2) x h signed-area differences, all zero between Fills
+  std::vector<float> layer_;                     // w x h x 4: coverage, coverage * r, * g, * b
+  std::vector<float> image_;                     // w x h x 3
   int lx0_ = 0, ly0_ = 0, lx1_ = -1, ly1_ = -1;  // the layer's touched pixels, inclusive
 };
 
