@@ -69,6 +69,10 @@ double Sign(double v) { return v > 0.0 ? 1.0 : (v < 0.0 ? -1.0 : 0.0); }  // np.
 // Gymnasium's _create_track from the current RNG state: 24 draws, then the track walk.
 // Fills `raw` with the whole walk and `track` with the closed lap; false when the walk
 // found no lap or its ends do not meet (the caller retries with the next draws).
+// RNG use: per checkpoint the angle noise, then the radius, both drawn even for the first
+// and last checkpoints, which overwrite them (as Gymnasium does); numpy's
+// uniform(low, high) becomes Rng::Uniform(low, high) on asyncrl's xoshiro stream, so the
+// draws match Gymnasium's in number and order but not in value.
 bool CreateTrack(Rng& rng, std::vector<TrackPoint>& raw, std::vector<TrackPoint>& track) {
   struct Checkpoint {
     double alpha, x, y;
@@ -235,8 +239,14 @@ void FrictionDetector::OnContact(b2Contact* contact, bool begin) {
   const uintptr_t u1 = contact->GetFixtureA()->GetBody()->GetUserData().pointer;
   const uintptr_t u2 = contact->GetFixtureB()->GetBody()->GetUserData().pointer;
   uintptr_t tile = 0, other = 0;
-  if (u1 >= kTileTag) tile = u1, other = u2;
-  if (u2 >= kTileTag) tile = u2, other = u1;
+  if (u1 >= kTileTag) {
+    tile = u1;
+    other = u2;
+  }
+  if (u2 >= kTileTag) {
+    tile = u2;
+    other = u1;
+  }
   if (tile == 0) return;
   const std::size_t idx = tile - kTileTag;
   (*sim_.touched)[idx] = 1;
@@ -303,7 +313,10 @@ void CarRacing::Episode::Begin(const CarRacingOptions& o, bool render) {
   t = 0.0;
   actions.clear();
 
-  if (o.domain_randomize) {  // _reinit_colors(randomize=True): road, background, one grass channel +20
+  // _reinit_colors(randomize=True): road, background, one grass channel +20. numpy's
+  // uniform(0, 210, size=3) is taken as three draws in channel order and integers(3) as
+  // Rng::Below(3); the reference facts do not state numpy's internal order, this is ours.
+  if (o.domain_randomize) {
     for (double& c : road) c = rng.Uniform(0.0, 210.0);
     for (double& c : bg) c = rng.Uniform(0.0, 210.0);
     std::copy(std::begin(bg), std::end(bg), std::begin(grass));
@@ -426,16 +439,16 @@ constexpr uint8_t kDigitMasks[10] = {0x3f, 0x06, 0x5b, 0x4f, 0x66, 0x6d, 0x7d, 0
 constexpr uint8_t kMinusMask = 0x40;
 
 void DrawDigit(Raster& raster, const View& v, uint8_t mask, double x, double y) {
-  constexpr double w = 18.0, h = 30.0, t = 4.5;  // about pygame's 42-px default font
-  const double mid = y + h / 2;
+  constexpr double kW = 18.0, kH = 30.0, kT = 4.5;  // about pygame's 42-px default font
+  const double mid = y + kH / 2;
   const double rects[7][4] = {
-      {x, y, x + w, y + t},                  // a
-      {x + w - t, y, x + w, mid},            // b
-      {x + w - t, mid, x + w, y + h},        // c
-      {x, y + h - t, x + w, y + h},          // d
-      {x, mid, x + t, y + h},                // e
-      {x, y, x + t, mid},                    // f
-      {x, mid - t / 2, x + w, mid + t / 2},  // g
+      {x, y, x + kW, y + kT},                   // a
+      {x + kW - kT, y, x + kW, mid},            // b
+      {x + kW - kT, mid, x + kW, y + kH},       // c
+      {x, y + kH - kT, x + kW, y + kH},         // d
+      {x, mid, x + kT, y + kH},                 // e
+      {x, y, x + kT, mid},                      // f
+      {x, mid - kT / 2, x + kW, mid + kT / 2},  // g
   };
   for (int k = 0; k < 7; ++k) {
     if ((mask & (1 << k)) == 0) continue;
@@ -537,18 +550,18 @@ void CarRacing::Episode::Draw(Raster& raster, int width, int height, double show
   raster.EndLayer();
 
   // the indicator bar, in window coordinates after the flip
-  const double W = kWindowW, H = kWindowH, sw = W / 40.0, sh = H / 40.0;
+  const double win_w = kWindowW, win_h = kWindowH, sw = win_w / 40.0, sh = win_h / 40.0;
   auto rect = [&](double x0, double y0, double x1, double y1, float r, float g, float b) {
     q[0] = v.Screen(x0, y0), q[1] = v.Screen(x1, y0), q[2] = v.Screen(x1, y1), q[3] = v.Screen(x0, y1);
     raster.Fill(std::span(q, 4), r, g, b);
   };
-  rect(0, H - 5 * sh, W, H, 0, 0, 0);
+  rect(0, win_h - 5 * sh, win_w, win_h, 0, 0, 0);
   raster.EndLayer();
   auto vertical = [&](int place, double value, double shown, float r, float g, float b) {
-    if (std::abs(value) > 1e-4) rect(place * sw, H - (sh + sh * shown), (place + 1) * sw, H - sh, r, g, b);
+    if (std::abs(value) > 1e-4) rect(place * sw, win_h - (sh + sh * shown), (place + 1) * sw, win_h - sh, r, g, b);
   };
   auto horizontal = [&](int place, double value, double shown, float r, float g, float b) {
-    if (std::abs(value) > 1e-4) rect(place * sw, H - 4 * sh, (place + shown) * sw, H - 2 * sh, r, g, b);
+    if (std::abs(value) > 1e-4) rect(place * sw, win_h - 4 * sh, (place + shown) * sw, win_h - 2 * sh, r, g, b);
   };
   const b2Vec2 vel = hull->GetLinearVelocity();
   const double speed = std::sqrt(static_cast<double>(vel.x) * vel.x + static_cast<double>(vel.y) * vel.y);
@@ -564,11 +577,11 @@ void CarRacing::Episode::Draw(Raster& raster, int width, int height, double show
   horizontal(30, gyro, -0.8 * gyro, 255, 0, 0);
   raster.EndLayer();
 
-  // the score, f"{reward:04.0f}", centred at (60, H - H * 2.5 / 40)
+  // the score, f"{reward:04.0f}", centred at (60, H - H * 2.5 / 40) of the window
   char text[32];
   const int len = std::snprintf(text, sizeof text, "%04.0f", shown_score);
   constexpr double kAdvance = 23.5, kDigitH = 30.0;
-  const double x0 = 60.0 - kAdvance * len / 2 + (kAdvance - 18.0) / 2, y0 = H - H * 2.5 / 40 - kDigitH / 2;
+  const double x0 = 60.0 - kAdvance * len / 2 + (kAdvance - 18.0) / 2, y0 = win_h - win_h * 2.5 / 40 - kDigitH / 2;
   for (int i = 0; i < len && i < static_cast<int>(sizeof text); ++i) {
     const char c = text[i];
     const uint8_t mask = c == '-' ? kMinusMask : (c >= '0' && c <= '9' ? kDigitMasks[c - '0'] : 0);
@@ -588,7 +601,9 @@ void FrameToChw(const cv::Mat& frame, std::span<float> obs) {
     const uint8_t* p = frame.ptr<uint8_t>(y);
     const std::size_t row = static_cast<std::size_t>(y) * CR::kStateW;
     for (int x = 0; x < CR::kStateW; ++x) {
-      for (std::size_t c = 0; c < 3; ++c) obs[c * plane + row + x] = static_cast<float>(p[x * 3 + c]) / 255.0f;
+      for (std::size_t c = 0; c < 3; ++c)
+        obs[c * plane + row + static_cast<std::size_t>(x)] =
+            static_cast<float>(p[3 * x + static_cast<int>(c)]) / 255.0f;
     }
   }
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 
 #include "asyncrl/util/error.h"
@@ -130,7 +131,7 @@ void Raster::Fill(std::span<const RasterPoint> points, float r, float g, float b
       row[x] = 0.0f;
       const float c = std::min(1.0f, std::abs(sum));
       if (c > 0.0f) {
-        float* p = out + x * 4;
+        float* p = out + static_cast<std::ptrdiff_t>(x) * 4;
         p[0] += c;
         p[1] += c * r;
         p[2] += c * g;
@@ -151,11 +152,11 @@ void Raster::EndLayer() {
     float* layer = layer_.data() + static_cast<std::size_t>(y) * w_ * 4;
     float* image = image_.data() + static_cast<std::size_t>(y) * w_ * 3;
     for (int x = lx0_; x <= lx1_; ++x) {
-      float* l = layer + x * 4;
+      float* l = layer + static_cast<std::ptrdiff_t>(x) * 4;
       const float cov = l[0];
       if (cov > 0.0f) {
         const float alpha = std::min(1.0f, cov), inv = 1.0f / cov;
-        float* p = image + x * 3;
+        float* p = image + static_cast<std::ptrdiff_t>(x) * 3;
         for (int k = 0; k < 3; ++k) p[k] += (l[k + 1] * inv - p[k]) * alpha;
       }
       l[0] = l[1] = l[2] = l[3] = 0.0f;

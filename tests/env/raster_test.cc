@@ -83,8 +83,8 @@ TEST(Raster, ClipsPolygonsLeavingThePicture) {
   r.EndLayer();
   const std::vector<double> c = Coverage(r);
   double corner = 0;
-  for (int y = 0; y < 5; ++y) {
-    for (int x = 0; x < 5; ++x) corner += c[static_cast<std::size_t>(y * 8 + x)];
+  for (std::size_t y = 0; y < 5; ++y) {
+    for (std::size_t x = 0; x < 5; ++x) corner += c[y * 8 + x];
   }
   EXPECT_NEAR(corner, 25.0, 1e-9);
   // the triangle's part with x in [6, 8]: area of the whole minus the part beyond x = 8
