@@ -239,8 +239,14 @@ TEST(Cli, InterruptWritesACheckpointAndTheResumedRunSolves) {
   const fs::path run = Scratch() / "interrupted";
   fs::remove_all(run);
   const std::string config = std::string(ASYNCRL_SOURCE_DIR) + "/configs/cartpole_a3c.yaml";
+  // SIGINT only once the run is training: a background job of a non-interactive shell starts
+  // with SIGINT ignored until asyncrl installs its handler, so a signal sent during a slow
+  // start (a loaded machine) would be lost. The first metrics row is written after that.
+  const std::string metrics = (run / "metrics.csv").string();
   const Outcome o = RunCli("train " + config + " --threads 2 --plain --run-dir " + run.string() +
-                           " --set runtime.stop_on_target=false & p=$!; sleep 1.5; kill -INT $p; wait $p");
+                           " --set runtime.stop_on_target=false & p=$!; for i in $(seq 600); do "
+                           "[ -f " + metrics + " ] && [ \"$(wc -l < " + metrics + ")\" -ge 2 ] && break; sleep 0.05; done; "
+                           "sleep 0.3; kill -INT $p; wait $p");
   EXPECT_EQ(o.code, 130) << o.err;
   EXPECT_NE(o.out.find("to continue: asyncrl resume " + run.string()), std::string::npos) << o.out;
   EXPECT_NE(o.out.find("checkpoint: " + run.string() + "/checkpoints/ckpt-"), std::string::npos) << o.out;
