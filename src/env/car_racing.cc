@@ -52,9 +52,8 @@ constexpr int kMaxTrackAttempts = 10000;          // Gymnasium retries forever; 
 constexpr uintptr_t kTileTag = 0x1000;            // body userData of tile i: kTileTag + i
 
 // One action as Step received it: three continuous values, or the discrete index in a[0].
-struct LoggedAction {
-  float a[3] = {0.0f, 0.0f, 0.0f};
-};
+// steer, gas, brake; or the discrete index in [0]
+using LoggedAction = std::array<float, 3>;
 
 // A road polygon to draw: a tile (tile >= 0, coloured by its state) or a border piece.
 struct RoadPoly {
@@ -384,11 +383,11 @@ StepResult CarRacing::Episode::Advance(const CarRacingOptions& o, const LoggedAc
   Car& car = *s.car;
   if (a != nullptr) {
     if (o.continuous) {
-      car.Steer(-static_cast<double>(a->a[0]));
-      car.Gas(a->a[1]);
-      car.Brake(a->a[2]);
+      car.Steer(-static_cast<double>((*a)[0]));
+      car.Gas((*a)[1]);
+      car.Brake((*a)[2]);
     } else {
-      const int index = static_cast<int>(a->a[0]);
+      const int index = static_cast<int>((*a)[0]);
       car.Steer(-0.6 * (index == 1) + 0.6 * (index == 2));
       car.Gas(0.2 * (index == 3));
       car.Brake(0.8 * (index == 4));
@@ -654,16 +653,16 @@ StepResult CarRacing::Step(const Action& action, std::span<float> obs) {
   Episode& e = *episode_;
   if (e.needs_reset) [[unlikely]]
     detail::ThrowStepAfterEnd(*this);
-  LoggedAction a;
+  LoggedAction a{};
   if (options_.continuous) {
     if (action.values.size() != 3 || !std::isfinite(action.values[0]) || !std::isfinite(action.values[1]) ||
         !std::isfinite(action.values[2])) [[unlikely]]
       ThrowBadBoxAction(action, *this);
-    a.a[0] = action.values[0];
-    a.a[1] = action.values[1];
-    a.a[2] = action.values[2];
+    a[0] = action.values[0];
+    a[1] = action.values[1];
+    a[2] = action.values[2];
   } else {
-    a.a[0] = static_cast<float>(detail::CheckedDiscreteAction(action, kNumActions, *this));
+    a[0] = static_cast<float>(detail::CheckedDiscreteAction(action, kNumActions, *this));
   }
   detail::CheckObsBuffer(obs, kObsSize, *this);
   e.actions.push_back(a);  // within the reserved capacity for episodes up to 1024 steps
@@ -760,20 +759,8 @@ std::vector<uint8_t> CarRacing::SaveState() const {
   p.WriteF64(options_.lap_complete_percent);
   p.WriteBool(options_.domain_randomize);
   const bool started = e.sim != nullptr;
-  p.WriteBool(started);
-  Rng start;
-  start.set_state(started ? e.start_rng : e.rng.state());
-  WriteRng(p, start);
-  p.WriteU64(e.actions.size());
-  for (const LoggedAction& a : e.actions) {
-    if (options_.continuous) {
-      for (float v : a.a) p.WriteF32(v);
-    } else {
-      p.WriteU8(static_cast<uint8_t>(a.a[0]));
-    }
-  }
-  WriteRng(p, e.rng);
-  p.WriteBool(e.needs_reset);
+  WriteEpisodeLog(p, options_.continuous, started, started ? e.start_rng : e.rng.state(), e.actions, e.rng.state(),
+                  e.needs_reset);
   p.WriteF64(e.reward);
   p.WriteF64(e.t);
   const b2Body* hull = started ? e.sim->car->hull() : nullptr;
@@ -795,28 +782,12 @@ void CarRacing::RestoreState(std::span<const uint8_t> bytes) {
                   saved.domain_randomize, "; this env has lap_complete_percent ", options_.lap_complete_percent,
                   ", domain_randomize ", options_.domain_randomize));
   }
-  const bool started = r.ReadBool();
-  const Rng::State start = ReadRng(r);
-  const uint64_t n = r.ReadU64();
-  const std::size_t action_bytes = options_.continuous ? 12 : 1;
-  if (n > r.remaining() / action_bytes) r.Fail(Format("action count ", n, " exceeds the bytes left"));
-  if (!started && n != 0) r.Fail(Format("no episode was started but ", n, " actions are logged"));
-  std::vector<LoggedAction> log(static_cast<std::size_t>(n));
-  for (uint64_t i = 0; i < n; ++i) {
-    LoggedAction& a = log[i];
-    if (options_.continuous) {
-      for (float& v : a.a) {
-        v = r.ReadF32();
-        if (!std::isfinite(v)) r.Fail(Format("action ", i, " is not finite"));
-      }
-    } else {
-      const uint8_t index = r.ReadU8();
-      if (index >= kNumActions) r.Fail(Format("action ", i, " is ", int{index}, ", outside 0..", kNumActions - 1));
-      a.a[0] = index;
-    }
-  }
-  const Rng::State current = ReadRng(r);
-  const bool needs_reset = r.ReadBool();
+  EpisodeLog<3> episode = ReadEpisodeLog<3>(r, options_.continuous, kNumActions);
+  const bool started = episode.started;
+  const Rng::State start = episode.start, current = episode.current;
+  const bool needs_reset = episode.needs_reset;
+  const std::vector<LoggedAction>& log = episode.actions;
+  const uint64_t n = log.size();
   const double reward = r.ReadF64();
   const double t = r.ReadF64();
   const float hx = r.ReadF32(), hy = r.ReadF32(), ha = r.ReadF32();

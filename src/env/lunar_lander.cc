@@ -28,10 +28,8 @@ constexpr std::size_t kActionLogReserve = 1024;  // covers a TimeLimit(1000) epi
 
 // One action of the episode as Step received it: the discrete index in a0, or the two
 // unclipped continuous values. Replaying these reproduces the episode.
-struct LoggedAction {
-  float a0 = 0.0f;
-  float a1 = 0.0f;
-};
+// main, lateral engine; or the discrete index in [0]
+using LoggedAction = std::array<float, 2>;
 
 struct Sim;
 
@@ -276,15 +274,15 @@ StepResult LunarLander::Episode::Advance(const LunarLanderOptions& o, LoggedActi
   // engine commands: m_power in {0} u [0.5, 1], s_power in {0} u [0.5, 1], direction +-1
   double m_power = 0.0, s_power = 0.0, direction = 0.0;
   if (o.continuous) {
-    const double a0 = std::clamp(static_cast<double>(a.a0), -1.0, 1.0);
-    const double a1 = std::clamp(static_cast<double>(a.a1), -1.0, 1.0);
+    const double a0 = std::clamp(static_cast<double>(a[0]), -1.0, 1.0);
+    const double a1 = std::clamp(static_cast<double>(a[1]), -1.0, 1.0);
     if (a0 > 0.0) m_power = (std::clamp(a0, 0.0, 1.0) + 1.0) * 0.5;
     if (std::abs(a1) > 0.5) {
       direction = a1 > 0.0 ? 1.0 : -1.0;
       s_power = std::clamp(std::abs(a1), 0.5, 1.0);
     }
   } else {
-    const int index = static_cast<int>(a.a0);
+    const int index = static_cast<int>(a[0]);
     if (index == 2) m_power = 1.0;
     if (index == 1 || index == 3) {
       direction = index - 2;
@@ -389,13 +387,13 @@ StepResult LunarLander::Step(const Action& action, std::span<float> obs) {
   Episode& e = *episode_;
   if (e.needs_reset) [[unlikely]]
     detail::ThrowStepAfterEnd(*this);
-  LoggedAction a;
+  LoggedAction a{};
   if (options_.continuous) {
     if (action.values.size() != 2 || !std::isfinite(action.values[0]) || !std::isfinite(action.values[1])) [[unlikely]]
       ThrowBadBoxAction(action, *this);
     a = {action.values[0], action.values[1]};
   } else {
-    a.a0 = static_cast<float>(detail::CheckedDiscreteAction(action, kNumActions, *this));
+    a[0] = static_cast<float>(detail::CheckedDiscreteAction(action, kNumActions, *this));
   }
   detail::CheckObsBuffer(obs, kObsSize, *this);
   e.actions.push_back(a);  // within the reserved capacity for episodes up to 1024 steps
@@ -511,21 +509,8 @@ std::vector<uint8_t> LunarLander::SaveState() const {
   p.WriteF64(options_.wind_power);
   p.WriteF64(options_.turbulence_power);
   const bool started = e.sim != nullptr;
-  p.WriteBool(started);
-  Rng start;
-  start.set_state(started ? e.start_rng : e.rng.state());
-  WriteRng(p, start);
-  p.WriteU64(e.actions.size());
-  for (const LoggedAction& a : e.actions) {
-    if (options_.continuous) {
-      p.WriteF32(a.a0);
-      p.WriteF32(a.a1);
-    } else {
-      p.WriteU8(static_cast<uint8_t>(a.a0));
-    }
-  }
-  WriteRng(p, e.rng);
-  p.WriteBool(e.needs_reset);
+  WriteEpisodeLog(p, options_.continuous, started, started ? e.start_rng : e.rng.state(), e.actions, e.rng.state(),
+                  e.needs_reset);
   for (float v : e.obs) p.WriteF32(v);
   return w.Finish();
 }
@@ -546,29 +531,13 @@ void LunarLander::RestoreState(std::span<const uint8_t> bytes) {
                   "; this env has gravity ", options_.gravity, ", enable_wind ", options_.enable_wind, ", wind_power ",
                   options_.wind_power, ", turbulence_power ", options_.turbulence_power));
   }
-  const bool started = r.ReadBool();
-  const Rng::State start = ReadRng(r);
-  const uint64_t n = r.ReadU64();
-  const std::size_t action_bytes = options_.continuous ? 8 : 1;
-  if (n > r.remaining() / action_bytes) r.Fail(Format("action count ", n, " exceeds the bytes left"));
-  if (!started && n != 0) r.Fail(Format("no episode was started but ", n, " actions are logged"));
+  EpisodeLog<2> episode = ReadEpisodeLog<2>(r, options_.continuous, kNumActions);
+  const bool started = episode.started;
+  const Rng::State start = episode.start, current = episode.current;
+  const bool needs_reset = episode.needs_reset;
+  const std::vector<LoggedAction>& log = episode.actions;
   auto fresh = std::make_unique<Episode>();
-  fresh->actions.reserve(std::max<std::size_t>(static_cast<std::size_t>(n), kActionLogReserve));
-  std::vector<LoggedAction> log(static_cast<std::size_t>(n));
-  for (uint64_t i = 0; i < n; ++i) {
-    LoggedAction& a = log[i];
-    if (options_.continuous) {
-      a.a0 = r.ReadF32();
-      a.a1 = r.ReadF32();
-      if (!std::isfinite(a.a0) || !std::isfinite(a.a1)) r.Fail(Format("action ", i, " is not finite"));
-    } else {
-      const uint8_t index = r.ReadU8();
-      if (index >= kNumActions) r.Fail(Format("action ", i, " is ", int{index}, ", outside 0..", kNumActions - 1));
-      a.a0 = index;
-    }
-  }
-  const Rng::State current = ReadRng(r);
-  const bool needs_reset = r.ReadBool();
+  fresh->actions.reserve(std::max<std::size_t>(log.size(), kActionLogReserve));
   std::array<float, kObsSize> obs;
   for (float& v : obs) v = r.ReadF32();
   r.ExpectEnd();

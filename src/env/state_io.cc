@@ -40,8 +40,10 @@ ByteReader OpenState(std::span<const uint8_t> bytes, std::string_view name, uint
   return r;
 }
 
-void WriteRng(ByteWriter& w, const Rng& rng) {
-  for (uint64_t word : rng.state()) w.WriteU64(word);
+void WriteRng(ByteWriter& w, const Rng& rng) { WriteRngState(w, rng.state()); }
+
+void WriteRngState(ByteWriter& w, const Rng::State& state) {
+  for (uint64_t word : state) w.WriteU64(word);
 }
 
 Rng::State ReadRng(ByteReader& r) {

@@ -2,6 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
+#include <functional>
+#include <limits>
+#include <string>
+#include <vector>
+
 #include "asyncrl/util/error.h"
 
 namespace asyncrl::env {
@@ -63,6 +69,64 @@ TEST(StateIo, RngRoundTripAndZeroRejected) {
   for (int i = 0; i < 4; ++i) zero.WriteU64(0);
   ByteReader rz(zero.bytes(), "rng");
   EXPECT_THROW(ReadRng(rz), InputError);
+}
+
+// The episode log of the replayed envs (LunarLander, CarRacing): both action kinds round
+// trip, and every inconsistency is named.
+TEST(StateIo, EpisodeLogRoundTripsAndNamesEachBadField) {
+  Rng start(7), current(8);
+  current.NextU64();
+  const std::vector<std::array<float, 3>> continuous = {{0.5f, -1.0f, 0.25f}, {0.0f, 1.0f, 0.0f}};
+  const std::vector<std::array<float, 3>> discrete = {{4.0f, 0.0f, 0.0f}, {0.0f, 0.0f, 0.0f}, {2.0f, 0.0f, 0.0f}};
+  for (bool is_continuous : {true, false}) {
+    const auto& actions = is_continuous ? continuous : discrete;
+    ByteWriter w;
+    WriteEpisodeLog(w, is_continuous, true, start.state(), actions, current.state(), false);
+    EXPECT_EQ(w.bytes().size(), 1 + 32 + 8 + actions.size() * (is_continuous ? 12 : 1) + 32 + 1);
+    ByteReader r(w.bytes(), "log");
+    const EpisodeLog<3> log = ReadEpisodeLog<3>(r, is_continuous, 5);
+    r.ExpectEnd();
+    EXPECT_TRUE(log.started);
+    EXPECT_EQ(log.start, start.state());
+    EXPECT_EQ(log.current, current.state());
+    EXPECT_FALSE(log.needs_reset);
+    EXPECT_EQ(log.actions, actions);
+  }
+  auto message = [&](bool is_continuous, int num_actions, const std::function<void(ByteWriter&)>& write) {
+    ByteWriter w;
+    write(w);
+    ByteReader r(w.bytes(), "log");
+    try {
+      ReadEpisodeLog<3>(r, is_continuous, num_actions);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  // an index outside the action set
+  EXPECT_NE(message(false, 4, [&](ByteWriter& w) {
+              WriteEpisodeLog(w, false, true, start.state(), discrete, current.state(), false);
+            }).find("action 0 is 4, outside 0..3"),
+            std::string::npos);
+  // a non-finite continuous action
+  EXPECT_NE(message(true, 5, [&](ByteWriter& w) {
+              auto bad = continuous;
+              bad[1][2] = std::numeric_limits<float>::quiet_NaN();
+              WriteEpisodeLog(w, true, true, start.state(), bad, current.state(), false);
+            }).find("action 1 is not finite"),
+            std::string::npos);
+  // actions logged although no episode was started
+  EXPECT_NE(message(true, 5, [&](ByteWriter& w) {
+              WriteEpisodeLog(w, true, false, start.state(), continuous, current.state(), true);
+            }).find("no episode was started but 2 actions are logged"),
+            std::string::npos);
+  // a count the remaining bytes cannot hold
+  EXPECT_NE(message(true, 5, [&](ByteWriter& w) {
+              w.WriteBool(true);
+              WriteRng(w, start);
+              w.WriteU64(1'000'000);
+            }).find("action count 1000000 exceeds the bytes left"),
+            std::string::npos);
 }
 
 }  // namespace
