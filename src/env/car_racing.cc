@@ -687,6 +687,16 @@ void CarRacing::RenderInto(cv::Mat& out) const {
   e.Draw(e.video_raster, kVideoW, kVideoH, e.reward, out);
 }
 
+void CarRacing::RenderObservationInto(cv::Mat& out) const {
+  const Episode& e = *episode_;
+  if (!e.sim || e.frame.empty()) {
+    out.create(kStateH, kStateW, CV_8UC3);
+    out.setTo(cv::Scalar(0, 0, 0));
+    return;
+  }
+  e.frame.copyTo(out);
+}
+
 namespace {
 void RequireStarted(const std::unique_ptr<Sim>& sim) {
   ASYNCRL_CHECK(sim != nullptr, "CarRacing: no episode yet (call Reset)");

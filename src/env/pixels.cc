@@ -310,7 +310,7 @@ ActionRepeat::ActionRepeat(std::unique_ptr<Env> inner, int repeat, bool max_pool
 void ActionRepeat::Reset(std::optional<uint64_t> seed, std::span<float> obs) {
   inner_->Reset(seed, obs);
   if (max_pool_) {
-    inner_->RenderInto(raw_[1]);
+    inner_->RenderObservationInto(raw_[1]);
     pooled_ = 1;
   }
 }
@@ -325,10 +325,10 @@ StepResult ActionRepeat::Step(const Action& action, std::span<float> obs) {
     const bool last = i == repeat_ - 1 || r.done();
     if (max_pool_) {
       if (last) {
-        inner_->RenderInto(raw_[1]);
+        inner_->RenderObservationInto(raw_[1]);
         pooled_ = i == repeat_ - 1 && repeat_ >= 2 ? 2 : 1;
       } else if (i == repeat_ - 2) {
-        inner_->RenderInto(raw_[0]);
+        inner_->RenderObservationInto(raw_[0]);
       }
     }
     if (last) break;
@@ -336,20 +336,14 @@ StepResult ActionRepeat::Step(const Action& action, std::span<float> obs) {
   return total;
 }
 
-void ActionRepeat::RenderInto(cv::Mat& out) const {
+void ActionRepeat::RenderObservationInto(cv::Mat& out) const {
   if (!max_pool_ || pooled_ == 0) {
-    inner_->RenderInto(out);
+    inner_->RenderObservationInto(out);
   } else if (pooled_ == 1) {
     raw_[1].copyTo(out);
   } else {
     cv::max(raw_[0], raw_[1], out);
   }
-}
-
-cv::Mat ActionRepeat::Render() const {
-  cv::Mat out;
-  RenderInto(out);
-  return out;
 }
 
 std::vector<uint8_t> ActionRepeat::SaveState() const {
@@ -359,7 +353,11 @@ std::vector<uint8_t> ActionRepeat::SaveState() const {
   p.WriteBool(max_pool_);
   // the pooled frame alone: it is all that Render and the next Step depend on
   p.WriteBool(max_pool_ && pooled_ > 0);
-  if (max_pool_ && pooled_ > 0) WriteMat(p, Render());
+  if (max_pool_ && pooled_ > 0) {
+    cv::Mat pooled;
+    RenderObservationInto(pooled);
+    WriteMat(p, pooled);
+  }
   p.WriteBlob(inner_->SaveState());
   return w.Finish();
 }
@@ -407,7 +405,7 @@ PixelObservation::PixelObservation(std::unique_ptr<Env> inner, int size)
 }
 
 void PixelObservation::Capture() {
-  inner_->RenderInto(rgb_);
+  inner_->RenderObservationInto(rgb_);
   CheckRender(rgb_, *this);
   preprocessor_.Run(rgb_, frame_);
 }
@@ -535,8 +533,12 @@ void FrameStack::RestoreState(std::span<const uint8_t> bytes) {
 
 // --- ClipReward ---------------------------------------------------------------------
 
-ClipReward::ClipReward(std::unique_ptr<Env> inner) : inner_(std::move(inner)) {
+ClipReward::ClipReward(std::unique_ptr<Env> inner, bool sign, double scale)
+    : inner_(std::move(inner)), sign_(sign), scale_(scale) {
   ASYNCRL_CHECK(inner_ != nullptr);
+  if (!(scale_ > 0.0 && std::isfinite(scale_))) {
+    throw InputError(Format("reward scale of ", inner_->spec().id, " must be finite and > 0, got ", scale_));
+  }
   state_name_ = Layer("ClipReward", *inner_);
 }
 
@@ -549,7 +551,8 @@ StepResult ClipReward::Step(const Action& action, std::span<float> obs) {
   StepResult r = inner_->Step(action, obs);
   last_raw_reward_ = r.reward;
   // NaN clips to 0 here; last_raw_reward keeps it visible
-  r.reward = r.reward > 0.0 ? 1.0 : (r.reward < 0.0 ? -1.0 : 0.0);
+  if (sign_) r.reward = r.reward > 0.0 ? 1.0 : (r.reward < 0.0 ? -1.0 : 0.0);
+  r.reward *= scale_;
   return r;
 }
 
@@ -609,6 +612,9 @@ std::unique_ptr<Env> MakePixelEnv(const std::string& id, const PixelOptions& o) 
     field("sticky_actions", o.sticky_actions, "in [0, 1) (0: off)");
   }
   if (o.max_episode_steps < 0) field("max_episode_steps", o.max_episode_steps, ">= 0 (0: the registered default)");
+  if (!(o.reward_scale > 0.0 && std::isfinite(o.reward_scale))) {
+    field("reward_scale", o.reward_scale, "finite and > 0 (1: off)");
+  }
 
   std::unique_ptr<Env> env = Make(id, o.max_episode_steps);
   if (o.sticky_actions > 0.0) env = std::make_unique<StickyActions>(std::move(env), o.sticky_actions);
@@ -624,7 +630,9 @@ std::unique_ptr<Env> MakePixelEnv(const std::string& id, const PixelOptions& o) 
   } else {
     env = std::move(pixels);
   }
-  if (o.clip_reward) env = std::make_unique<ClipReward>(std::move(env));
+  if (o.clip_reward || o.reward_scale != 1.0) {
+    env = std::make_unique<ClipReward>(std::move(env), o.clip_reward, o.reward_scale);
+  }
   return env;
 }
 

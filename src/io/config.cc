@@ -150,6 +150,10 @@ std::vector<Field> EnvFields() {
              "Pixels: frames stacked into one observation (4 in the papers; 1: off)."),
       Flag("clip_reward", S::At<&EnvConfig::clip_reward>,
            "Pixels: train on the sign of the reward (episode returns are logged unclipped)."),
+      Number("reward_scale", S::At<&EnvConfig::reward_scale>, Above(0),
+             "Factor on the reward the agent trains on (after `clip_reward`), with or without "
+             "pixels; episode returns, mean100 and `target_return` stay in the env's own units. "
+             "Keeps value targets of envs with large returns (CarRacing's ~900) near 1-100."),
       Number("noop_max", S::At<&EnvConfig::noop_max>, Closed(0, 1000),
              "Pixels: up to this many no-op steps after reset, for envs with a no-op action (30)."),
       Number("sticky_actions", S::At<&EnvConfig::sticky_actions>, RightOpen(0, 1),

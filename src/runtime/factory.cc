@@ -94,12 +94,19 @@ const std::vector<std::string>& Algorithms() {
 }
 
 std::unique_ptr<env::Env> MakeEnv(const io::Config& config) {
-  if (!config.env.pixels) return env::Make(config.env.id, config.env.max_episode_steps);
+  if (!config.env.pixels) {
+    std::unique_ptr<env::Env> env = env::Make(config.env.id, config.env.max_episode_steps);
+    if (config.env.reward_scale != 1.0) {
+      env = std::make_unique<env::ClipReward>(std::move(env), /*sign=*/false, config.env.reward_scale);
+    }
+    return env;
+  }
   env::PixelOptions o;
   o.size = config.env.pixel_size;
   o.action_repeat = config.env.action_repeat;
   o.frame_stack = config.env.frame_stack;
   o.clip_reward = config.env.clip_reward;
+  o.reward_scale = config.env.reward_scale;
   o.noop_max = config.env.noop_max;
   o.sticky_actions = config.env.sticky_actions;
   o.max_episode_steps = config.env.max_episode_steps;

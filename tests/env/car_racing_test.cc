@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "asyncrl/env/pixels.h"
 #include "asyncrl/env/registry.h"
 #include "asyncrl/env/time_limit.h"
 #include "asyncrl/util/error.h"
@@ -371,6 +372,68 @@ TEST(CarRacing, ObservationIsTheStateFrameAndShowsTheScene) {
     cv::resize(start, big, cv::Size(384, 384), 0, 0, cv::INTER_NEAREST);
     WritePng(big, "/tmp/car_racing_state_start_x4.png");
   }
+}
+
+// The pixel chain of a CarRacing config (action repeat 4 with max-pooling, 84x84 grey,
+// 4 stacked) sees the 96x96 state frame, not the 600x400 video view: the newest stacked
+// frame equals the max of the last two state frames of each repeat, converted with
+// cv::cvtColor and cv::resize(INTER_AREA) on a separate env fed the same raw actions.
+TEST(CarRacing, PixelChainObservesTheStateFrame) {
+  PixelOptions o;
+  o.noop_max = 0;
+  o.clip_reward = false;
+  const std::unique_ptr<Env> pixels = MakePixelEnv("CarRacingDiscrete-v3", o);
+  ASSERT_EQ(pixels->observation_space().shape, (std::vector<int>{4, 84, 84}));
+  const std::unique_ptr<Env> raw = Make("CarRacingDiscrete-v3");
+  std::vector<float> obs(static_cast<std::size_t>(pixels->observation_space().Size()));
+  std::vector<float> raw_obs(CarRacing::kObsSize);
+  pixels->Reset(TestSeed(3), obs);
+  raw->Reset(TestSeed(3), raw_obs);
+  constexpr std::size_t kFrame = 84 * 84;
+  auto expect_newest = [&](const cv::Mat& rgb, int step) {
+    cv::Mat gray, small;
+    cv::cvtColor(rgb, gray, cv::COLOR_RGB2GRAY);
+    cv::resize(gray, small, cv::Size(84, 84), 0, 0, cv::INTER_AREA);
+    int off = 0;
+    for (int y = 0; y < 84; ++y) {
+      for (int x = 0; x < 84; ++x) {
+        const float got = obs[3 * kFrame + static_cast<std::size_t>(y * 84 + x)] * 255.0f;
+        const float diff = std::abs(got - small.at<uint8_t>(y, x));
+        ASSERT_LE(diff, 1.01f) << "agent step " << step << " pixel (" << x << ", " << y << ")";
+        if (diff > 0.5f) ++off;
+      }
+    }
+    EXPECT_LE(off, 20) << "agent step " << step << ": AreaResizer agrees with cv::resize to +-1 at rare pixels";
+  };
+  cv::Mat frame;
+  raw->RenderObservationInto(frame);
+  ASSERT_EQ(frame.rows, 96);
+  expect_newest(frame, 0);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(obs[static_cast<std::size_t>(k) * kFrame + 4000], obs[3 * kFrame + 4000]) << "reset fills the stack";
+  }
+  const std::vector<int> actions = {3, 3, 3, 3, 3, 3, 1, 1, 3, 3, 2, 2, 3, 4, 0, 3, 3, 3, 3, 3,
+                                    3, 3, 3, 3, 3, 3, 3, 3, 1, 3, 3, 3, 3, 2, 3, 3, 3, 3, 3, 3};
+  double moved = 0.0;
+  for (std::size_t t = 0; t < actions.size(); ++t) {
+    const StepResult r = pixels->Step(Act(actions[t]), obs);
+    double raw_reward = 0.0;
+    cv::Mat previous, last;
+    for (int i = 0; i < 4; ++i) {
+      raw_reward += raw->Step(Act(actions[t]), raw_obs).reward;
+      if (i == 2) raw->RenderObservationInto(previous);
+    }
+    raw->RenderObservationInto(last);
+    EXPECT_NEAR(r.reward, raw_reward, 1e-9) << "agent step " << t;
+    moved += cv::norm(previous, last, cv::NORM_L1);
+    cv::Mat pooled;
+    cv::max(previous, last, pooled);
+    expect_newest(pooled, static_cast<int>(t) + 1);
+  }
+  EXPECT_GT(moved, 0.0) << "the frames change, so pooling is exercised";
+  const cv::Mat video = pixels->Render();
+  EXPECT_EQ(video.cols, 600) << "Render stays the full-size view for videos";
+  EXPECT_EQ(video.rows, 400);
 }
 
 TEST(CarRacing, DomainRandomizationDrawsColoursPerReset) {

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <limits>
 #include <cstdlib>
 #include <opencv2/imgproc.hpp>
 
@@ -304,6 +305,13 @@ TEST(PixelPreprocess, ObservationIsFrameOver255) {
   EXPECT_EQ(obs[255], 1.0f);
 }
 
+// What a pixel agent sees of env: its RenderObservationInto.
+cv::Mat Observed(const Env& env) {
+  cv::Mat out;
+  env.RenderObservationInto(out);
+  return out;
+}
+
 // --- PixelObservation -----------------------------------------------------------------
 
 TEST(PixelObservation, ObservesTheRenderedFrame) {
@@ -329,7 +337,7 @@ TEST(PixelActionRepeat, SumsRewardsAndMaxPoolsTheLastTwoFrames) {
   ActionRepeat env(Keep(std::make_unique<ScriptedEnv>(std::vector<double>{1, 2, 3, 4, 5, 6, 7, 8}), inner), 4);
   std::vector<float> obs(1);
   env.Reset(1, obs);
-  cv::Mat frame = env.Render();
+  cv::Mat frame = Observed(env);
   EXPECT_EQ(frame.at<cv::Vec3b>(0, 0)[0], ScriptedEnv::Left(0)) << "after reset: the first frame";
   StepResult r = env.Step(Act(2), obs);
   EXPECT_EQ(r.reward, 1 + 2 + 3 + 4);
@@ -340,18 +348,19 @@ TEST(PixelActionRepeat, SumsRewardsAndMaxPoolsTheLastTwoFrames) {
   EXPECT_EQ(r.reward, 5 + 6 + 7 + 8);
   EXPECT_FALSE(r.done());
   // frames 7 and 8: the left half grows with t, the right half shrinks
-  frame = env.Render();
+  frame = Observed(env);
   ASSERT_EQ(frame.type(), CV_8UC3);
   EXPECT_EQ(frame.at<cv::Vec3b>(0, 0), cv::Vec3b(80, 80, 80));
   EXPECT_EQ(frame.at<cv::Vec3b>(0, 7), cv::Vec3b(130, 130, 130));
+  EXPECT_EQ(env.Render().at<cv::Vec3b>(0, 7)[0], ScriptedEnv::Right(8)) << "Render is the inner, unpooled view";
   cv::Mat into;
   env.RenderInto(into);
-  EXPECT_EQ(cv::norm(frame, into, cv::NORM_L1), 0.0);
+  EXPECT_EQ(into.at<cv::Vec3b>(0, 7)[0], ScriptedEnv::Right(8));
   // without pooling, the last frame
   ActionRepeat plain(std::make_unique<ScriptedEnv>(), 4, /*max_pool=*/false);
   plain.Reset(1, obs);
   plain.Step(Act(0), obs);
-  EXPECT_EQ(plain.Render().at<cv::Vec3b>(0, 7)[0], ScriptedEnv::Right(4));
+  EXPECT_EQ(Observed(plain).at<cv::Vec3b>(0, 7)[0], ScriptedEnv::Right(4));
   EXPECT_THROW(ActionRepeat(std::make_unique<ScriptedEnv>(), 0), InputError);
 }
 
@@ -366,7 +375,7 @@ TEST(PixelActionRepeat, StopsAtTheEpisodeEnd) {
   EXPECT_FALSE(r.truncated);
   EXPECT_EQ(r.reward, 2.0) << "two inner steps, then the end";
   EXPECT_EQ(inner->steps(), 6);
-  EXPECT_EQ(env.Render().at<cv::Vec3b>(0, 7)[0], ScriptedEnv::Right(6)) << "the last frame alone";
+  EXPECT_EQ(Observed(env).at<cv::Vec3b>(0, 7)[0], ScriptedEnv::Right(6)) << "the last frame alone";
   EXPECT_THROW(env.Step(Act(0), obs), InternalError);
   // a truncation inside the repeat ends it too
   ActionRepeat limited(std::make_unique<TimeLimit>(std::make_unique<ScriptedEnv>(), 5), 4);
@@ -425,6 +434,35 @@ TEST(PixelClipReward, ClipsToTheSignAndKeepsTheRawReward) {
   ScriptedEnv plain(rewards);
   plain.Reset(1, obs);
   EXPECT_EQ(RawReward(plain, plain.Step(Act(0), obs)), 2.5);
+}
+
+TEST(PixelClipReward, ScalesAfterClippingAndLogsTheEnvsOwnReward) {
+  const std::vector<double> rewards = {2.5, -0.25, 0.0, 1.0, -7.0};
+  ClipReward scaled(std::make_unique<ScriptedEnv>(rewards), /*sign=*/false, 0.1);
+  ClipReward both(std::make_unique<ScriptedEnv>(rewards), /*sign=*/true, 0.5);
+  std::vector<float> obs(1);
+  scaled.Reset(1, obs);
+  both.Reset(1, obs);
+  const double clipped[] = {1.0, -1.0, 0.0, 1.0, -1.0};
+  for (std::size_t i = 0; i < rewards.size(); ++i) {
+    const StepResult r = scaled.Step(Act(0), obs);
+    EXPECT_DOUBLE_EQ(r.reward, 0.1 * rewards[i]);
+    EXPECT_EQ(RawReward(scaled, r), rewards[i]);
+    const StepResult c = both.Step(Act(0), obs);
+    EXPECT_EQ(c.reward, 0.5 * clipped[i]);
+    EXPECT_EQ(RawReward(both, c), rewards[i]);
+  }
+  for (double bad : {0.0, -1.0, std::numeric_limits<double>::infinity(), std::nan("")}) {
+    EXPECT_THROW(ClipReward(std::make_unique<ScriptedEnv>(rewards), false, bad), InputError) << bad;
+  }
+  PixelOptions o;
+  o.reward_scale = -2.0;
+  try {
+    MakePixelEnv("CartPole-v1", o);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("reward_scale"), std::string::npos) << e.what();
+  }
 }
 
 // --- NoopReset ------------------------------------------------------------------------
@@ -657,7 +695,7 @@ void ExpectRestoreContinues(const std::string& id, const PixelOptions& o, uint64
   };
   const std::unique_ptr<Env> b = MakePixelEnv(id, o);
   b->RestoreState(state);
-  EXPECT_EQ(cv::norm(a->Render(), b->Render(), cv::NORM_L1), 0.0) << "the pooled frame is restored";
+  EXPECT_EQ(cv::norm(Observed(*a), Observed(*b), cv::NORM_L1), 0.0) << "the pooled frame is restored";
   const std::vector<Step> first = run(*a, actions);
   Rng replay;
   replay.set_state(action_state);

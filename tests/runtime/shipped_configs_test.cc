@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "asyncrl/env/pixels.h"
 #include "asyncrl/io/config.h"
 #include "asyncrl/runtime/factory.h"
 #include "asyncrl/runtime/trainer.h"
@@ -38,6 +39,26 @@ TEST(ShippedConfigs, EveryOneReadsChecksAndBuildsItsWorkers) {
     const nn::ModelSpec spec = MakeModelSpec(c, env->action_space());
     EXPECT_NO_THROW(MakeWorker(c, spec, 0));
   }
+}
+
+// env.reward_scale reaches the env without pixels too: the agent trains on the scaled
+// reward, the episode return is summed from the env's own.
+TEST(MakeEnv, RewardScaleAppliesWithoutPixels) {
+  io::Config c;
+  c.env.id = "CartPole-v1";
+  c.env.reward_scale = 0.25;
+  const auto env = MakeEnv(c);
+  std::vector<float> obs(static_cast<std::size_t>(env->observation_space().Size()));
+  env->Reset(1, obs);
+  env::Action a;
+  a.index = 0;
+  const env::StepResult r = env->Step(a, obs);
+  EXPECT_EQ(r.reward, 0.25);
+  EXPECT_EQ(env::RawReward(*env, r), 1.0);
+  c.env.reward_scale = 1.0;
+  const auto plain = MakeEnv(c);
+  plain->Reset(1, obs);
+  EXPECT_EQ(plain->Step(a, obs).reward, 1.0);
 }
 
 TEST(ShippedConfigs, TheDefaultIsCartPoleA3C) {

@@ -130,6 +130,9 @@ class CarRacing final : public Env {
   // The scene at 600x400 (Gymnasium's rgb_array); black before the first Reset.
   cv::Mat Render() const override;
   void RenderInto(cv::Mat& out) const override;
+  // The 96x96 state frame (a copy of state_frame(); black before the first Reset): what
+  // the pixel wrappers preprocess.
+  void RenderObservationInto(cv::Mat& out) const override;
   std::vector<uint8_t> SaveState() const override;
   void RestoreState(std::span<const uint8_t> bytes) override;
 

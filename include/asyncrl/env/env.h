@@ -78,6 +78,11 @@ class Env {
   // default copies Render(); an env that can draw in place overrides it, and a wrapper
   // forwards it, so that rendering every step does not allocate.
   virtual void RenderInto(cv::Mat& out) const { Render().copyTo(out); }
+  // The RGB image (CV_8UC3) a pixel agent observes, into `out` like RenderInto. By default
+  // the render itself; an env with a state view of its own (CarRacing's 96x96 car-centred
+  // frame, Gymnasium's "state_pixels") returns that, so the pixel wrappers preprocess it
+  // and videos keep the full-size render. Wrappers forward it.
+  virtual void RenderObservationInto(cv::Mat& out) const { RenderInto(out); }
 
   // The full internal state (physics, RNG, step counters) as bytes; RestoreState of
   // those bytes on an env of the same id continues identically. RestoreState throws

@@ -107,6 +107,7 @@ class StickyActions final : public Env {
   StepResult Step(const Action& action, std::span<float> obs) override;
   cv::Mat Render() const override { return inner_->Render(); }
   void RenderInto(cv::Mat& out) const override { inner_->RenderInto(out); }
+  void RenderObservationInto(cv::Mat& out) const override { inner_->RenderObservationInto(out); }
   std::vector<uint8_t> SaveState() const override;
   void RestoreState(std::span<const uint8_t> bytes) override;
 
@@ -145,6 +146,7 @@ class NoopReset final : public Env {
   StepResult Step(const Action& action, std::span<float> obs) override { return inner_->Step(action, obs); }
   cv::Mat Render() const override { return inner_->Render(); }
   void RenderInto(cv::Mat& out) const override { inner_->RenderInto(out); }
+  void RenderObservationInto(cv::Mat& out) const override { inner_->RenderObservationInto(out); }
   std::vector<uint8_t> SaveState() const override;
   void RestoreState(std::span<const uint8_t> bytes) override;
 
@@ -165,10 +167,11 @@ class NoopReset final : public Env {
 
 // Each Step executes the action `repeat` times, summing the rewards, and stops early when
 // the episode ends (terminated and truncated are those of the last inner step). The
-// observation is the inner one after the last inner step. With max_pool, Render is the
-// element-wise max of the raw frames of the last two inner steps (removing Atari's
-// flicker), or the last frame alone when the episode ended early or repeat is 1; after a
-// Reset it is the first frame.
+// observation is the inner one after the last inner step. With max_pool,
+// RenderObservationInto gives the element-wise max of the observation frames of the last
+// two inner steps (removing Atari's flicker), or the last frame alone when the episode
+// ended early or repeat is 1; after a Reset it is the first frame. Render stays the inner
+// env's current full-size render (for videos).
 class ActionRepeat final : public Env {
  public:
   static constexpr uint32_t kStateVersion = 1;
@@ -181,8 +184,9 @@ class ActionRepeat final : public Env {
   const Space& action_space() const override { return inner_->action_space(); }
   void Reset(std::optional<uint64_t> seed, std::span<float> obs) override;
   StepResult Step(const Action& action, std::span<float> obs) override;
-  cv::Mat Render() const override;
-  void RenderInto(cv::Mat& out) const override;
+  cv::Mat Render() const override { return inner_->Render(); }
+  void RenderInto(cv::Mat& out) const override { inner_->RenderInto(out); }
+  void RenderObservationInto(cv::Mat& out) const override;
   // Includes the pooled frame.
   std::vector<uint8_t> SaveState() const override;
   void RestoreState(std::span<const uint8_t> bytes) override;
@@ -201,7 +205,8 @@ class ActionRepeat final : public Env {
   int pooled_ = 0;
 };
 
-// Replaces the observation by the preprocessed render of the inner env (FramePreprocessor):
+// Replaces the observation by the preprocessed observation render of the inner env
+// (RenderObservationInto, then FramePreprocessor):
 // Box({1, size, size}, 0, 1). The spec id becomes "Pixels(<inner id>)"; Render is the
 // inner, full-resolution render.
 class PixelObservation final : public Env {
@@ -218,6 +223,7 @@ class PixelObservation final : public Env {
   StepResult Step(const Action& action, std::span<float> obs) override;
   cv::Mat Render() const override { return inner_->Render(); }
   void RenderInto(cv::Mat& out) const override { inner_->RenderInto(out); }
+  void RenderObservationInto(cv::Mat& out) const override { inner_->RenderObservationInto(out); }
   // Includes the current frame.
   std::vector<uint8_t> SaveState() const override;
   void RestoreState(std::span<const uint8_t> bytes) override;
@@ -260,6 +266,7 @@ class FrameStack final : public Env {
   StepResult Step(const Action& action, std::span<float> obs) override;
   cv::Mat Render() const override { return inner_->Render(); }
   void RenderInto(cv::Mat& out) const override { inner_->RenderInto(out); }
+  void RenderObservationInto(cv::Mat& out) const override { inner_->RenderObservationInto(out); }
   // Includes the stacked frames.
   std::vector<uint8_t> SaveState() const override;
   void RestoreState(std::span<const uint8_t> bytes) override;
@@ -282,13 +289,15 @@ class FrameStack final : public Env {
   int newest_ = 0;  // slot of the newest frame
 };
 
-// Rewards clipped to their sign, -1, 0 or +1 (Mnih et al. 2015), for training only:
-// episode returns are to be logged unclipped, from last_raw_reward() (or RawReward).
+// The reward trained on: clipped to its sign, -1, 0 or +1 (Mnih et al. 2015) when `sign`,
+// then multiplied by `scale`; episode returns are to be logged from the env's own reward,
+// last_raw_reward() (or RawReward).
 class ClipReward final : public Env {
  public:
   static constexpr uint32_t kStateVersion = 1;
 
-  explicit ClipReward(std::unique_ptr<Env> inner);
+  // scale > 0 (InputError otherwise).
+  explicit ClipReward(std::unique_ptr<Env> inner, bool sign = true, double scale = 1.0);
 
   const EnvSpec& spec() const override { return inner_->spec(); }
   const Space& observation_space() const override { return inner_->observation_space(); }
@@ -297,16 +306,21 @@ class ClipReward final : public Env {
   StepResult Step(const Action& action, std::span<float> obs) override;
   cv::Mat Render() const override { return inner_->Render(); }
   void RenderInto(cv::Mat& out) const override { inner_->RenderInto(out); }
+  void RenderObservationInto(cv::Mat& out) const override { inner_->RenderObservationInto(out); }
   std::vector<uint8_t> SaveState() const override;
   void RestoreState(std::span<const uint8_t> bytes) override;
 
   // The unclipped reward of the last Step (0 after Reset).
   double last_raw_reward() const { return last_raw_reward_; }
   Env& inner() { return *inner_; }
+  bool sign() const { return sign_; }
+  double scale() const { return scale_; }
 
  private:
   std::unique_ptr<Env> inner_;
   std::string state_name_;  // "ClipReward(<id>)"
+  bool sign_;
+  double scale_;
   double last_raw_reward_ = 0.0;
 };
 
@@ -325,6 +339,7 @@ struct PixelOptions {
   bool max_pool = true;         // observe the max of the last two raw frames of a repeat
   int frame_stack = 4;          // frames per observation, oldest first, 1..64 (1: off)
   bool clip_reward = true;      // train on sign(reward); raw rewards via RawReward (false: off)
+  double reward_scale = 1.0;    // train on reward x this, after clipping, > 0 (1: off)
   int noop_max = 30;            // U{1..noop_max} no-ops after reset (0: off; none where the
                                 // env has no no-op action, see NoopActionOf)
   double sticky_actions = 0.0;  // probability of repeating the previous raw action, [0, 1) (0: off)

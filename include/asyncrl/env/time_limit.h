@@ -28,6 +28,7 @@ class TimeLimit final : public Env {
   StepResult Step(const Action& action, std::span<float> obs) override;
   cv::Mat Render() const override { return inner_->Render(); }
   void RenderInto(cv::Mat& out) const override { inner_->RenderInto(out); }
+  void RenderObservationInto(cv::Mat& out) const override { inner_->RenderObservationInto(out); }
   // This wrapper's counter and flags, with the inner env's state nested.
   std::vector<uint8_t> SaveState() const override;
   void RestoreState(std::span<const uint8_t> bytes) override;

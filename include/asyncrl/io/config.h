@@ -19,6 +19,7 @@ struct EnvConfig {
   int action_repeat = 4;
   int frame_stack = 4;
   bool clip_reward = true;
+  double reward_scale = 1.0;  // training reward x this (after clipping); logged returns unscaled
   int noop_max = 30;
   double sticky_actions = 0.0;
 };
