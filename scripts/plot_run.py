@@ -12,7 +12,8 @@ Panels, two per row:
     varies (gradient norm, learning rate, updates/s, staleness, phase shares...), against
     env steps, and env steps/s against wall time (a run with 20 log rows or fewer has
     every row marked).
-Several run directories overlay in the same panels, one colour each, with a legend naming
+--columns a,b draws only those metrics.csv columns after the return panels (--columns ''
+for the return panels alone). Several run directories overlay in the same panels, one colour each, with a legend naming
 each by its folder name (to compare seeds or algorithms). The PNG goes to
 RUN_DIR/curves.png of the first run unless --out says otherwise.
 
@@ -158,14 +159,14 @@ def varies(values):
     return len(finite) > 1 and min(finite) < max(finite)
 
 
-def draw(runs, out_path, plt):
+def draw(runs, out_path, plt, only=None):
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     overlay = len(runs) > 1
     columns = []
     for run in runs:
         header, table = run["metrics"]
         for name in header:
-            if name in NOT_PLOTTED or name in columns:
+            if name in NOT_PLOTTED or name in columns or (only is not None and name not in only):
                 continue
             # the losses and entropy even from a single row (a run of a few seconds)
             if varies(table[name]) or (name in FIRST and any(math.isfinite(v) for v in table[name])):
@@ -246,9 +247,18 @@ def main():
     ap = argparse.ArgumentParser(description="asyncrl learning curves: RUN_DIR/curves.png")
     ap.add_argument("run_dirs", nargs="+", metavar="RUN_DIR")
     ap.add_argument("--out", help="the PNG to write (default: the first RUN_DIR/curves.png)")
+    ap.add_argument("--columns", help="comma-separated metrics.csv columns to draw after the two return "
+                    "panels (default: every column that varies; '' for the return panels alone)")
     a = ap.parse_args()
+    only = None if a.columns is None else [c for c in a.columns.split(",") if c]
     try:
         runs = [load_run(d) for d in a.run_dirs]
+        if only:
+            known = {name for run in runs for name in run["metrics"][0]}
+            unknown = [c for c in only if c not in known]
+            if unknown:
+                raise BadInput(f"--columns: no column {', '.join(unknown)} in metrics.csv (columns: "
+                               f"{', '.join(sorted(known - NOT_PLOTTED))})")
     except BadInput as e:
         print(f"plot_run.py: {e}", file=sys.stderr)
         return 2
@@ -265,7 +275,7 @@ def main():
         return 1
     out = a.out or os.path.join(a.run_dirs[0], "curves.png")
     try:
-        panels, episodes = draw(runs, out, plt)
+        panels, episodes = draw(runs, out, plt, only)
     except OSError as e:
         print(f"plot_run.py: cannot write '{out}': {e.strerror}", file=sys.stderr)
         return 2
