@@ -422,4 +422,23 @@ TEST(Cli, PlotRunOverlaysTwoRuns) {
   EXPECT_EQ(Slurp(out).substr(0, 8), std::string("\x89PNG\r\n\x1a\n"));
 }
 
+// --columns picks the panels after the two return panels; an unknown column is one line
+// naming it, exit 2, nothing written.
+TEST(Cli, PlotRunColumnsSelectsPanelsAndRejectsUnknownOnes) {
+  const fs::path a = FinishedRun("plot-columns");
+  const fs::path out = Scratch() / "plot-columns.png";
+  const Outcome some = RunPlotRun(a.string() + " --columns entropy,value_loss --out " + out.string());
+  EXPECT_EQ(some.code, 0) << some.err;
+  EXPECT_NE(some.out.find("(4 panels"), std::string::npos) << some.out;
+  const Outcome none = RunPlotRun(a.string() + " --columns '' --out " + out.string());
+  EXPECT_EQ(none.code, 0) << none.err;
+  EXPECT_NE(none.out.find("(2 panels"), std::string::npos) << none.out;
+  fs::remove(out);
+  const Outcome bad = RunPlotRun(a.string() + " --columns entropy,nope --out " + out.string());
+  EXPECT_EQ(bad.code, 2) << bad.out << bad.err;
+  EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << bad.err;
+  EXPECT_NE(bad.err.find("no column nope"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(out));
+}
+
 }  // namespace
