@@ -9,10 +9,14 @@
 # Each round also measures the machine's own ceiling: as many independent 1-thread
 # processes as there are cores, at once; their summed steps/s against the 1-thread run is
 # the most any runtime could scale to at that moment (nothing is shared between them).
+# And each round runs 1 thread pinned to each core in turn (taskset): on a machine whose
+# cores differ in speed (this shared VM's do, by 1.3-1.5x) an unpinned 1-thread run
+# measures whichever core it landed on, so the script also reports the ratios against the
+# mean of the cores' 1-thread rates, the baseline that an n-core run's ideal is n times of.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ $# -lt 1 ]; then
-  echo "usage: $0 CONFIG [--threads 1,2,16] [--seconds 20] [--out DIR]" >&2
+  echo "usage: $0 CONFIG [--threads 1,2,16] [--seconds 20] [--repeats 3] [--out DIR]" >&2
   exit 2
 fi
 config=$1; shift
@@ -33,10 +37,16 @@ out=${out:-out/bench_throughput/$name-$(date -u +%Y%m%d-%H%M%S)}
 mkdir -p "$out"
 IFS=, read -ra counts <<<"$threads"
 ncores=$(nproc)
+# the cores this process may use, in order (nproc counts the same set)
+mapfile -t cores < <(python3 -c 'import os; print("\n".join(str(c) for c in sorted(os.sched_getaffinity(0))))')
 for ((r = 0; r < repeats; r++)); do
   for n in "${counts[@]}"; do
     ./build/asyncrl train "$config" --threads "$n" --max-seconds "$seconds" --max-steps 0 --seed "$r" \
       --set runtime.stop_on_target=false --run-dir "$out/threads$n-r$r" --quiet >"$out/threads$n-r$r.log" 2>&1
+  done
+  for ((p = 0; p < ncores; p++)); do
+    taskset -c "${cores[p]}" ./build/asyncrl train "$config" --threads 1 --max-seconds "$seconds" --max-steps 0 \
+      --seed "$r" --set runtime.stop_on_target=false --run-dir "$out/core$p-r$r" --quiet >"$out/core$p-r$r.log" 2>&1
   done
   for ((p = 0; p < ncores; p++)); do
     ./build/asyncrl train "$config" --threads 1 --max-seconds "$seconds" --max-steps 0 --seed "$r" \
@@ -68,4 +78,15 @@ ceiling = statistics.median(
     for r in range(repeats))
 print(f"machine ceiling: {ncores} independent 1-thread processes at once: {ceiling:.0f} steps/s in all, "
       f"{ceiling / base:.2f}x the 1-thread run (median of rounds)")
+rate = lambda d: json.load(open(os.path.join(out, d, "summary.json")))["steps_per_s"]
+per_core = [statistics.median(rate(f"core{p}-r{r}") for r in range(repeats)) for p in range(ncores)]
+core_mean = statistics.mean(per_core)
+print(f"1 thread pinned to each core in turn (median of rounds): "
+      + ", ".join(f"core {p} {v / 1e6:.2f}M" for p, v in enumerate(per_core))
+      + f"; mean {core_mean / 1e6:.2f}M (fastest / slowest {max(per_core) / min(per_core):.2f}x)")
+for n in threads[1:]:
+    whole = statistics.median(rate(f"threads{n}-r{r}") for r in range(repeats))
+    used = min(n, ncores)
+    print(f"{n:>3} threads vs the mean core: {whole / core_mean:.2f}x, efficiency {100 * whole / (core_mean * used):.0f}% "
+          f"of {used} x the mean core")
 PY

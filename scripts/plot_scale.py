@@ -30,7 +30,9 @@ def main():
         print("matplotlib is not installed (Debian: python3-matplotlib; scripts/install_deps.sh installs it)")
         return 1
     with open(a.csv) as f:
-        rows = list(csv.DictReader(line for line in f if not line.startswith("#")))
+        lines = f.read().splitlines()
+    per_core = any(l.startswith("#") and "per_core_baseline=true" in l for l in lines)
+    rows = list(csv.DictReader(l for l in lines if not l.startswith("#")))
     if not rows:
         print(f"{a.csv}: no runs")
         return 1
@@ -44,8 +46,13 @@ def main():
 
     threads = sorted({int(r["threads"]) for r in rows})
     def med(n, key):
-        v = [num(r[key]) for r in rows if int(r["threads"]) == n]
-        v = [x for x in v if x is not None]
+        # per seed the mean over its runs (several only for a per-core 1-thread baseline,
+        # one row per core), then the median over seeds
+        seeds = {}
+        for r in rows:
+            if int(r["threads"]) == n:
+                seeds.setdefault(r["seed"], []).append(num(r[key]))
+        v = [sum(x) / len(x) for x in seeds.values() if x and all(y is not None for y in x)]
         return statistics.median(v) if v else None
 
     base = med(threads[0], "steps_per_s")
@@ -71,7 +78,7 @@ def main():
     ax.set_xticks(threads)
     ax.set_xticklabels([str(n) for n in threads])
     ax.set_xlabel("worker threads")
-    ax.set_ylabel(f"speedup vs {threads[0]} thread(s)")
+    ax.set_ylabel("speedup vs 1 thread (mean over the cores)" if per_core else f"speedup vs {threads[0]} thread(s)")
     ax.set_title("Scaling")
     ax.grid(alpha=0.3)
     ax.legend(loc="upper left", fontsize=8)

@@ -298,6 +298,9 @@ int Main(int argc, char** argv) {
   scale_cmd->add_option("--target-return", scale.target_return,
                         "also measure wall time and env steps to this mean100 (runs stop there)");
   scale_cmd->add_flag("--pin", scale.pin, "pin worker i to core i mod ncores");
+  scale_cmd->add_flag("--per-core-baseline", scale.per_core_baseline,
+                      "1 thread: one run pinned to each core, their mean is the baseline (for machines whose cores "
+                      "differ in speed; the thread list must start with 1)");
   scale_cmd->add_option("--out", scale.out_dir, "output folder (default out/scale/<config>-<time>; must be new or empty)");
   scale_cmd->add_option("--set", scale.overrides, "override any config key for every run (repeatable)");
 

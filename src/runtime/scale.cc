@@ -1,5 +1,7 @@
 #include "asyncrl/runtime/scale.h"
 
+#include <pthread.h>
+#include <sched.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -10,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -67,6 +70,43 @@ std::string Fixed(double v, int digits) {
 
 std::string Millions(double v) { return std::isfinite(v) ? Fixed(v / 1e6, 3) + "M" : "-"; }
 
+// The cores the calling thread may run on (its affinity mask), in order.
+std::vector<int> AllowedCores() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  std::vector<int> cores;
+  if (pthread_getaffinity_np(pthread_self(), sizeof(set), &set) != 0) return cores;
+  for (int c = 0; c < CPU_SETSIZE; ++c) {
+    if (CPU_ISSET(c, &set)) cores.push_back(c);
+  }
+  return cores;
+}
+
+// Restricts the calling thread to one core while in scope; the threads it starts (a
+// trainer's workers and logger) inherit that, so a whole run stays on the core.
+class OnCore {
+ public:
+  explicit OnCore(int core) {
+    CPU_ZERO(&saved_);
+    saved_ok_ = pthread_getaffinity_np(pthread_self(), sizeof(saved_), &saved_) == 0;
+    cpu_set_t one;
+    CPU_ZERO(&one);
+    CPU_SET(core, &one);
+    if (pthread_setaffinity_np(pthread_self(), sizeof(one), &one) != 0) {
+      throw std::runtime_error("asyncrl scale: cannot pin to core " + std::to_string(core));
+    }
+  }
+  ~OnCore() {
+    if (saved_ok_) pthread_setaffinity_np(pthread_self(), sizeof(saved_), &saved_);
+  }
+  OnCore(const OnCore&) = delete;
+  OnCore& operator=(const OnCore&) = delete;
+
+ private:
+  cpu_set_t saved_;
+  bool saved_ok_ = false;
+};
+
 }  // namespace
 
 std::vector<int> ParseThreadList(const std::string& text) {
@@ -91,6 +131,12 @@ ScaleResult RunScale(const ScaleOptions& options, std::ostream& progress) {
   if (options.threads.empty()) throw InputError("--threads: no thread counts");
   if (!(options.seconds > 0)) throw InputError("--seconds must be > 0, got " + io::FormatDouble(options.seconds));
   if (options.seeds < 1 || options.seeds > 1000) throw InputError("--seeds must be in [1, 1000]");
+  if (options.per_core_baseline && options.threads.front() != 1) {
+    throw InputError("--per-core-baseline: the thread list must start with 1 (the baseline), got --threads starting with " +
+                     std::to_string(options.threads.front()));
+  }
+  const std::vector<int> cores = AllowedCores();
+  if (options.per_core_baseline && cores.empty()) throw InputError("--per-core-baseline: cannot read this process's cores");
   // every run's config, checked before anything is created
   std::vector<std::string> base = options.overrides;
   {
@@ -140,31 +186,45 @@ ScaleResult RunScale(const ScaleOptions& options, std::ostream& progress) {
   bool interrupted = false;
   for (int seed = 0; seed < options.seeds && !interrupted; ++seed) {
     for (int n : options.threads) {
-      std::vector<std::string> o = base;
-      o.push_back("runtime.threads=" + std::to_string(n));
-      o.push_back("runtime.seed=" + std::to_string(seed));
-      ScaleRun run;
-      run.threads = n;
-      run.seed = static_cast<uint64_t>(seed);
-      run.run_dir = (fs::path(out.out_dir) / ("threads" + std::to_string(n) + "-seed" + std::to_string(seed))).string();
-      TrainOptions t;
-      t.run_dir = run.run_dir;
-      t.config_path = options.config_path;
-      t.console = TrainOptions::Console::kQuiet;
-      run.result = Train(io::LoadConfigFile(options.config_path, o), t);
-      const TrainResult& r = run.result;
-      progress << "  threads " << n << " seed " << seed << ": " << Millions(r.steps_per_s) << " steps/s ("
-               << Millions(r.steps_per_s / n) << " per thread), " << Fixed(r.updates_per_s, 0) << " updates/s, staleness "
-               << Fixed(r.staleness_mean, 2) << " mean / " << Fixed(r.staleness_p95, 0) << " p95";
-      if (options.target_return) {
-        progress << ", " << (r.solved ? "target at " + Fixed(r.solved_at_s, 2) + " s" : std::string("target not reached"));
+      // one run, or with the per-core baseline one 1-thread run pinned to each core
+      std::vector<int> placements = {-1};
+      if (options.per_core_baseline && n == 1) placements = cores;
+      for (int core : placements) {
+        std::vector<std::string> o = base;
+        o.push_back("runtime.threads=" + std::to_string(n));
+        o.push_back("runtime.seed=" + std::to_string(seed));
+        ScaleRun run;
+        run.threads = n;
+        run.seed = static_cast<uint64_t>(seed);
+        run.core = core;
+        run.run_dir = (fs::path(out.out_dir) / ("threads" + std::to_string(n) + "-seed" + std::to_string(seed) +
+                                                (core >= 0 ? "-core" + std::to_string(core) : "")))
+                          .string();
+        TrainOptions t;
+        t.run_dir = run.run_dir;
+        t.config_path = options.config_path;
+        t.console = TrainOptions::Console::kQuiet;
+        {
+          std::optional<OnCore> on;
+          if (core >= 0) on.emplace(core);
+          run.result = Train(io::LoadConfigFile(options.config_path, o), t);
+        }
+        const TrainResult& r = run.result;
+        progress << "  threads " << n << " seed " << seed << (core >= 0 ? " core " + std::to_string(core) : "") << ": "
+                 << Millions(r.steps_per_s) << " steps/s (" << Millions(r.steps_per_s / n) << " per thread), "
+                 << Fixed(r.updates_per_s, 0) << " updates/s, staleness " << Fixed(r.staleness_mean, 2) << " mean / "
+                 << Fixed(r.staleness_p95, 0) << " p95";
+        if (options.target_return) {
+          progress << ", " << (r.solved ? "target at " + Fixed(r.solved_at_s, 2) + " s" : std::string("target not reached"));
+        }
+        progress << "\n";
+        out.runs.push_back(std::move(run));
+        if (r.stop_reason == "signal") {
+          interrupted = true;
+          break;
+        }
       }
-      progress << "\n";
-      out.runs.push_back(std::move(run));
-      if (r.stop_reason == "signal") {
-        interrupted = true;
-        break;
-      }
+      if (interrupted) break;
     }
   }
 
@@ -172,14 +232,16 @@ ScaleResult RunScale(const ScaleOptions& options, std::ostream& progress) {
   std::ostringstream csv;
   csv << "# asyncrl scale; nproc=" << ncores << "; cpu=" << CpuModel() << "; config=" << options.config_path
       << "; config_sha256=" << config_hash << "; date=" << UtcNow("%Y-%m-%dT%H:%M:%SZ")
-      << "; seconds=" << io::FormatDouble(options.seconds) << "; pin=" << (options.pin ? "true" : "false") << "\n";
-  csv << "threads,seed,steps_per_s,updates_per_s,steps_per_s_per_thread,time_to_target_s,steps_to_target,"
+      << "; seconds=" << io::FormatDouble(options.seconds) << "; pin=" << (options.pin ? "true" : "false")
+      << "; per_core_baseline=" << (options.per_core_baseline ? "true" : "false") << "\n";
+  csv << "threads,seed,core,steps_per_s,updates_per_s,steps_per_s_per_thread,time_to_target_s,steps_to_target,"
          "staleness_mean,staleness_p95";
   for (int p = 0; p < algo::kNumPhases; ++p) csv << ",share_" << algo::PhaseName(static_cast<algo::Phase>(p));
   csv << ",stop_reason,run_dir\n";
   for (const auto& run : out.runs) {
     const TrainResult& r = run.result;
-    csv << run.threads << ',' << run.seed << ',' << io::FormatDouble(r.steps_per_s) << ','
+    csv << run.threads << ',' << run.seed << ',' << (run.core >= 0 ? std::to_string(run.core) : "") << ','
+        << io::FormatDouble(r.steps_per_s) << ','
         << io::FormatDouble(r.updates_per_s) << ',' << io::FormatDouble(r.steps_per_s / run.threads) << ','
         << (r.solved ? io::FormatDouble(r.solved_at_s) : "") << ','
         << (r.solved ? std::to_string(r.solved_at_steps) : "") << ',' << io::FormatDouble(r.staleness_mean) << ','
@@ -191,11 +253,18 @@ ScaleResult RunScale(const ScaleOptions& options, std::ostream& progress) {
   io::WriteFileAtomic(csv_path, csv.str());
 
   // ---- scale.md: medians per thread count ----
-  std::map<int, std::vector<const TrainResult*>> by;
-  for (const auto& run : out.runs) by[run.threads].push_back(&run.result);
+  // per thread count and seed, its runs (several only for a per-core baseline)
+  std::map<int, std::map<uint64_t, std::vector<const TrainResult*>>> by;
+  for (const auto& run : out.runs) by[run.threads][run.seed].push_back(&run.result);
+  // a figure of thread count n: per seed the mean over its runs (the cores), then the
+  // median over seeds
   const auto med = [&](int n, auto field) {
     std::vector<double> v;
-    for (const TrainResult* r : by[n]) v.push_back(field(*r));
+    for (const auto& [seed, runs] : by[n]) {
+      double sum = 0;
+      for (const TrainResult* r : runs) sum += field(*r);
+      v.push_back(sum / static_cast<double>(runs.size()));
+    }
     return Median(v);
   };
   const int first = options.threads.front();
@@ -211,6 +280,24 @@ ScaleResult RunScale(const ScaleOptions& options, std::ostream& progress) {
      << " threads this machine measures oversubscription, not scaling. Time to target: wall seconds until the mean "
      << "of the last 100 episodes first reached " << io::FormatDouble(Resolve(reference).runtime.target_return)
      << (options.target_return ? " (the runs stopped there)" : " (the runs went on to the time limit)") << ".\n\n";
+  if (options.per_core_baseline) {
+    // each core's 1-thread rate, median over seeds
+    std::map<int, std::vector<double>> per_core;
+    for (const auto& run : out.runs) {
+      if (run.core >= 0) per_core[run.core].push_back(run.result.steps_per_s);
+    }
+    double lo = INFINITY, hi = 0;
+    md << "The 1-thread figure is the mean of one run pinned to each core (per seed; then the median over seeds), "
+          "so that the speedups do not depend on which core an unpinned 1-thread run lands on. Per core (median "
+          "over seeds):";
+    for (const auto& [core, rates] : per_core) {
+      const double m = Median(rates);
+      lo = std::min(lo, m);
+      hi = std::max(hi, m);
+      md << " core " << core << " " << Millions(m) << ";";
+    }
+    md << " fastest / slowest " << Fixed(hi / lo, 2) << "x.\n\n";
+  }
   md << "| threads | env steps/s | speedup | efficiency | updates/s | staleness mean / p95 | time to target | its speedup |";
   for (int p = 0; p < algo::kNumPhases; ++p) md << ' ' << algo::PhaseName(static_cast<algo::Phase>(p)) << " |";
   md << "\n|";

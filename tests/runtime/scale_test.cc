@@ -1,7 +1,11 @@
 #include "asyncrl/runtime/scale.h"
 
 #include <gtest/gtest.h>
+#include <pthread.h>
+#include <sched.h>
 #include <unistd.h>
+
+#include <cstdio>
 
 #include <cmath>
 #include <filesystem>
@@ -79,12 +83,74 @@ TEST(Scale, WritesOneRowPerRunAndTheTable) {
   while (std::getline(csv, line)) lines.push_back(line);
   ASSERT_EQ(lines.size(), 6u);  // comment, header, 4 runs
   EXPECT_EQ(lines[0].rfind("# asyncrl scale; nproc=", 0), 0u) << lines[0];
-  EXPECT_EQ(lines[1].rfind("threads,seed,steps_per_s,updates_per_s", 0), 0u) << lines[1];
+  EXPECT_EQ(lines[1].rfind("threads,seed,core,steps_per_s,updates_per_s", 0), 0u) << lines[1];
   std::ifstream md(fs::path(dir) / "scale.md");
   std::stringstream mds;
   mds << md.rdbuf();
   EXPECT_NE(mds.str().find("| 2 |"), std::string::npos) << mds.str();
   EXPECT_EQ(r.plotted, fs::exists(fs::path(dir) / "scale.png")) << r.plot_error;
+  fs::remove_all(dir);
+  fs::remove_all(dir + "-cfg");
+}
+
+std::vector<int> ThreadCores() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  std::vector<int> cores;
+  if (pthread_getaffinity_np(pthread_self(), sizeof(set), &set) != 0) return cores;
+  for (int c = 0; c < CPU_SETSIZE; ++c) {
+    if (CPU_ISSET(c, &set)) cores.push_back(c);
+  }
+  return cores;
+}
+
+// --per-core-baseline: one 1-thread run per core the process may use, each recorded with
+// its core; the table's 1-thread rate is their mean (one seed), the speedup of 2 threads is
+// against it, and the calling thread gets its own affinity back afterwards.
+TEST(Scale, PerCoreBaselineRunsOnceOnEveryCoreAndAveragesThem) {
+  const std::string dir = TempDir("percore");
+  const std::vector<int> cores_before = ThreadCores();
+  ASSERT_FALSE(cores_before.empty());
+  ScaleOptions o;
+  o.config_path = WriteConfig(dir + "-cfg");
+  o.threads = {1, 2};
+  o.seconds = 0.3;
+  o.per_core_baseline = true;
+  o.out_dir = dir;
+  std::ostringstream progress;
+  const ScaleResult r = RunScale(o, progress);
+  EXPECT_EQ(ThreadCores(), cores_before);
+  ASSERT_EQ(r.runs.size(), cores_before.size() + 1);
+  double sum = 0;
+  for (size_t i = 0; i < cores_before.size(); ++i) {
+    EXPECT_EQ(r.runs[i].threads, 1);
+    EXPECT_EQ(r.runs[i].core, cores_before[i]);
+    EXPECT_GT(r.runs[i].result.steps_per_s, 0.0);
+    sum += r.runs[i].result.steps_per_s;
+  }
+  EXPECT_EQ(r.runs.back().threads, 2);
+  EXPECT_EQ(r.runs.back().core, -1);
+  const double mean = sum / static_cast<double>(cores_before.size());
+  char expect_rate[64], expect_speedup[64];
+  std::snprintf(expect_rate, sizeof expect_rate, "| 1 | %.3fM | 1.00x |", mean / 1e6);
+  std::snprintf(expect_speedup, sizeof expect_speedup, "| 2 | %.3fM | %.2fx |", r.runs.back().result.steps_per_s / 1e6,
+                r.runs.back().result.steps_per_s / mean);
+  std::ifstream md(fs::path(dir) / "scale.md");
+  std::stringstream mds;
+  mds << md.rdbuf();
+  EXPECT_NE(mds.str().find(expect_rate), std::string::npos) << expect_rate << "\n" << mds.str();
+  EXPECT_NE(mds.str().find(expect_speedup), std::string::npos) << expect_speedup << "\n" << mds.str();
+  EXPECT_NE(mds.str().find("core " + std::to_string(cores_before.front()) + " "), std::string::npos) << mds.str();
+  // the csv names each baseline run's core
+  std::ifstream csv(fs::path(dir) / "scale.csv");
+  std::string line;
+  std::vector<std::string> lines;
+  while (std::getline(csv, line)) lines.push_back(line);
+  ASSERT_EQ(lines.size(), cores_before.size() + 3);
+  EXPECT_NE(lines[0].find("per_core_baseline=true"), std::string::npos) << lines[0];
+  EXPECT_EQ(lines[1].rfind("threads,seed,core,steps_per_s", 0), 0u) << lines[1];
+  EXPECT_EQ(lines[2].rfind("1,0," + std::to_string(cores_before.front()) + ",", 0), 0u) << lines[2];
+  EXPECT_EQ(lines.back().rfind("2,0,,", 0), 0u) << lines.back();
   fs::remove_all(dir);
   fs::remove_all(dir + "-cfg");
 }
@@ -105,6 +171,14 @@ TEST(Scale, BadInputCreatesNothing) {
   o.overrides = {"a3c.t_max=0"};
   EXPECT_THROW(RunScale(o, progress), InputError);
   EXPECT_FALSE(fs::exists(dir));
+  // a per-core baseline needs the list to start with 1 thread
+  o.overrides = {};
+  o.threads = {2, 4};
+  o.per_core_baseline = true;
+  EXPECT_THROW(RunScale(o, progress), InputError);
+  EXPECT_FALSE(fs::exists(dir));
+  o.threads = {1, 2, 4, 8, 16};
+  o.per_core_baseline = false;
   // an output folder that already holds files is refused, and left as it was
   o.overrides = {};
   fs::create_directories(dir);

@@ -22,6 +22,11 @@ struct ScaleOptions {
   int seeds = 1;                       // seeds 0..seeds-1 per thread count
   std::optional<double> target_return; // also measure time to this mean100
   bool pin = false;                    // runtime.pin
+  // The 1-thread figure is the mean of one run pinned to each core the process may use
+  // (per seed), not one unpinned run: on a machine whose cores differ in speed (a shared
+  // VM), an unpinned 1-thread run measures whichever core it landed on. Needs the thread
+  // list to start with 1.
+  bool per_core_baseline = false;
   std::string out_dir;                 // empty: out/scale/<config name>-<UTC time>
   std::string plot_script;             // empty: found beside the executable (../scripts)
 };
@@ -32,6 +37,7 @@ std::vector<int> ParseThreadList(const std::string& text);
 struct ScaleRun {
   int threads = 0;
   uint64_t seed = 0;
+  int core = -1;  // the core a per-core baseline run was pinned to; -1: not pinned by the study
   std::string run_dir;
   TrainResult result;
 };
