@@ -1,10 +1,12 @@
 #include "asyncrl/optim/bench.h"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "asyncrl/optim/param_server.h"
@@ -77,6 +79,53 @@ void RunApplyBenchmark(std::ostream& out, double seconds) {
     }
   }
   out << "hot path: " << KernelName(ApplyKernel::kVectorised) << "\n";
+
+  // A small vector, as A3C on CartPole updates it (the MLP of configs/cartpole_a3c.yaml):
+  // each thread applies, then works on its own for ~10 us (a worker's rollout), so with 2
+  // threads every apply finds the lines last written by the other core. The apply alone is
+  // timed: moving the lines between the cores, with and without the kernel's write
+  // prefetches.
+  const size_t small = kCartPoleMlpParams;
+  std::snprintf(line, sizeof line,
+                "\nsmall vector, %zu params (cartpole_a3c's MLP), each apply after ~10 us of private work: "
+                "ns per apply\n",
+                small);
+  out << line;
+  out << "kernel                       threads  ns/apply\n";
+  using Kernel = void (*)(float*, float*, const float*, size_t, float, float, float);
+  const std::pair<const char*, Kernel> kernels[] = {{"vectorised, prefetch (hot)", &ApplyRacy},
+                                                    {"vectorised, no prefetch", &ApplyRacyNoPrefetch}};
+  for (int threads : {1, 2}) {
+    for (const auto& [name, kernel] : kernels) {
+      auto p = MakeAlignedFloats(small);
+      auto g = MakeAlignedFloats(small);
+      std::memset(p.get(), 0, small * sizeof(float));
+      std::memset(g.get(), 0, small * sizeof(float));
+      auto d = MakeAlignedFloats(small);
+      for (size_t i = 0; i < small; ++i) d[i] = 1e-3f * static_cast<float>(i % 13);
+      struct alignas(64) Tally {
+        int64_t ns = 0, calls = 0;
+      };
+      std::vector<Tally> tally(static_cast<size_t>(threads));  // one line per thread: nothing shared
+      Throughput(threads, seconds, [&](int t) {
+        const auto t0 = Clock::now();
+        kernel(p.get(), g.get(), d.get(), small, 1e-4f, 0.99f, 0.1f);
+        const auto t1 = Clock::now();
+        tally[static_cast<size_t>(t)].ns += std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count();
+        ++tally[static_cast<size_t>(t)].calls;
+        while (Clock::now() - t1 < std::chrono::microseconds(10)) {
+        }
+      });
+      int64_t ns = 0, calls = 0;
+      for (const Tally& x : tally) {
+        ns += x.ns;
+        calls += x.calls;
+      }
+      std::snprintf(line, sizeof line, "%-28s %7d  %8.1f\n", name, threads,
+                    static_cast<double>(ns) / static_cast<double>(std::max<int64_t>(calls, 1)));
+      out << line;
+    }
+  }
 }
 
 }  // namespace asyncrl::optim

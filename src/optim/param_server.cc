@@ -23,20 +23,59 @@ const char* KernelName(ApplyKernel kernel) {
   return kernel == ApplyKernel::kVectorised ? "vectorised (racy by design)" : "atomic_ref<float> relaxed";
 }
 
-ASYNCRL_RACY_BY_DESIGN
-void ApplyRacy(float* params, float* square_avg, const float* grad, size_t n, float lr, float decay,
-               float eps) {
+namespace {
+// One shared-RMSProp pass over [0, n). kPrefetch: with several workers the lines of p and g
+// were last written by another core, and reading them first, writing after, costs two trips
+// per line (fetch shared, then take ownership); a prefetch with intent to write, kAhead lines
+// ahead, asks for ownership in one trip and keeps several in flight (docs/BENCHMARKS.md,
+// "What two workers share"; `asyncrl bench apply` measures both).
+template <bool kPrefetch>
+ASYNCRL_RACY_BY_DESIGN inline void ApplyPass(float* params, float* square_avg, const float* grad, size_t n, float lr,
+                                             float decay, float eps) {
   const float one_minus = 1.0f - decay;
-  // one pass, no aliasing among the three arrays: the compiler vectorises this loop
+  // no aliasing among the three arrays: the compiler vectorises the inner loops
   float* __restrict p = params;
   float* __restrict g = square_avg;
   const float* __restrict d = grad;
+  constexpr size_t kLine = 64 / sizeof(float);
+  constexpr size_t kAhead = 8 * kLine;
+  if constexpr (kPrefetch) {
+    for (size_t i = 0; i < std::min(n, kAhead); i += kLine) {
+      __builtin_prefetch(p + i, 1, 3);
+      __builtin_prefetch(g + i, 1, 3);
+    }
+  }
+  size_t i = 0;
+  for (; i + kLine <= n; i += kLine) {
+    if constexpr (kPrefetch) {
+      __builtin_prefetch(p + i + kAhead, 1, 3);  // past the end is harmless: a prefetch never faults
+      __builtin_prefetch(g + i + kAhead, 1, 3);
+    }
 #pragma GCC ivdep
-  for (size_t i = 0; i < n; ++i) {
+    for (size_t j = i; j < i + kLine; ++j) {
+      const float gj = decay * g[j] + one_minus * d[j] * d[j];
+      g[j] = gj;
+      p[j] -= lr * d[j] / std::sqrt(gj + eps);
+    }
+  }
+  for (; i < n; ++i) {
     const float gi = decay * g[i] + one_minus * d[i] * d[i];
     g[i] = gi;
     p[i] -= lr * d[i] / std::sqrt(gi + eps);
   }
+}
+}  // namespace
+
+ASYNCRL_RACY_BY_DESIGN
+void ApplyRacy(float* params, float* square_avg, const float* grad, size_t n, float lr, float decay,
+               float eps) {
+  ApplyPass<true>(params, square_avg, grad, n, lr, decay, eps);
+}
+
+ASYNCRL_RACY_BY_DESIGN
+void ApplyRacyNoPrefetch(float* params, float* square_avg, const float* grad, size_t n, float lr, float decay,
+                         float eps) {
+  ApplyPass<false>(params, square_avg, grad, n, lr, decay, eps);
 }
 
 void ApplyAtomicRef(float* params, float* square_avg, const float* grad, size_t n, float lr, float decay,

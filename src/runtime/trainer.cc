@@ -408,9 +408,11 @@ class alignas(64) Slot : public algo::WorkerContext {
       return false;
     }
     consecutive_nonfinite_ = 0;
-    shared_.server.Apply(grad, shared_.schedule.At(shared_.server.global_steps()));
+    // the counters first: their cache line is then fetched once, for both counters and for
+    // T, the learning rate's step (the steps before this update), rather than read again
     int64_t updates_before = 0;
     const int64_t t = shared_.server.AddUpdate(env_steps, &updates_before);
+    shared_.server.Apply(grad, shared_.schedule.At(t - env_steps));
     shared_.server.UpdateAux(t - env_steps, t);
     const int64_t staleness = std::clamp<int64_t>(updates_before - updates_at_sync_, 0, kMaxStaleness);
     {

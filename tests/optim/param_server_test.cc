@@ -54,6 +54,33 @@ INSTANTIATE_TEST_SUITE_P(Kernels, KernelTest, ::testing::Values(ApplyKernel::kVe
                                                                          : std::string("AtomicRef");
                          });
 
+// The blocked, prefetching kernel against the formula for sizes around its 16-float block
+// and its 128-float prefetch distance (tails, sizes smaller than one block or than the
+// prefetch distance), and against the unblocked kernel, which must agree bit for bit.
+TEST(ApplyRacy, EverySizeMatchesTheFormulaAndTheKernelWithoutPrefetch) {
+  Rng rng(11);
+  for (const size_t n : {size_t{1}, size_t{15}, size_t{16}, size_t{17}, size_t{127}, size_t{128}, size_t{129},
+                         size_t{1027}, size_t{5000}}) {
+    SCOPED_TRACE(::testing::Message() << "n " << n);
+    std::vector<float> p1(n), g1(n, 0.0f), d(n);
+    for (auto& x : p1) x = static_cast<float>(rng.Normal());
+    std::vector<float> p2 = p1, g2 = g1;
+    std::vector<double> pr(p1.begin(), p1.end()), gr(n, 0.0);
+    for (int step = 0; step < 3; ++step) {
+      for (auto& x : d) x = static_cast<float>(rng.Normal());
+      ApplyRacy(p1.data(), g1.data(), d.data(), n, 1e-2f, 0.99f, 0.1f);
+      ApplyRacyNoPrefetch(p2.data(), g2.data(), d.data(), n, 1e-2f, 0.99f, 0.1f);
+      ReferenceStep(pr, gr, d, 1e-2, 0.99, 0.1);
+    }
+    for (size_t i = 0; i < n; ++i) {
+      ASSERT_NEAR(p1[i], pr[i], 1e-5) << "i=" << i;
+      ASSERT_NEAR(g1[i], gr[i], 1e-5) << "i=" << i;
+      ASSERT_EQ(p1[i], p2[i]) << "i=" << i;
+      ASSERT_EQ(g1[i], g2[i]) << "i=" << i;
+    }
+  }
+}
+
 // 16 threads sync and apply at once (run under ThreadSanitizer by scripts/test.sh: the
 // only races are in the kernels excluded by design; counters and everything else must be
 // race-free). With equal gradients from every thread, every parameter must move in the

@@ -8,10 +8,10 @@
 // Shared fields, by kind (STYLE habit 7):
 //   params_, square_avg_, aux_  racy by design: read and written by all workers at once, element
 //                         by element, no lock. The races are confined to the two kernels in
-//                         param_server.cc (ApplyRacy, CopyRacy, AverageRacy), which are the only code that
+//                         param_server.cc (ApplyRacy[NoPrefetch], CopyRacy, AverageRacy), which are the only code that
 //                         touches these buffers while workers run; they are excluded from
 //                         ThreadSanitizer there and nowhere else.
-//   global_steps_, updates_  atomic (relaxed: counters, not synchronisation).
+//   counters_             atomic (relaxed: counters, not synchronisation).
 #pragma once
 
 #include <atomic>
@@ -93,19 +93,19 @@ class ParamServer {
   // Global env-step counter T and update counter, each advanced once per update.
   // Returns T after the addition; *updates_before gets the update count before this one.
   int64_t AddUpdate(int64_t env_steps, int64_t* updates_before = nullptr) {
-    const int64_t u = updates_.fetch_add(1, std::memory_order_relaxed);
+    const int64_t u = counters_.updates.fetch_add(1, std::memory_order_relaxed);
     if (updates_before != nullptr) *updates_before = u;
-    return global_steps_.fetch_add(env_steps, std::memory_order_relaxed) + env_steps;
+    return counters_.global_steps.fetch_add(env_steps, std::memory_order_relaxed) + env_steps;
   }
   // Steps of an update that was skipped (non-finite): T advances, the update count does not.
   int64_t AddSteps(int64_t env_steps) {
-    return global_steps_.fetch_add(env_steps, std::memory_order_relaxed) + env_steps;
+    return counters_.global_steps.fetch_add(env_steps, std::memory_order_relaxed) + env_steps;
   }
-  int64_t global_steps() const { return global_steps_.load(std::memory_order_relaxed); }
-  int64_t updates() const { return updates_.load(std::memory_order_relaxed); }
+  int64_t global_steps() const { return counters_.global_steps.load(std::memory_order_relaxed); }
+  int64_t updates() const { return counters_.updates.load(std::memory_order_relaxed); }
   void SetCounters(int64_t global_steps, int64_t updates) {
-    global_steps_.store(global_steps, std::memory_order_relaxed);
-    updates_.store(updates, std::memory_order_relaxed);
+    counters_.global_steps.store(global_steps, std::memory_order_relaxed);
+    counters_.updates.store(updates, std::memory_order_relaxed);
   }
 
  private:
@@ -116,12 +116,21 @@ class ParamServer {
   float* square_avg_ = nullptr;  // racy by design (see above), 64-byte aligned
   AuxOptions aux_options_;
   float* aux_ = nullptr;         // racy by design (see above), 64-byte aligned; optional
-  alignas(64) std::atomic<int64_t> global_steps_{0};
-  alignas(64) std::atomic<int64_t> updates_{0};
+  // Both counters on one cache line of their own: an update advances both, so with two
+  // lines every update moved two lines between the cores, and the read-only fields above
+  // stay off it (docs/BENCHMARKS.md, "What two workers share").
+  struct alignas(64) Counters {
+    std::atomic<int64_t> global_steps{0};
+    std::atomic<int64_t> updates{0};
+  };
+  Counters counters_;
 };
 
 // The element-wise kernels, exposed for the benchmark and tests.
 void ApplyRacy(float* params, float* square_avg, const float* grad, size_t n, float lr, float decay, float eps);
+// ApplyRacy without its write prefetches: the same arithmetic, for the benchmark and tests.
+void ApplyRacyNoPrefetch(float* params, float* square_avg, const float* grad, size_t n, float lr, float decay,
+                         float eps);
 void ApplyAtomicRef(float* params, float* square_avg, const float* grad, size_t n, float lr, float decay, float eps);
 void CopyRacy(float* dst, const float* src, size_t n);
 // avg <- alpha * avg + (1 - alpha) * src
