@@ -312,7 +312,10 @@ class Shared {
   const double target_;
   const bool stop_on_target_;
   const int64_t max_steps_;
-  std::atomic<int> stop_{0};  // atomic: a StopReason
+  // alignas here and at episodes_mu_: the flags every worker reads at every iteration
+  // (stop_, pause_requested_) keep a cache line apart from the episode bookkeeping that
+  // workers write at every episode's end
+  alignas(64) std::atomic<int> stop_{0};  // atomic: a StopReason
 
   std::atomic<bool> pause_requested_{false};  // atomic; written under pause_mu_
   std::atomic<int64_t> pause_generation_{0};  // atomic; which pause is being requested
@@ -322,7 +325,7 @@ class Shared {
   int paused_ = 0;
   int active_;
 
-  std::mutex episodes_mu_;  // guards the fields below up to the next blank line
+  alignas(64) std::mutex episodes_mu_;  // guards the fields below up to the next blank line
   std::vector<EpisodeRow> pending_;
   std::deque<double> last100_;
   double sum100_ = 0.0;
