@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # What the phase timers cost: CONFIG trained with runtime.phase_timers on and off,
 # interleaved over --repeats rounds (stop-on-target off), median env steps/s of each and
-# their ratio.
+# their ratio, and the median of the rounds' own on/off ratios (each round's two runs back to
+# back, the order alternating).
 #
 #   scripts/bench_timer_overhead.sh [CONFIG] [--threads 2] [--seconds 10] [--repeats 5] [--out DIR]
 set -euo pipefail
@@ -23,7 +24,9 @@ done
 out=${out:-out/bench_timer_overhead/$(basename "$config" .yaml)-$(date -u +%Y%m%d-%H%M%S)}
 mkdir -p "$out"
 for ((r = 0; r < repeats; r++)); do
-  for mode in true false; do
+  # the order alternates between rounds, so that neither mode always runs first
+  modes="true false"; [ $((r % 2)) -eq 1 ] && modes="false true"
+  for mode in $modes; do
     ./build/asyncrl train "$config" --threads "$threads" --max-seconds "$seconds" --max-steps 0 --seed "$r" \
       --set runtime.stop_on_target=false --set runtime.phase_timers=$mode --set checkpoint.every_seconds=0 \
       --run-dir "$out/timers-$mode-r$r" --quiet >"$out/timers-$mode-r$r.log" 2>&1
@@ -38,5 +41,8 @@ on, off = statistics.median(rate["true"]), statistics.median(rate["false"])
 print(f"{config}, {threads} threads, {seconds} s per run, {repeats} interleaved rounds")
 print(f"timers on : {on:12.0f} steps/s (median)   runs: " + " ".join(f"{x / 1e6:.3f}M" for x in rate["true"]))
 print(f"timers off: {off:12.0f} steps/s (median)   runs: " + " ".join(f"{x / 1e6:.3f}M" for x in rate["false"]))
-print(f"overhead: {100.0 * (1.0 - on / off):+.2f}% of throughput")
+print(f"overhead: {100.0 * (1.0 - on / off):+.2f}% of throughput (ratio of the medians)")
+# each round's on/off pair ran back to back: its ratio is the least exposed to the host's drift
+pairs = sorted(1.0 - a / b for a, b in zip(rate["true"], rate["false"]))
+print(f"per round: median {100.0 * statistics.median(pairs):+.2f}%, rounds " + " ".join(f"{100 * x:+.1f}%" for x in pairs))
 PY

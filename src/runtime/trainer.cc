@@ -73,8 +73,16 @@ const char* StopName(StopReason r) {
 // Staleness of an update: the global updates other workers applied between this worker's
 // parameter sync and its own apply. Counted exactly up to kMaxStaleness - 1.
 constexpr int kMaxStaleness = 1024;
-// The runtime times one iteration in this many (algo/phase.h).
-constexpr int64_t kSampleEvery = 16;
+// The runtime times one iteration in N (algo/phase.h), N chosen after each timed iteration
+// so that about kSampleGapTicks of time-stamp-counter ticks (2^21: 1 ms at this VM's 2.1 GHz
+// TSC) pass between timed ones, at most kMaxSampleEvery: a CartPole iteration (~15 us) is
+// timed once in 64, a pixel one (milliseconds) every time, so the timers' cost stays a small
+// fraction however long an iteration is. A count, not a clock: an iteration chosen by the
+// clock (the first after the gap) is not a fair sample; it follows a preemption more often,
+// and the threads' timed iterations line up with each other (measured: at 2 threads the
+// apply share read 16% instead of 3%; docs/BENCHMARKS.md "Phase timers").
+constexpr uint64_t kSampleGapTicks = uint64_t{1} << 21;
+constexpr int64_t kMaxSampleEvery = 64;
 
 // Loss and gradient statistics of one worker (or all), summed over a log interval.
 struct IntervalStats {
@@ -445,11 +453,11 @@ class alignas(64) Slot : public algo::WorkerContext {
   std::vector<uint8_t> snapshot;
   int64_t snapshot_generation = -1;
 
-  // One iteration of the worker loop; every kSampleEvery-th is timed by phase.
+  // One iteration of the worker loop; one in sample_every_ is timed by phase.
   // The iterations are counted by the worker and handed over with each timed one, so an
   // untimed iteration costs one increment and one branch.
   void RunIteration(algo::Worker& worker) {
-    if (!phase_timers_ || ++untimed_ < kSampleEvery) {
+    if (!phase_timers_ || ++untimed_ < sample_every_) {
       worker.RunIteration(*this);
       return;
     }
@@ -457,11 +465,19 @@ class alignas(64) Slot : public algo::WorkerContext {
     worker.RunIteration(*this);
     timer().Stop();
     const algo::PhaseTimer::Counts ticks = timer().Take();
-    std::lock_guard<std::mutex> lock(mu_);
-    stats_.iterations += untimed_;  // this one and the untimed ones before it
-    ++stats_.timed_iterations;
-    for (int p = 0; p < algo::kNumPhases; ++p) stats_.phase_ticks[p] += ticks[p];
+    uint64_t total = 0;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      stats_.iterations += untimed_;  // this one and the untimed ones before it
+      ++stats_.timed_iterations;
+      for (int p = 0; p < algo::kNumPhases; ++p) {
+        stats_.phase_ticks[p] += ticks[p];
+        total += ticks[p];
+      }
+    }
     untimed_ = 0;
+    sample_every_ = std::clamp<int64_t>(static_cast<int64_t>(kSampleGapTicks / std::max<uint64_t>(total, 1)), 1,
+                                        kMaxSampleEvery);
   }
   // Time spent waiting at a checkpoint pause, always counted.
   void AddWait(uint64_t ticks) {
@@ -487,6 +503,7 @@ class alignas(64) Slot : public algo::WorkerContext {
   std::vector<uint8_t> iteration_start_;  // owned by the worker thread
   int64_t updates_at_sync_ = 0;           // owned by the worker thread
   int64_t untimed_ = 0;                   // owned by the worker thread
+  int64_t sample_every_ = 1;              // owned by the worker thread: time one iteration in this many
   std::mutex mu_;                  // guards stats_ (worker adds, main thread takes)
   IntervalStats stats_;
 };

@@ -3,9 +3,9 @@
 //
 // Enter(p) charges the ticks since the previous Enter to the phase that was current and
 // makes p current: one time-stamp-counter read (~12 ns here). The runtime times one
-// iteration in 16 (kSampleEvery in trainer.cc) and leaves the timer off for the others, where Enter is a
-// single predictable branch; the shares of the timed iterations estimate the shares of
-// all of them (measured overhead in docs/BENCHMARKS.md). Time a thread spends preempted
+// iteration in N, N set so that timed iterations come about a millisecond apart, at most 64
+// (kSampleGapTicks, kMaxSampleEvery in trainer.cc), and leaves the timer off for the others, where Enter is a single predictable branch; the shares of the timed
+// iterations estimate the shares of all of them (measured overhead in docs/BENCHMARKS.md). Time a thread spends preempted
 // (16 threads on 2 cores) is charged to the phase it was preempted in: the shares are of
 // wall time, which is what a user waits for.
 #pragma once
