@@ -78,9 +78,9 @@ constexpr int kMaxStaleness = 1024;
 // TSC) pass between timed ones, at most kMaxSampleEvery: a CartPole iteration (~15 us) is
 // timed once in 64, a pixel one (milliseconds) every time, so the timers' cost stays a small
 // fraction however long an iteration is. A count, not a clock: an iteration chosen by the
-// clock (the first after the gap) is not a fair sample; it follows a preemption more often,
-// and the threads' timed iterations line up with each other (measured: at 2 threads the
-// apply share read 16% instead of 3%; docs/BENCHMARKS.md "Phase timers").
+// clock (the first after the gap) is not a fair sample, it is more often the first after a
+// preemption (a 16-thread CartPole run timed that way put 32% of the time in "other",
+// against 1-3% with counts; docs/BENCHMARKS.md "Phase timers").
 constexpr uint64_t kSampleGapTicks = uint64_t{1} << 21;
 constexpr int64_t kMaxSampleEvery = 64;
 
