@@ -20,6 +20,7 @@
 #include "asyncrl/io/config.h"
 #include "asyncrl/io/run_dir.h"
 #include "asyncrl/runtime/python.h"
+#include "asyncrl/util/affinity.h"
 #include "asyncrl/util/error.h"
 #include "asyncrl/util/sha256.h"
 
@@ -69,18 +70,6 @@ std::string Fixed(double v, int digits) {
 }
 
 std::string Millions(double v) { return std::isfinite(v) ? Fixed(v / 1e6, 3) + "M" : "-"; }
-
-// The cores the calling thread may run on (its affinity mask), in order.
-std::vector<int> AllowedCores() {
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  std::vector<int> cores;
-  if (pthread_getaffinity_np(pthread_self(), sizeof(set), &set) != 0) return cores;
-  for (int c = 0; c < CPU_SETSIZE; ++c) {
-    if (CPU_ISSET(c, &set)) cores.push_back(c);
-  }
-  return cores;
-}
 
 // Restricts the calling thread to one core while in scope; the threads it starts (a
 // trainer's workers and logger) inherit that, so a whole run stays on the core.
@@ -135,7 +124,7 @@ ScaleResult RunScale(const ScaleOptions& options, std::ostream& progress) {
     throw InputError("--per-core-baseline: the thread list must start with 1 (the baseline), got --threads starting with " +
                      std::to_string(options.threads.front()));
   }
-  const std::vector<int> cores = AllowedCores();
+  const std::vector<int> cores = ThreadCores();
   if (options.per_core_baseline && cores.empty()) throw InputError("--per-core-baseline: cannot read this process's cores");
   // every run's config, checked before anything is created
   std::vector<std::string> base = options.overrides;

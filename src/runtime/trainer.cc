@@ -32,6 +32,7 @@
 #include "asyncrl/nn/model.h"
 #include "asyncrl/optim/param_server.h"
 #include "asyncrl/runtime/console.h"
+#include "asyncrl/util/affinity.h"
 #include "asyncrl/runtime/factory.h"
 #include "asyncrl/runtime/periodic_eval.h"
 #include "asyncrl/util/byte_io.h"
@@ -511,13 +512,7 @@ class alignas(64) Slot : public algo::WorkerContext {
 
 // runtime.pin: worker i runs on the i-th (mod count) core the process may use.
 void PinToCore(int i) {
-  cpu_set_t allowed;
-  CPU_ZERO(&allowed);
-  if (sched_getaffinity(0, sizeof(allowed), &allowed) != 0) return;
-  std::vector<int> cores;
-  for (int c = 0; c < CPU_SETSIZE; ++c) {
-    if (CPU_ISSET(c, &allowed)) cores.push_back(c);
-  }
+  const std::vector<int> cores = ThreadCores();
   if (cores.empty()) return;
   cpu_set_t one;
   CPU_ZERO(&one);

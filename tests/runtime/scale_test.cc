@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "asyncrl/util/affinity.h"
 #include "asyncrl/util/error.h"
 
 namespace asyncrl::runtime {
@@ -91,17 +92,6 @@ TEST(Scale, WritesOneRowPerRunAndTheTable) {
   EXPECT_EQ(r.plotted, fs::exists(fs::path(dir) / "scale.png")) << r.plot_error;
   fs::remove_all(dir);
   fs::remove_all(dir + "-cfg");
-}
-
-std::vector<int> ThreadCores() {
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  std::vector<int> cores;
-  if (pthread_getaffinity_np(pthread_self(), sizeof(set), &set) != 0) return cores;
-  for (int c = 0; c < CPU_SETSIZE; ++c) {
-    if (CPU_ISSET(c, &set)) cores.push_back(c);
-  }
-  return cores;
 }
 
 // --per-core-baseline: one 1-thread run per core the process may use, each recorded with
