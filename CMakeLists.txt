@@ -61,8 +61,7 @@ foreach(area ${ASYNCRL_AREAS})
   target_include_directories(asyncrl_obj_${area} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
   target_link_libraries(asyncrl_obj_${area} PUBLIC Eigen3::Eigen ${OpenCV_LIBS} Threads::Threads yaml-cpp box2d::box2d
     CLI11::CLI11 asyncrl_flags)
-  target_compile_definitions(asyncrl_obj_${area} PRIVATE
-    ASYNCRL_VERSION="${PROJECT_VERSION}" ASYNCRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_compile_definitions(asyncrl_obj_${area} PRIVATE ASYNCRL_VERSION="${PROJECT_VERSION}")
   set_target_properties(asyncrl_obj_${area} PROPERTIES POSITION_INDEPENDENT_CODE ON)
   list(APPEND ASYNCRL_AREA_OBJECTS $<TARGET_OBJECTS:asyncrl_obj_${area}>)
   list(APPEND ASYNCRL_PRESENT_AREAS ${area})

@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace asyncrl {
 
@@ -15,6 +16,21 @@ namespace asyncrl {
 class InputError : public std::runtime_error {
  public:
   explicit InputError(const std::string& what) : std::runtime_error(what) {}
+};
+
+// A failed read or write of a file the run owns, after the run started (ENOSPC, EFBIG,
+// EIO, EACCES ...): not the user's input, so main turns it into exit code 1. what() is the
+// one line to print: "cannot write 'PATH': No space left on device".
+class IoError : public std::runtime_error {
+ public:
+  IoError(const std::string& what, std::string path, int error_number)
+      : std::runtime_error(what), path_(std::move(path)), errno_(error_number) {}
+  const std::string& path() const { return path_; }
+  int error_number() const { return errno_; }
+
+ private:
+  std::string path_;
+  int errno_;
 };
 
 // A broken internal invariant: a bug in asyncrl, not in the input.
