@@ -370,6 +370,11 @@ int Main(int argc, char** argv) {
   } catch (const InputError& e) {
     std::fprintf(stderr, "asyncrl: %s\n", e.what());
     return kExitBadInput;
+  } catch (const IoError& e) {
+    // a file of the run could not be written: the run stopped cleanly, its newest complete
+    // checkpoint is intact, `asyncrl resume` continues once the cause is fixed
+    std::fprintf(stderr, "asyncrl: %s\n", e.what());
+    return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "asyncrl: error: %s\n", e.what());
     return 1;

@@ -407,6 +407,17 @@ std::vector<Field> RuntimeFields() {
            "Off: those columns are empty."),
       Flag("pin", S::At<&RuntimeConfig::pin>,
            "Pin worker i to CPU core i mod (cores available to the process)."),
+      Choice("episode_log", S::At<&RuntimeConfig::episode_log>, {"auto", "all", "none"},
+             "Rows of episodes.csv. `auto`: every finished episode while they come at most "
+             "`episode_log_rate` per second, beyond that a uniform random sample at that rate "
+             "(its own RNG stream: training is unchanged); `all`: every episode (CartPole at "
+             "millions of steps/s writes tens of GB a day); `none`: the header only. Whatever "
+             "the mode, metrics.csv holds exact per-interval episode counts and return "
+             "statistics over all episodes, and mean100, solved-at, plots and the report use "
+             "those."),
+      Number("episode_log_rate", S::At<&RuntimeConfig::episode_log_rate>, Above(0),
+             "Rows per second of episodes.csv in `episode_log: auto` (about 2.5 MB per hour at "
+             "the default 50)."),
   };
 }
 
@@ -420,6 +431,11 @@ std::vector<Field> CheckpointFields() {
              "Env steps between checkpoints; 0: no step trigger. Both triggers may be on."),
       Number("keep", S::At<&CheckpointConfig::keep>, Closed(1, 1000),
              "Checkpoints kept in RUN_DIR/checkpoints; older ones are deleted after each write."),
+      Flag("check_free_space", S::At<&CheckpointConfig::check_free_space>,
+           "Before each periodic checkpoint, compare the free space of the run directory's "
+           "file system with the checkpoint's size: warn when it gets short, and skip a "
+           "checkpoint that cannot fit (the previous one stays, the run goes on). The final "
+           "checkpoint is always attempted; a write that fails stops the run with exit 1."),
       Flag("include_replay", S::At<&CheckpointConfig::include_replay>,
            "Save each worker's replay buffer (ACER, DQN) so a resumed run is exact; off makes "
            "checkpoints small and resumed replays start empty."),

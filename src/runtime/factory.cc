@@ -175,4 +175,25 @@ std::unique_ptr<algo::Worker> MakeWorker(const io::Config& config, const nn::Mod
   UnknownAlgo(config.algo);
 }
 
+RunPlan MakeRunPlan(const io::Config& resolved) {
+  RunPlan plan;
+  plan.config = resolved;
+  const std::unique_ptr<env::Env> env = MakeEnv(resolved);
+  const env::Space& actions = env->action_space();
+  plan.model_spec = MakeModelSpec(resolved, actions);
+  const nn::Model model(plan.model_spec, nn::Shape{env->observation_space().shape},
+                        actions.discrete() ? actions.n : actions.Size());
+  plan.model_signature = model.Signature();
+  plan.num_params = model.num_params();
+  plan.aux = AuxFor(resolved);
+  // auto: A3C with pixels or a CNN. The worker state is serialised at every iteration start
+  // then, which costs nothing next to a CNN iteration but would copy a whole replay (ACER,
+  // DQN) each time; those workers pause between iterations.
+  const std::string& within = resolved.checkpoint.pause_within_iteration;
+  plan.pause_within_iteration =
+      within == "on" ||
+      (within == "auto" && resolved.algo == "a3c" && (resolved.env.pixels || resolved.model.torso != "mlp"));
+  return plan;
+}
+
 }  // namespace asyncrl::runtime

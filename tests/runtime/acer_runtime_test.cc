@@ -25,6 +25,7 @@ using test_util::ExpectStopAndResumeIsTheSameRun;
 
 io::Config SmallAcer(int threads, int64_t max_steps, uint64_t seed = 3) {
   io::Config c;
+  c.runtime.episode_log = "all";  // these tests compare episodes.csv row for row
   c.algo = "acer";
   c.env.id = "CartPole-v1";
   c.model.hidden = {32};

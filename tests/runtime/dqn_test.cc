@@ -28,6 +28,7 @@ using test_util::ExpectStopAndResumeIsTheSameRun;
 // that wraps around, a hard target copy every 250 steps.
 io::Config ReplayDqn(int threads, int64_t max_steps) {
   io::Config c;
+  c.runtime.episode_log = "all";  // these tests compare episodes.csv row for row
   c.algo = "dqn";
   c.env.id = "CartPole-v1";
   c.model.hidden = {32};
@@ -56,6 +57,7 @@ io::Config ReplayDqn(int threads, int64_t max_steps) {
 // Asynchronous n-step Q: no replay, per-thread final epsilons, soft target.
 io::Config AsyncQ(int threads, int64_t max_steps) {
   io::Config c;
+  c.runtime.episode_log = "all";  // these tests compare episodes.csv row for row
   c.algo = "async_q";
   c.env.id = "CartPole-v1";
   c.model.hidden = {32};

@@ -27,6 +27,7 @@ using test_util::ExpectStopAndResumeIsTheSameRun;
 
 io::Config Small(int64_t max_steps) {
   io::Config c;
+  c.runtime.episode_log = "all";  // these tests compare episodes.csv row for row
   c.env.id = "CartPole-v1";
   c.model.hidden = {32};
   c.a3c.t_max = 20;

@@ -59,6 +59,7 @@ inline void ExpectStopAndResumeIsTheSameRun(const io::Config& config, int64_t n,
   io::Config full = config, half = config;
   full.runtime.max_steps = n;
   half.runtime.max_steps = n / 2;
+  full.runtime.episode_log = half.runtime.episode_log = "all";  // compared row for row
   const TrainResult a = Train(full, Quiet(once));
   const TrainResult h = Train(half, Quiet(split));
   ASSERT_EQ(h.stop_reason, "max_steps");

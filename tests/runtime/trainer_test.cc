@@ -34,6 +34,7 @@ int CountLines(const fs::path& p) {
 
 io::Config SmallCartPole(int threads, int64_t max_steps, uint64_t seed) {
   io::Config c;
+  c.runtime.episode_log = "all";  // these tests compare episodes.csv row for row
   c.env.id = "CartPole-v1";
   c.model.hidden = {32};
   c.runtime.threads = threads;

@@ -109,6 +109,8 @@ struct RuntimeConfig {
   int max_nonfinite = 100;     // consecutive non-finite updates before the run stops
   bool phase_timers = true;
   bool pin = false;            // worker i on core i mod ncores
+  std::string episode_log = "auto";  // auto | all | none: rows of episodes.csv
+  double episode_log_rate = 50.0;    // rows/s of episodes.csv in auto
 };
 
 struct CheckpointConfig {
@@ -116,6 +118,7 @@ struct CheckpointConfig {
   int64_t every_steps = 0;       // 0: no step trigger
   int keep = 3;
   bool include_replay = true;
+  bool check_free_space = true;  // skip a periodic checkpoint that cannot fit
   std::string pause_within_iteration = "auto";  // auto | on | off
 };
 

@@ -22,6 +22,7 @@ inline constexpr uint64_t kStreamInit = 1;
 inline constexpr uint64_t kStreamEnv = 1000;
 inline constexpr uint64_t kStreamWorker = 100000;
 inline constexpr uint64_t kStreamEval = 10000000;
+inline constexpr uint64_t kStreamEpisodeLog = 20000000;  // which episodes episodes.csv samples
 
 // The algorithms this build implements (config key `algo`).
 const std::vector<std::string>& Algorithms();
@@ -40,8 +41,25 @@ optim::AuxOptions AuxFor(const io::Config& config);
 // family (0.05 in the DQN papers), 0 for the others.
 double EvalEpsilonFor(const io::Config& config);
 
+// Everything a session needs before it starts, derived from the resolved config once: the
+// network (spec, signature, size), the auxiliary network, and where workers may pause.
+struct RunPlan {
+  io::Config config;  // resolved (trainer.h Resolve)
+  nn::ModelSpec model_spec;
+  std::string model_signature;
+  size_t num_params = 0;
+  optim::AuxOptions aux;
+  // checkpoint.pause_within_iteration resolved: auto is on for A3C with pixels or a CNN
+  bool pause_within_iteration = false;
+};
+// Throws InputError for a config that cannot run (the env, the model against its spaces).
+RunPlan MakeRunPlan(const io::Config& resolved);
+
 // Worker i of a run (its env seeded from the run seed, stream kStreamEnv + i; its own RNG
 // from stream kStreamWorker + i). Throws InputError for an unknown algorithm.
 std::unique_ptr<algo::Worker> MakeWorker(const io::Config& config, const nn::ModelSpec& spec, int i);
+inline std::unique_ptr<algo::Worker> MakeWorker(const RunPlan& plan, int i) {
+  return MakeWorker(plan.config, plan.model_spec, i);
+}
 
 }  // namespace asyncrl::runtime

@@ -6,7 +6,9 @@
 //   worker k:    loop { Worker::RunIteration } until the stop flag; it stops itself on
 //                max_steps and target_return.
 //
-// Shared fields, by kind (STYLE habit 7) are declared in trainer.cc beside the state.
+// The session's parts (src/runtime/): session.cc (the sequence), run_state.h (what threads
+// share, each field by kind, STYLE habit 7), worker_link.h, worker_pool.h, run_logger.h,
+// checkpointer.h, signal_guard.h, summary.h; factory.h builds the RunPlan they start from.
 #pragma once
 
 #include <cstdint>
@@ -43,6 +45,8 @@ struct TrainResult {
   std::string error;        // for stop_reason nonfinite / error
   std::string last_checkpoint;   // path of the checkpoint written at the end
   int checkpoints_written = 0;   // this session
+  int checkpoints_skipped = 0;   // periodic ones skipped for lack of space (checkpoint.check_free_space)
+  int64_t episode_rows = 0;      // rows of episodes.csv (all sessions; a sample with episode_log auto)
   double max_pause_ms = 0.0;       // longest worker pause for a checkpoint snapshot:
   double max_pause_wait_ms = 0.0;  //   waiting for every worker to reach an update boundary
   double max_pause_copy_ms = 0.0;  //   copying the state while they wait

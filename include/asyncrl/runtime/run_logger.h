@@ -1,0 +1,97 @@
+// The run's logs: a metrics.csv row per log interval, the episodes.csv rows, and the
+// console status line. Episode rows are written every episode or, beyond
+// runtime.episode_log_rate rows per second, as a uniform sample (runtime.episode_log);
+// metrics.csv keeps exact statistics of every episode of its interval either way.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "asyncrl/io/config.h"
+#include "asyncrl/io/run_dir.h"
+#include "asyncrl/runtime/console.h"
+#include "asyncrl/runtime/run_state.h"
+#include "asyncrl/runtime/worker_link.h"
+#include "asyncrl/util/rng.h"
+
+namespace asyncrl::runtime {
+
+// metrics.csv's columns (the interval_* ones since asyncrl 0.1 wave 2; a run whose file
+// has only the legacy columns keeps writing those when resumed)
+const std::vector<std::string>& MetricsHeader();
+const std::vector<std::string>& LegacyMetricsHeader();
+const std::vector<std::string>& EpisodesHeader();
+// The header metrics.csv at path has: the legacy one if its first line is that, else the
+// current one (a missing or different file: the current one, for TruncateCsv to reject).
+const std::vector<std::string>& MetricsHeaderOf(const std::string& path);
+
+// Statistics of the returns and lengths of a set of episodes (exact; quantiles by
+// nearest rank: the smallest value with at least q of the set at or below it).
+struct EpisodeStats {
+  int64_t count = 0;
+  double return_mean = NAN, return_min = NAN, return_max = NAN;
+  double return_p10 = NAN, return_p50 = NAN, return_p90 = NAN;
+  double length_mean = NAN;
+};
+// reorders returns
+EpisodeStats Summarise(std::vector<double>& returns, double length_sum);
+
+// Chooses which of the episodes finished since the last call go to episodes.csv: all, none,
+// or (auto) all while they come at most `rate` per second, else a uniform sample of
+// exactly as many as the rate allows (a token bucket, so a burst after a quiet second is
+// kept whole), drawn without replacement in their order (selection sampling).
+class EpisodeSampler {
+ public:
+  EpisodeSampler(const std::string& mode, double rate, uint64_t seed);
+  // which of n rows to keep, given the seconds since the previous call
+  const std::vector<bool>& Choose(size_t n, double dt);
+
+ private:
+  enum class Mode { kAll, kNone, kAuto } mode_;
+  double rate_;
+  double budget_;
+  Rng rng_;
+  std::vector<bool> keep_;
+};
+
+class RunLogger {
+ public:
+  // resume: metrics_rows and episode_rows are the rows the files keep (cut back to the
+  // checkpoint's); the files are appended to
+  RunLogger(const io::Config& config, const std::string& run_dir, StatusLine::Mode console, bool resume,
+            int64_t metrics_rows, int64_t episode_rows, double wall_now, int64_t steps_now, int64_t updates_now);
+
+  // Drains the finished episodes into episodes.csv (and the interval's statistics).
+  EpisodeBook::Snapshot DrainEpisodes(RunState& state);
+  // One metrics.csv row for the interval since the last one (and the status line);
+  // final_row: written even if the interval is empty.
+  void LogInterval(RunState& state, std::vector<std::unique_ptr<WorkerLink>>& links, bool final_row);
+  void FinishConsole() { status_.Finish(); }
+  // flush and fsync both files: their rows survive a crash before the checkpoint that
+  // counts them
+  void Sync();
+
+  int64_t metrics_rows() const { return metrics_rows_; }
+  int64_t episode_rows() const { return episode_rows_base_ + episodes_.rows(); }
+  // this session's sum of every interval, for summary.json
+  const IntervalStats& session_stats() const { return session_stats_; }
+
+ private:
+  const io::Config& config_;
+  size_t metrics_columns_;  // of the file's header (legacy runs: fewer)
+  io::CsvWriter metrics_;
+  io::CsvWriter episodes_;
+  StatusLine status_;
+  EpisodeSampler sampler_;
+  int64_t metrics_rows_;
+  const int64_t episode_rows_base_;
+  double last_wall_, last_drain_wall_;
+  int64_t last_steps_, last_updates_;
+  std::vector<EpisodeRow> rows_;           // drained, reused
+  std::vector<double> interval_returns_;   // every episode of the interval
+  double interval_length_sum_ = 0.0;
+  IntervalStats session_stats_;
+};
+
+}  // namespace asyncrl::runtime

@@ -1,0 +1,93 @@
+// One worker thread's end of the runtime (algo::WorkerContext): its syncs and gradients
+// reach the parameter server through it, its episodes the episode book, and it holds the
+// loss, staleness and phase-time statistics of the current log interval.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <mutex>
+#include <vector>
+
+#include "asyncrl/algo/worker.h"
+#include "asyncrl/runtime/run_state.h"
+
+namespace asyncrl::runtime {
+
+// Staleness of an update: the global updates other workers applied between this worker's
+// parameter sync and its own apply. Counted exactly up to kMaxStaleness - 1.
+inline constexpr int kMaxStaleness = 1024;
+
+// Loss and gradient statistics of one worker (or all), summed over a log interval.
+struct IntervalStats {
+  double policy_loss = 0.0, value_loss = 0.0, entropy = 0.0, grad_norm = 0.0;
+  int64_t samples = 0, updates = 0;
+  // phase timers: ticks of the timed iterations per phase, how many iterations there were
+  // and how many were timed, and the ticks spent waiting at checkpoint pauses (all)
+  algo::PhaseTimer::Counts phase_ticks{};
+  int64_t iterations = 0, timed_iterations = 0;
+  uint64_t wait_ticks = 0;
+  std::array<int64_t, kMaxStaleness + 1> staleness{};  // histogram; the last bucket: >= kMaxStaleness
+
+  void Add(const IntervalStats& o);
+  // Share of the workers' time per phase (NaN without timed iterations): the timed
+  // iterations' shares, scaled to all iterations, plus the pause waits.
+  std::array<double, algo::kNumPhases> Shares() const;
+  double StalenessMean() const;
+  // the smallest s with at least q of the updates at staleness <= s
+  double StalenessQuantile(double q) const;
+};
+
+// alignas: each worker writes its link at every update; no two links share a cache line
+class alignas(64) WorkerLink : public algo::WorkerContext {
+ public:
+  WorkerLink(RunState& state, int id, const io::Config& config, bool pause_within_iteration);
+
+  // One iteration of the worker loop; one in sample_every_ is timed by phase.
+  void RunIteration(algo::Worker& worker);
+
+  // Between iterations, at a requested pause: leaves the worker's state for the snapshot
+  // (once per pause) and waits until the pause is released.
+  void PauseBetweenIterations(const algo::Worker& worker);
+
+  // The snapshot of this worker for the current pause, if it left one (taken: the link
+  // forgets it); else empty and the caller serialises the stopped worker itself.
+  bool TakeSnapshot(int64_t generation, std::vector<uint8_t>* out);
+
+  IntervalStats TakeStats();
+
+  // algo::WorkerContext
+  void SyncParams(float* dst) override;
+  void SyncAux(float* dst) override;
+  bool SubmitGradient(float* grad, int64_t env_steps, const algo::LossStats& stats) override;
+  void EpisodeFinished(double episode_return, int64_t length) override;
+  int64_t GlobalSteps() override { return state_.server.global_steps(); }
+  void AddSteps(int64_t env_steps) override { state_.CheckStepLimit(state_.server.AddSteps(env_steps)); }
+  // A pause inside an iteration: the snapshot is the state at the iteration's start.
+  void MayPause() override;
+
+ private:
+  bool Submit(float* grad, int64_t env_steps, const algo::LossStats& stats);
+  // The one pause routine: keeps `state` as this pause's snapshot, then waits.
+  void WaitAtPause(const std::vector<uint8_t>* state, const algo::Worker* worker);
+  void AddWait(uint64_t ticks);
+
+  RunState& state_;
+  const int id_;
+  const float clip_norm_;
+  const int max_nonfinite_;
+  const bool pause_within_iteration_;
+  const bool phase_timers_;
+  int consecutive_nonfinite_ = 0;         // owned by the worker thread
+  std::vector<uint8_t> iteration_start_;  // owned by the worker thread
+  int64_t updates_at_sync_ = 0;           // owned by the worker thread
+  int64_t untimed_ = 0;                   // owned by the worker thread
+  int64_t sample_every_ = 1;              // owned by the worker thread: time one iteration in this many
+  // Written by the worker before PauseHere locks the pause mutex, read by the main thread
+  // after PauseAll: ordered by that mutex.
+  std::vector<uint8_t> snapshot_;
+  int64_t snapshot_generation_ = -1;
+  std::mutex mu_;  // guards stats_ (worker adds, main thread takes)
+  IntervalStats stats_;
+};
+
+}  // namespace asyncrl::runtime

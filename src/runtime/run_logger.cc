@@ -1,0 +1,203 @@
+#include "asyncrl/runtime/run_logger.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "asyncrl/runtime/factory.h"
+
+namespace asyncrl::runtime {
+namespace {
+
+namespace fs = std::filesystem;
+
+// episodes.csv keeps at most two seconds' worth of rows from one burst
+constexpr double kBurstSeconds = 2.0;
+
+std::string Joined(const std::vector<std::string>& header) {
+  std::string s;
+  for (size_t i = 0; i < header.size(); ++i) s += (i ? "," : "") + header[i];
+  return s;
+}
+
+double NearestRank(const std::vector<double>& sorted, double q) {
+  const size_t n = sorted.size();
+  const size_t rank = static_cast<size_t>(std::ceil(q * static_cast<double>(n)));
+  return sorted[std::clamp<size_t>(rank, 1, n) - 1];
+}
+
+}  // namespace
+
+const std::vector<std::string>& LegacyMetricsHeader() {
+  static const std::vector<std::string> kHeader = {
+      "wall_s",        "global_steps",   "updates",       "episodes",    "mean_return_100", "steps_per_s",
+      "policy_loss",   "value_loss",     "entropy",       "grad_norm",   "lr",              "nonfinite_updates",
+      "updates_per_s", "staleness_mean", "staleness_p95", "share_env",   "share_forward",   "share_backward",
+      "share_apply",   "share_sync",     "share_replay",  "share_wait",  "share_other"};
+  return kHeader;
+}
+
+const std::vector<std::string>& MetricsHeader() {
+  static const std::vector<std::string> kHeader = [] {
+    std::vector<std::string> h = LegacyMetricsHeader();
+    for (const char* c : {"interval_episodes", "interval_return_mean", "interval_return_min", "interval_return_max",
+                          "interval_return_p10", "interval_return_p50", "interval_return_p90",
+                          "interval_length_mean"}) {
+      h.emplace_back(c);
+    }
+    return h;
+  }();
+  return kHeader;
+}
+
+const std::vector<std::string>& EpisodesHeader() {
+  static const std::vector<std::string> kHeader = {"wall_s", "global_steps", "worker", "return", "length"};
+  return kHeader;
+}
+
+const std::vector<std::string>& MetricsHeaderOf(const std::string& path) {
+  std::ifstream in(path);
+  std::string first;
+  if (in && std::getline(in, first) && first == Joined(LegacyMetricsHeader())) return LegacyMetricsHeader();
+  return MetricsHeader();
+}
+
+EpisodeStats Summarise(std::vector<double>& returns, double length_sum) {
+  EpisodeStats s;
+  s.count = static_cast<int64_t>(returns.size());
+  if (returns.empty()) return s;
+  std::sort(returns.begin(), returns.end());
+  double sum = 0.0;
+  for (double r : returns) sum += r;
+  const double n = static_cast<double>(returns.size());
+  s.return_mean = sum / n;
+  s.return_min = returns.front();
+  s.return_max = returns.back();
+  s.return_p10 = NearestRank(returns, 0.10);
+  s.return_p50 = NearestRank(returns, 0.50);
+  s.return_p90 = NearestRank(returns, 0.90);
+  s.length_mean = length_sum / n;
+  return s;
+}
+
+EpisodeSampler::EpisodeSampler(const std::string& mode, double rate, uint64_t seed)
+    : mode_(mode == "all" ? Mode::kAll : mode == "none" ? Mode::kNone : Mode::kAuto),
+      rate_(rate),
+      budget_(rate * kBurstSeconds),
+      rng_(seed) {}
+
+const std::vector<bool>& EpisodeSampler::Choose(size_t n, double dt) {
+  keep_.assign(n, mode_ == Mode::kAll);
+  if (mode_ != Mode::kAuto || n == 0) return keep_;
+  budget_ = std::min(budget_ + rate_ * std::max(dt, 0.0), rate_ * kBurstSeconds);
+  const size_t k = std::min(n, static_cast<size_t>(budget_));
+  budget_ -= static_cast<double>(k);
+  if (k == n) {
+    keep_.assign(n, true);
+    return keep_;
+  }
+  // selection sampling (Knuth, TAOCP 3.4.2, Algorithm S): each row is kept with
+  // probability (still needed) / (still left), so every k-subset is equally likely
+  size_t needed = k;
+  for (size_t i = 0; i < n && needed > 0; ++i) {
+    if (rng_.Uniform() * static_cast<double>(n - i) < static_cast<double>(needed)) {
+      keep_[i] = true;
+      --needed;
+    }
+  }
+  return keep_;
+}
+
+RunLogger::RunLogger(const io::Config& config, const std::string& run_dir, StatusLine::Mode console, bool resume,
+                     int64_t metrics_rows, int64_t episode_rows, double wall_now, int64_t steps_now,
+                     int64_t updates_now)
+    : config_(config),
+      metrics_columns_(resume ? MetricsHeaderOf((fs::path(run_dir) / "metrics.csv").string()).size()
+                              : MetricsHeader().size()),
+      metrics_((fs::path(run_dir) / "metrics.csv").string(),
+               metrics_columns_ == MetricsHeader().size() ? MetricsHeader() : LegacyMetricsHeader(), resume),
+      episodes_((fs::path(run_dir) / "episodes.csv").string(), EpisodesHeader(), resume),
+      status_(console),
+      sampler_(config.runtime.episode_log, config.runtime.episode_log_rate,
+               DeriveSeed(config.runtime.seed, kStreamEpisodeLog)),
+      metrics_rows_(metrics_rows),
+      episode_rows_base_(episode_rows),
+      last_wall_(wall_now),
+      last_drain_wall_(wall_now),
+      last_steps_(steps_now),
+      last_updates_(updates_now) {}
+
+EpisodeBook::Snapshot RunLogger::DrainEpisodes(RunState& state) {
+  const double wall = state.Elapsed();
+  const EpisodeBook::Snapshot ep = state.episodes.Take(&rows_);
+  const std::vector<bool>& keep = sampler_.Choose(rows_.size(), wall - last_drain_wall_);
+  last_drain_wall_ = wall;
+  for (size_t i = 0; i < rows_.size(); ++i) {
+    const EpisodeRow& r = rows_[i];
+    interval_returns_.push_back(r.ret);
+    interval_length_sum_ += static_cast<double>(r.length);
+    if (!keep[i]) continue;
+    episodes_.Row({io::FormatDouble(r.wall_s), std::to_string(r.global_steps), std::to_string(r.worker),
+                   io::FormatDouble(r.ret), std::to_string(r.length)});
+  }
+  episodes_.Flush();
+  return ep;
+}
+
+void RunLogger::LogInterval(RunState& state, std::vector<std::unique_ptr<WorkerLink>>& links, bool final_row) {
+  const double wall = state.Elapsed();
+  const int64_t steps = state.server.global_steps();
+  const int64_t updates = state.server.updates();
+  const EpisodeBook::Snapshot ep = DrainEpisodes(state);
+  IntervalStats sum;
+  for (auto& link : links) sum.Add(link->TakeStats());
+  const double dt = wall - last_wall_;
+  const double rate = dt > 0 ? static_cast<double>(steps - last_steps_) / dt : 0.0;
+  const double n = std::max<double>(1.0, static_cast<double>(sum.samples));
+  const float lr = state.schedule.At(steps);
+  session_stats_.Add(sum);
+  if (dt > 1e-3 || final_row) {
+    const EpisodeStats es = Summarise(interval_returns_, interval_length_sum_);
+    interval_returns_.clear();
+    interval_length_sum_ = 0.0;
+    std::vector<std::string> row = {
+        io::FormatDouble(wall), std::to_string(steps), std::to_string(updates), std::to_string(ep.episodes),
+        io::FormatDouble(ep.mean100), io::FormatDouble(rate), io::FormatDouble(sum.policy_loss / n),
+        io::FormatDouble(sum.value_loss / n), io::FormatDouble(sum.entropy / n),
+        io::FormatDouble(sum.updates > 0 ? sum.grad_norm / static_cast<double>(sum.updates) : NAN),
+        io::FormatDouble(lr), std::to_string(state.nonfinite_updates.load()),
+        io::FormatDouble(dt > 0 ? static_cast<double>(updates - last_updates_) / dt : 0.0),
+        io::FormatDouble(sum.StalenessMean()), io::FormatDouble(sum.StalenessQuantile(0.95))};
+    for (double share : sum.Shares()) row.push_back(io::FormatDouble(share));
+    for (double v : {static_cast<double>(es.count), es.return_mean, es.return_min, es.return_max, es.return_p10,
+                     es.return_p50, es.return_p90, es.length_mean}) {
+      row.push_back(io::FormatDouble(v));
+    }
+    row.resize(metrics_columns_);
+    metrics_.Row(row);
+    metrics_.Flush();
+    ++metrics_rows_;
+  }
+  StatusLine::Figures f;
+  f.wall_s = wall;
+  f.global_steps = steps;
+  f.steps_per_s = rate;
+  f.episodes = ep.episodes;
+  f.mean100 = ep.mean100;
+  f.target = config_.runtime.target_return;
+  f.lr = lr;
+  f.max_steps = config_.runtime.max_steps;
+  f.max_seconds = config_.runtime.max_seconds;
+  status_.Show(f);
+  last_wall_ = wall;
+  last_steps_ = steps;
+  last_updates_ = updates;
+}
+
+void RunLogger::Sync() {
+  episodes_.Sync();
+  metrics_.Sync();
+}
+
+}  // namespace asyncrl::runtime

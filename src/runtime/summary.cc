@@ -1,0 +1,60 @@
+#include "asyncrl/runtime/summary.h"
+
+#include <cmath>
+#include <filesystem>
+
+#include "asyncrl/algo/phase.h"
+#include "asyncrl/io/run_dir.h"
+
+namespace asyncrl::runtime {
+
+std::string SummaryJson(const io::Config& config, const std::string& model_signature, bool resumed,
+                        const TrainResult& result) {
+  io::JsonObject summary;
+  summary.Add("solved", result.solved)
+      .Add("solved_at_s", result.solved ? result.solved_at_s : NAN)
+      .Add("solved_at_steps", result.solved ? result.solved_at_steps : int64_t{-1})
+      .Add("final_mean_return_100", result.final_mean_return_100)
+      .Add("best_mean_return_100", result.best_mean_return_100)
+      .Add("target_return", config.runtime.target_return)
+      .Add("global_steps", result.global_steps)
+      .Add("updates", result.updates)
+      .Add("episodes", result.episodes)
+      .Add("nonfinite_updates", result.nonfinite_updates)
+      .Add("wall_s", result.wall_s)
+      .Add("steps_per_s", result.steps_per_s)
+      .Add("threads", result.threads)
+      .Add("algo", config.algo)
+      .Add("env_id", config.env.id)
+      .Add("seed", static_cast<int64_t>(config.runtime.seed))
+      .Add("model", model_signature)
+      .Add("resumed", resumed)
+      .Add("checkpoints_written", result.checkpoints_written)
+      .Add("checkpoints_skipped", result.checkpoints_skipped)
+      .Add("episode_log", config.runtime.episode_log)
+      .Add("episode_rows", result.episode_rows)
+      .Add("updates_per_s", result.updates_per_s)
+      .Add("staleness_mean", result.staleness_mean)
+      .Add("staleness_p95", result.staleness_p95)
+      .Add("peak_rss_mib", result.peak_rss_mb);
+  for (int p = 0; p < algo::kNumPhases; ++p) {
+    summary.Add(std::string("share_") + algo::PhaseName(static_cast<algo::Phase>(p)),
+                p < static_cast<int>(result.phase_shares.size()) ? result.phase_shares[p] : NAN);
+  }
+  summary.Add("max_checkpoint_pause_ms", result.max_pause_ms)
+      .Add("max_checkpoint_wait_ms", result.max_pause_wait_ms)
+      .Add("max_checkpoint_copy_ms", result.max_pause_copy_ms)
+      .Add("last_checkpoint", result.last_checkpoint)
+      .Add("stop_reason", result.stop_reason)
+      .Add("params_sha256", result.params_sha256);
+  if (!result.error.empty()) summary.Add("error", result.error);
+  return summary.ToString();
+}
+
+void WriteSummary(const std::string& run_dir, const io::Config& config, const std::string& model_signature,
+                  bool resumed, const TrainResult& result) {
+  io::WriteFileAtomic((std::filesystem::path(run_dir) / "summary.json").string(),
+                      SummaryJson(config, model_signature, resumed, result));
+}
+
+}  // namespace asyncrl::runtime
