@@ -3,16 +3,16 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
-#include <deque>
 #include <filesystem>
-#include <fstream>
 #include <optional>
-#include <thread>
+#include <string>
+#include <vector>
 
 #include "asyncrl/io/config.h"
+#include "asyncrl/io/csv_reader.h"
 #include "asyncrl/io/run_dir.h"
 #include "asyncrl/runtime/python.h"
 #include "asyncrl/util/error.h"
@@ -22,62 +22,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// A numeric CSV file, by column.
-struct Table {
-  std::vector<std::string> header;
-  std::vector<std::vector<double>> columns;
-  int64_t skipped_rows = 0;  // rows with the wrong number of fields (e.g. one being written)
-
-  int Find(const std::string& name) const {
-    const auto it = std::find(header.begin(), header.end(), name);
-    return it == header.end() ? -1 : static_cast<int>(it - header.begin());
-  }
-  const std::vector<double>& Column(const std::string& name, const std::string& path) const {
-    const int i = Find(name);
-    if (i < 0) throw InputError("'" + path + "' has no column '" + name + "'");
-    return columns[static_cast<size_t>(i)];
-  }
-  size_t rows() const { return columns.empty() ? 0 : columns[0].size(); }
-};
-
-std::vector<std::string> Split(const std::string& line) {
-  std::vector<std::string> out;
-  size_t start = 0;
-  while (true) {
-    const size_t comma = line.find(',', start);
-    out.push_back(line.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
-  if (!out.empty() && !out.back().empty() && out.back().back() == '\r') out.back().pop_back();
-  return out;
-}
-
-Table ReadCsv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError("cannot read '" + path + "'");
-  Table t;
-  std::string line;
-  if (!std::getline(in, line) || line.empty()) throw InputError("'" + path + "' is empty (no header)");
-  t.header = Split(line);
-  t.columns.resize(t.header.size());
-  while (std::getline(in, line)) {
-    if (line.empty()) continue;
-    const std::vector<std::string> cells = Split(line);
-    if (cells.size() != t.header.size()) {
-      ++t.skipped_rows;
-      continue;
-    }
-    for (size_t i = 0; i < cells.size(); ++i) {
-      char* end = nullptr;
-      const double v = std::strtod(cells[i].c_str(), &end);
-      t.columns[i].push_back(end == cells[i].c_str() ? NAN : v);
-    }
-  }
-  return t;
-}
-
-// summary.json / eval.json: JSON is YAML's flow style, so yaml-cpp reads them
+// summary.json / eval.json: JSON is YAML's flow style, so yaml-cpp reads them (both are
+// small: eval.json's per-episode returns are at most eval.episodes numbers)
 YAML::Node ReadJson(const fs::path& path) {
   std::error_code ec;
   if (!fs::exists(path, ec)) return YAML::Node();
@@ -98,53 +44,214 @@ std::optional<T> Get(const YAML::Node& node, const std::string& key) {
   }
 }
 
+// The median of positive numbers in bounded memory, for the log intervals' steps/s (one a
+// second of a run of any length): exact for up to kExact values (a run of 11 days at one
+// row a second, 8 MB); beyond, counts in log-spaced buckets 0.1% wide from 1e-3 to 1e13,
+// so the median it returns (its bucket's centre) is within 0.05% of the exact one.
+class BoundedMedian {
+ public:
+  void Add(double v) {
+    if (!(v > 0) || !std::isfinite(v)) return;
+    if (counts_.empty() && values_.size() < kExact) {
+      values_.push_back(v);
+      return;
+    }
+    if (counts_.empty()) {
+      counts_.assign(kBuckets, 0);
+      for (double x : values_) Count(x);
+      values_ = {};
+    }
+    Count(v);
+  }
+  // NaN without values; the upper median for an even count.
+  double Median() {
+    if (counts_.empty()) {
+      if (values_.empty()) return NAN;
+      std::nth_element(values_.begin(), values_.begin() + static_cast<long>(values_.size() / 2), values_.end());
+      return values_[values_.size() / 2];
+    }
+    int64_t seen = 0;
+    for (size_t b = 0; b < kBuckets; ++b) {
+      seen += counts_[b];
+      if (seen > n_ / 2) return kLow * std::exp((static_cast<double>(b) + 0.5) * kLogStep);
+    }
+    return NAN;
+  }
+
+ private:
+  void Count(double v) {
+    const double b = std::floor(std::log(v / kLow) / kLogStep);
+    ++counts_[static_cast<size_t>(std::clamp(b, 0.0, static_cast<double>(kBuckets - 1)))];
+    ++n_;
+  }
+  static constexpr size_t kExact = 1000000;
+  static constexpr double kLow = 1e-3;
+  static constexpr double kLogStep = 0.00099950033308353;  // log(1.001)
+  static constexpr size_t kBuckets = 36850;                // log(1e16) / log(1.001)
+  std::vector<double> values_;
+  std::vector<int64_t> counts_;
+  int64_t n_ = 0;
+};
+
+// episodes.csv in one pass: the mean of the last 100 returns in file order (the order the
+// trainer counted them) after the last row and at its best from the 100th row on.
+struct EpisodeFigures {
+  int64_t rows = 0;
+  double final100 = NAN, best100 = NAN;
+  double last_steps = NAN, last_wall = NAN;
+};
+
+EpisodeFigures StreamEpisodes(const std::string& path) {
+  io::CsvReader in(path, /*allow_empty=*/true);
+  EpisodeFigures f;
+  if (in.empty()) return f;
+  const int wall = in.Require("wall_s"), steps = in.Require("global_steps"), ret = in.Require("return");
+  std::array<double, 100> last{};  // a ring of the last 100 returns
+  double sum = 0.0;
+  int64_t counted = 0;  // finite returns
+  while (in.Next()) {
+    ++f.rows;
+    f.last_steps = in.Number(steps);
+    f.last_wall = in.Number(wall);
+    const double r = in.Number(ret);
+    if (!std::isfinite(r)) continue;  // a damaged cell: not one of the last 100
+    const size_t slot = static_cast<size_t>(counted % 100);
+    if (counted >= 100) sum -= last[slot];
+    last[slot] = r;
+    sum += r;
+    ++counted;
+    // the running sum drifts over millions of additions: renew it from the ring now and then
+    if (counted % 1000000 == 0) {
+      sum = 0.0;
+      for (double v : last) sum += v;
+    }
+    f.final100 = sum / static_cast<double>(std::min<int64_t>(counted, 100));
+    if (counted >= 100 && (std::isnan(f.best100) || f.final100 > f.best100)) f.best100 = f.final100;
+  }
+  return f;
+}
+
+// metrics.csv in one pass. Runs that have the interval_* columns (exact statistics of every
+// episode that finished in each log interval) take their episode figures from here, not from
+// episodes.csv, which may hold only a sample of the episodes (runtime.episode_log).
+struct MetricsFigures {
+  int64_t rows = 0;
+  bool exact_intervals = false;  // has interval_episodes ... interval_length_mean
+  double last_wall = NAN, last_steps = NAN, last_episodes = NAN;
+  double last_mean100 = NAN, best_mean100 = NAN;  // mean_return_100, best over rows with >= 100 episodes
+  double median_rate = NAN;                       // steps_per_s over the log intervals
+};
+
+MetricsFigures StreamMetrics(const std::string& path) {
+  io::CsvReader in(path, /*allow_empty=*/true);
+  MetricsFigures f;
+  if (in.empty()) return f;
+  const int wall = in.Require("wall_s"), steps = in.Require("global_steps");
+  const int episodes = in.Find("episodes"), mean100 = in.Find("mean_return_100"), rate = in.Find("steps_per_s");
+  f.exact_intervals = in.Find("interval_episodes") >= 0;
+  BoundedMedian rates;
+  while (in.Next()) {
+    ++f.rows;
+    f.last_wall = in.Number(wall);
+    f.last_steps = in.Number(steps);
+    if (episodes >= 0) f.last_episodes = in.Number(episodes);
+    if (mean100 >= 0) {
+      f.last_mean100 = in.Number(mean100);
+      const double v = f.last_mean100;
+      if (std::isfinite(v) && f.last_episodes >= 100 && (std::isnan(f.best_mean100) || v > f.best_mean100)) {
+        f.best_mean100 = v;
+      }
+    }
+    if (rate >= 0) rates.Add(in.Number(rate));
+  }
+  f.median_rate = rates.Median();
+  return f;
+}
+
+// eval.csv in one pass: the last evaluation and the best one.
+struct EvalFigures {
+  struct Row {
+    double mean = NAN, std = NAN, steps = NAN;
+  };
+  int64_t rows = 0;
+  Row last, best;
+  double last_episodes = NAN;
+};
+
+EvalFigures StreamEval(const std::string& path) {
+  io::CsvReader in(path, /*allow_empty=*/true);
+  EvalFigures f;
+  if (in.empty()) return f;
+  const int steps = in.Require("global_steps"), mean = in.Require("mean_return"), sd = in.Require("std_return");
+  in.Require("due_steps");
+  const int episodes = in.Find("episodes");
+  while (in.Next()) {
+    const EvalFigures::Row row{in.Number(mean), in.Number(sd), in.Number(steps)};
+    if (f.rows == 0 || row.mean > f.best.mean) f.best = row;
+    f.last = row;
+    f.last_episodes = episodes >= 0 ? in.Number(episodes) : NAN;
+    ++f.rows;
+  }
+  return f;
+}
+
 struct Run {
   std::string dir;
   std::string name;  // the folder name
-  Table episodes;
-  std::optional<Table> metrics;
   YAML::Node summary, eval;
-  std::optional<Table> eval_csv;  // evaluations during training
+  std::optional<MetricsFigures> metrics;
+  std::optional<EvalFigures> eval_csv;       // evaluations during training
+  std::optional<EpisodeFigures> episodes;    // streamed only when nothing better has the figures
   std::optional<io::Config> config;
   std::string config_text;
-  std::vector<double> mean100;  // per episode row, in file order: the mean of the last 100 returns
-  // the episodes sorted by env steps and by wall time, with the mean of the last 100 in
-  // that order: rows are appended in the order workers report them, which a worker
-  // descheduled between stamping and reporting an episode can leave slightly unsorted
-  struct Curve {
-    std::vector<double> x, ret, mean100;
-  };
-  Curve by_steps, by_wall;
 };
 
-std::vector<double> RunningMean100(const std::vector<double>& values) {
-  std::vector<double> out;
-  out.reserve(values.size());
-  std::deque<double> last;
-  double sum = 0.0;
-  for (double r : values) {
-    last.push_back(r);
-    sum += r;
-    if (last.size() > 100) {
-      sum -= last.front();
-      last.pop_front();
-    }
-    out.push_back(sum / static_cast<double>(last.size()));
+// The figures of a run, each from where it is exact: summary.json (what training knew at
+// the end), else metrics.csv's exact interval columns, else episodes.csv (which then holds
+// every episode: runs from before episode sampling), else metrics.csv's last row.
+struct Figures {
+  double final100 = NAN, best100 = NAN, wall = NAN;
+  int64_t steps = 0, episodes = 0;
+  std::string source;
+};
+
+Figures FiguresOf(const Run& run) {
+  const YAML::Node& s = run.summary;
+  const MetricsFigures m = run.metrics.value_or(MetricsFigures{});
+  Figures f;
+  if (run.episodes) {
+    const EpisodeFigures& e = *run.episodes;
+    f.final100 = e.final100;
+    f.best100 = e.best100;
+    f.wall = e.last_wall;
+    f.steps = std::isfinite(e.last_steps) ? static_cast<int64_t>(e.last_steps) : 0;
+    f.episodes = e.rows;
+    f.source = "episodes.csv (every episode) and metrics.csv";
+  } else {
+    f.final100 = m.last_mean100;
+    f.best100 = m.best_mean100;
+    f.wall = m.last_wall;
+    f.steps = std::isfinite(m.last_steps) ? static_cast<int64_t>(m.last_steps) : 0;
+    f.episodes = std::isfinite(m.last_episodes) ? static_cast<int64_t>(m.last_episodes) : 0;
+    f.source = m.exact_intervals ? "metrics.csv (exact over every episode, per log interval)" : "metrics.csv";
   }
-  return out;
+  if (s.IsMap()) {
+    f.final100 = Get<double>(s, "final_mean_return_100").value_or(f.final100);
+    f.best100 = Get<double>(s, "best_mean_return_100").value_or(f.best100);
+    f.wall = Get<double>(s, "wall_s").value_or(f.wall);
+    f.steps = Get<int64_t>(s, "global_steps").value_or(f.steps);
+    f.episodes = Get<int64_t>(s, "episodes").value_or(f.episodes);
+    f.source = "summary.json" + (run.episodes || run.metrics ? ", " + f.source : std::string());
+  }
+  return f;
 }
 
-Run::Curve SortedCurve(const std::vector<double>& x, const std::vector<double>& ret) {
-  std::vector<size_t> order(x.size());
-  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return x[a] < x[b]; });
-  Run::Curve c;
-  for (size_t i : order) {
-    c.x.push_back(x[i]);
-    c.ret.push_back(ret[i]);
+// whether summary.json lacks a figure the report shows, which then has to come from the logs
+bool SummaryIsMissingFigures(const YAML::Node& s) {
+  for (const char* key : {"final_mean_return_100", "best_mean_return_100", "global_steps", "wall_s", "episodes"}) {
+    if (!Get<double>(s, key)) return true;
   }
-  c.mean100 = RunningMean100(c.ret);
-  return c;
+  return false;
 }
 
 Run LoadRun(const std::string& dir) {
@@ -155,24 +262,28 @@ Run LoadRun(const std::string& dir) {
   run.dir = dir;
   run.name = fs::absolute(d, ec).lexically_normal().filename().string();
   if (run.name.empty()) run.name = fs::absolute(d, ec).lexically_normal().parent_path().filename().string();
-  const fs::path episodes = d / "episodes.csv";
-  if (!fs::exists(episodes, ec)) {
-    throw InputError("'" + dir + "' has no episodes.csv: not a run directory (asyncrl train writes one)");
+  const std::string episodes = (d / "episodes.csv").string(), metrics = (d / "metrics.csv").string();
+  const bool has_episodes = fs::exists(episodes, ec), has_metrics = fs::exists(metrics, ec);
+  if (!has_episodes && !has_metrics) {
+    throw InputError("'" + dir + "' is not a run directory: no episodes.csv or metrics.csv (asyncrl train writes them)");
   }
-  run.episodes = ReadCsv(episodes.string());
-  for (const char* col : {"wall_s", "global_steps", "return"}) run.episodes.Column(col, episodes.string());
-  if (fs::exists(d / "metrics.csv", ec)) {
-    run.metrics = ReadCsv((d / "metrics.csv").string());
-    for (const char* col : {"wall_s", "global_steps"}) run.metrics->Column(col, (d / "metrics.csv").string());
-  }
-  if (fs::exists(d / "eval.csv", ec)) {
-    run.eval_csv = ReadCsv((d / "eval.csv").string());
-    for (const char* col : {"global_steps", "due_steps", "mean_return", "std_return"}) {
-      run.eval_csv->Column(col, (d / "eval.csv").string());
+  if (has_episodes) {
+    // the header only: with runtime.episode_log none the file may be empty
+    const io::CsvReader header(episodes, /*allow_empty=*/true);
+    if (!header.empty()) {
+      for (const char* col : {"wall_s", "global_steps", "return"}) header.Require(col);
     }
   }
+  if (has_metrics) run.metrics = StreamMetrics(metrics);
+  if (fs::exists(d / "eval.csv", ec)) run.eval_csv = StreamEval((d / "eval.csv").string());
   run.summary = ReadJson(d / "summary.json");
   run.eval = ReadJson(d / "eval.json");
+  // episodes.csv is read through only for what neither summary.json nor metrics.csv's exact
+  // columns hold (a run killed before its summary, from before the interval columns)
+  const bool exact_metrics = run.metrics && run.metrics->exact_intervals;
+  if (has_episodes && !exact_metrics && (!run.summary.IsMap() || SummaryIsMissingFigures(run.summary))) {
+    run.episodes = StreamEpisodes(episodes);
+  }
   if (fs::exists(d / "config.yaml", ec)) {
     run.config_text = io::ReadFile((d / "config.yaml").string());
     try {
@@ -181,10 +292,6 @@ Run LoadRun(const std::string& dir) {
       // a config of another asyncrl version: the report goes on without it
     }
   }
-  const std::vector<double>& returns = run.episodes.Column("return", episodes.string());
-  run.mean100 = RunningMean100(returns);
-  run.by_steps = SortedCurve(run.episodes.Column("global_steps", episodes.string()), returns);
-  run.by_wall = SortedCurve(run.episodes.Column("wall_s", episodes.string()), returns);
   return run;
 }
 
@@ -211,23 +318,29 @@ std::string Grouped(int64_t v) {
   return v < 0 ? "-" + out : out;
 }
 
-std::string Hardware() {
-  std::ifstream in("/proc/cpuinfo");
-  std::string line, model;
-  while (std::getline(in, line)) {
-    if (line.rfind("model name", 0) == 0) {
-      const size_t colon = line.find(':');
-      if (colon != std::string::npos) model = line.substr(colon + 2);
-      break;
+// The machine and build that trained, from summary.json's provenance keys.
+std::string TrainedOn(const YAML::Node& s) {
+  if (!s.IsMap()) return "unknown (no summary.json yet)";
+  const auto cpu = Get<std::string>(s, "cpu_model");
+  if (!cpu) return "unknown (run predates provenance)";
+  std::string out = *cpu;
+  if (const auto n = Get<int>(s, "nproc")) out += Format(", ", *n, " logical CPUs");
+  if (const auto version = Get<std::string>(s, "version")) {
+    out += "; asyncrl " + *version;
+    if (const auto commit = Get<std::string>(s, "git_commit")) {
+      out += " (" + *commit + (Get<bool>(s, "git_dirty").value_or(false) ? ", dirty tree" : "") + ")";
     }
   }
-  if (model.empty()) model = "unknown CPU";
-  return Format(model, ", ", std::thread::hardware_concurrency(), " logical CPUs");
+  if (const auto compiler = Get<std::string>(s, "compiler")) {
+    out += "; " + *compiler;
+    if (const auto flags = Get<std::string>(s, "compiler_flags")) out += " `" + *flags + "`";
+  }
+  return out;
 }
 
-// the curves line of report.md: the image, or why there is none
 std::string Markdown(const Run& run, const std::string& curves_name, const std::string& plot_error) {
   const YAML::Node& s = run.summary;
+  const Figures fig = FiguresOf(run);
   std::string md = "# Run report: " + run.name + "\n\n";
   if (!s.IsMap()) {
     md += "No summary.json yet: the run is still going, or it was killed before the end (`asyncrl resume " + run.dir +
@@ -255,41 +368,18 @@ std::string Markdown(const Run& run, const std::string& curves_name, const std::
       row("solved", std::isfinite(target) ? "no (target " + io::FormatDouble(target) + ")" : "no target");
     }
   }
-  const double final100 =
-      Get<double>(s, "final_mean_return_100").value_or(run.mean100.empty() ? NAN : run.mean100.back());
-  double best100 = NAN;
-  if (const auto b = Get<double>(s, "best_mean_return_100")) {
-    best100 = *b;
-  } else if (run.mean100.size() >= 100) {
-    best100 = *std::max_element(run.mean100.begin() + 99, run.mean100.end());
-  }
-  row("final / best mean100", Fixed(final100, 1) + " / " + Fixed(best100, 1));
-  const std::string path = run.dir + "/episodes.csv";
-  const auto& steps = run.episodes.Column("global_steps", path);
-  const auto& wall = run.episodes.Column("wall_s", path);
-  const int64_t total_steps =
-      Get<int64_t>(s, "global_steps").value_or(steps.empty() ? 0 : static_cast<int64_t>(steps.back()));
-  const double total_wall = Get<double>(s, "wall_s").value_or(wall.empty() ? 0.0 : wall.back());
-  row("env steps, episodes",
-      Grouped(total_steps) + ", " +
-          Grouped(Get<int64_t>(s, "episodes").value_or(static_cast<int64_t>(run.episodes.rows()))));
-  row("wall time", Fixed(total_wall, 1) + " s");
+  row("final / best mean100", Fixed(fig.final100, 1) + " / " + Fixed(fig.best100, 1));
+  row("env steps, episodes", Grouped(fig.steps) + ", " + Grouped(fig.episodes));
+  row("wall time", Fixed(fig.wall, 1) + " s");
   std::string rate;
-  if (const auto sps = Get<double>(s, "steps_per_s"))
-    rate = Grouped(std::llround(*sps)) + " env steps/s (last session)";
-  if (run.metrics && run.metrics->Find("steps_per_s") >= 0) {
-    std::vector<double> v;
-    for (double x : run.metrics->Column("steps_per_s", run.dir)) {
-      if (std::isfinite(x) && x > 0) v.push_back(x);
-    }
-    if (!v.empty()) {
-      std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
-      rate += std::string(rate.empty() ? "" : "; ") + "median of the log intervals " +
-              Grouped(std::llround(v[v.size() / 2]));
-    }
+  if (const auto sps = Get<double>(s, "steps_per_s")) rate = Grouped(std::llround(*sps)) + " env steps/s (last session)";
+  if (run.metrics && std::isfinite(run.metrics->median_rate)) {
+    rate += std::string(rate.empty() ? "" : "; ") + "median of the log intervals " +
+            Grouped(std::llround(run.metrics->median_rate));
   }
   if (!rate.empty()) row("throughput", rate);
-  row("hardware", Hardware() + " (the machine that wrote this report)");
+  row("trained on", TrainedOn(s));
+  row("figures from", fig.source);
   md += "\n## Evaluation\n\n";
   if (const auto mean = Get<double>(run.eval, "mean_return")) {
     md += "Mean return " + Fixed(*mean, 1) + " ± " + Fixed(Get<double>(run.eval, "std_return").value_or(NAN), 1) +
@@ -307,22 +397,13 @@ std::string Markdown(const Run& run, const std::string& curves_name, const std::
   } else {
     md += "Not evaluated yet: `asyncrl eval " + run.dir + "` writes eval.json.\n";
   }
-  if (run.eval_csv && run.eval_csv->rows() > 0) {
-    const Table& e = *run.eval_csv;
-    const std::string path = run.dir + "/eval.csv";
-    const auto& mean = e.Column("mean_return", path);
-    const auto& std_ = e.Column("std_return", path);
-    const auto& steps = e.Column("global_steps", path);
-    const size_t last = e.rows() - 1;
-    size_t best = 0;
-    for (size_t i = 1; i < e.rows(); ++i) {
-      if (mean[i] > mean[best]) best = i;
-    }
-    const int episodes = e.Find("episodes") >= 0 ? static_cast<int>(e.Column("episodes", path)[last]) : 0;
-    md += "\nDuring training (`eval.csv`, " + Format(e.rows()) + " evaluations of " + Format(episodes) +
-          " episodes): last " + Fixed(mean[last], 1) + " ± " + Fixed(std_[last], 1) + " at " +
-          Grouped(static_cast<int64_t>(steps[last])) + " env steps; best " + Fixed(mean[best], 1) + " ± " +
-          Fixed(std_[best], 1) + " at " + Grouped(static_cast<int64_t>(steps[best])) + " env steps.\n";
+  if (run.eval_csv && run.eval_csv->rows > 0) {
+    const EvalFigures& e = *run.eval_csv;
+    const auto steps = [](double v) { return Grouped(std::isfinite(v) ? static_cast<int64_t>(v) : 0); };
+    md += "\nDuring training (`eval.csv`, " + Format(e.rows) + " evaluations of " +
+          Format(std::isfinite(e.last_episodes) ? static_cast<int>(e.last_episodes) : 0) + " episodes): last " +
+          Fixed(e.last.mean, 1) + " ± " + Fixed(e.last.std, 1) + " at " + steps(e.last.steps) + " env steps; best " +
+          Fixed(e.best.mean, 1) + " ± " + Fixed(e.best.std, 1) + " at " + steps(e.best.steps) + " env steps.\n";
   }
   md += "\n## Curves\n\n";
   md += plot_error.empty() ? "![learning curves](" + curves_name + ")\n"
@@ -376,7 +457,7 @@ ReportResult WriteReport(const std::string& run_dir, const ReportOptions& option
     WriteOrInputError(result.report_path,
                       Markdown(runs[0], ec || rel.empty() ? result.curves_path : rel.string(), result.plot_error));
   }
-  for (const Run& run : runs) result.episodes += static_cast<int64_t>(run.episodes.rows());
+  for (const Run& run : runs) result.episodes += FiguresOf(run).episodes;
   return result;
 }
 

@@ -1,8 +1,12 @@
 #include "asyncrl/runtime/report.h"
 
 #include <gtest/gtest.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <charconv>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -12,6 +16,7 @@
 
 #include "asyncrl/io/config.h"
 #include "asyncrl/runtime/eval.h"
+#include "asyncrl/runtime/python.h"
 #include "asyncrl/runtime/trainer.h"
 #include "asyncrl/util/error.h"
 
@@ -194,6 +199,176 @@ TEST(Report, BadInputIsAnInputErrorNamingTheProblem) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("/proc/asyncrl-cannot-write.png"), std::string::npos) << e.what();
   }
+}
+
+// ---- long runs: every reader streams ----
+
+enum class Logged { kAllLegacy, kAllExact, kNone, kEmpty };
+
+// A run directory as a long run leaves it, written here row by row. Episode i returns
+// i % 100 + i / 1,000,000 (every window of 100 has the mean 49.5 + its millions), except the
+// last 1,000, which return 0: the best mean100, 49.5 + the last full million, is reached
+// just before them and the final one is 0. One metrics.csv row per 1,000 episodes, its
+// steps/s 10,000 + row % 7 (the upper median of 4,000 rows: 10,003).
+//   kAllLegacy  episodes.csv with every episode, metrics.csv without the interval_* columns,
+//               no summary.json: the report has to stream episodes.csv
+//   kAllExact   the same episodes.csv, metrics.csv with the interval columns, summary.json
+//   kNone       runtime.episode_log none: no episodes.csv, the interval columns, no summary
+//   kEmpty      an empty episodes.csv (none, as some writers leave it), the interval columns
+fs::path WriteLongRun(const std::string& name, int64_t episodes, Logged logged) {
+  const fs::path dir = Scratch() / name;
+  fs::create_directories(dir);
+  const bool exact = logged != Logged::kAllLegacy;
+  std::FILE* ep = nullptr;
+  if (logged == Logged::kAllLegacy || logged == Logged::kAllExact) {
+    ep = std::fopen((dir / "episodes.csv").c_str(), "w");
+    std::fputs("wall_s,global_steps,worker,return,length\n", ep);
+  } else if (logged == Logged::kEmpty) {
+    std::ofstream(dir / "episodes.csv");
+  }
+  std::FILE* me = std::fopen((dir / "metrics.csv").c_str(), "w");
+  std::fputs("wall_s,global_steps,updates,episodes,mean_return_100,steps_per_s,policy_loss", me);
+  if (exact) {
+    std::fputs(",interval_episodes,interval_return_mean,interval_return_min,interval_return_max,"
+               "interval_return_p10,interval_return_p50,interval_return_p90,interval_length_mean", me);
+  }
+  std::fputc('\n', me);
+  const auto ret = [&](int64_t i) { return i >= episodes - 1000 ? 0 : i % 100 + i / 1000000; };
+  int64_t sum100 = 0;
+  char line[256];
+  for (int64_t i = 0; i < episodes; ++i) {
+    const int64_t r = ret(i);
+    sum100 += r - (i >= 100 ? ret(i - 100) : 0);
+    if (ep != nullptr) {
+      const int n = std::snprintf(line, sizeof line, "%.3f,%lld,%lld,%lld,%lld\n", i * 0.001,
+                                  static_cast<long long>(10 * (i + 1)), static_cast<long long>(i % 16),
+                                  static_cast<long long>(r), static_cast<long long>(r + 1));
+      std::fwrite(line, 1, static_cast<size_t>(n), ep);
+    }
+    if ((i + 1) % 1000 == 0) {
+      const int64_t row = i / 1000;
+      std::fprintf(me, "%.3f,%lld,%lld,%lld,%.17g,%lld,0.5", i * 0.001, static_cast<long long>(10 * (i + 1)),
+                   static_cast<long long>(row), static_cast<long long>(i + 1),
+                   static_cast<double>(sum100) / static_cast<double>(std::min<int64_t>(i + 1, 100)),
+                   static_cast<long long>(10000 + row % 7));
+      if (exact) std::fputs(",1000,50,0,99,10,50,90,51", me);
+      std::fputc('\n', me);
+    }
+  }
+  if (ep != nullptr) std::fclose(ep);
+  std::fclose(me);
+  if (logged == Logged::kAllExact) {
+    // what training knew: the report takes these, not the logs (77 and 88 are in no log)
+    std::ofstream(dir / "summary.json") << "{\"solved\": false, \"final_mean_return_100\": 77, "
+                                           "\"best_mean_return_100\": 88, \"global_steps\": 123, \"episodes\": 456, "
+                                           "\"wall_s\": 7.5, \"steps_per_s\": 16.4, \"cpu_model\": \"Test CPU 9000\", "
+                                           "\"nproc\": 64, \"version\": \"9.9.9\", \"git_commit\": \"abc1234\", "
+                                           "\"git_dirty\": true}";
+  }
+  return dir;
+}
+
+// Runs WriteReport (without a plot) in a child whose address space may grow by at most
+// `headroom` bytes over what it has at the fork; returns report.md, or fails the test.
+std::string ReportUnderAddressSpaceLimit(const fs::path& run, size_t headroom) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    std::ifstream status("/proc/self/status");
+    std::string key;
+    size_t vm_kb = 0;
+    while (status >> key) {
+      if (key == "VmSize:") {
+        status >> vm_kb;
+        break;
+      }
+    }
+    const rlimit limit{vm_kb * 1024 + headroom, vm_kb * 1024 + headroom};
+    if (vm_kb == 0 || ::setrlimit(RLIMIT_AS, &limit) != 0) ::_exit(4);
+    ::setenv("ASYNCRL_PYTHON", "/nonexistent-asyncrl/python3", 1);
+    try {
+      const ReportResult r = WriteReport(run.string());
+      ::_exit(r.report_path.empty() ? 5 : 0);
+    } catch (const std::bad_alloc&) {
+      ::_exit(3);
+    } catch (...) {
+      ::_exit(6);
+    }
+  }
+  int status = 0;
+  EXPECT_EQ(::waitpid(pid, &status, 0), pid);
+  EXPECT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "3: out of memory under the limit, 4: no limit set, 5/6: no report";
+  return Slurp(run / "report.md");
+}
+
+void ExpectRows(const std::string& md, const std::vector<std::string>& rows) {
+  for (const std::string& row : rows) EXPECT_NE(md.find(row), std::string::npos) << row << " missing from:\n" << md;
+}
+
+// 4 million episodes (a 98 MB episodes.csv) under 96 MB of address space more than the
+// process has: loading the rows, or the file, into memory fails; streaming them takes a
+// few MB. The figures are the exact ones of the whole file.
+TEST(Report, ALongLegacyRunIsStreamedInBoundedMemory) {
+  const fs::path run = WriteLongRun("long-legacy", 4000000, Logged::kAllLegacy);
+  const size_t headroom = 96u << 20;
+  ASSERT_GT(fs::file_size(run / "episodes.csv"), headroom);  // the file alone would not fit
+  const std::string md = ReportUnderAddressSpaceLimit(run, headroom);
+  ExpectRows(md, {"| final / best mean100 | 0.0 / 52.5 |", "| env steps, episodes | 40,000,000, 4,000,000 |",
+                  "| wall time | 4000.0 s |", "| throughput | median of the log intervals 10,003 |",
+                  "| trained on | unknown (no summary.json yet) |", "| figures from | episodes.csv (every episode)"});
+  fs::remove_all(run);
+}
+
+// With summary.json and metrics.csv's exact interval columns the report reads nothing of
+// episodes.csv but its header: its figures are summary.json's, the machine is the one that
+// trained.
+TEST(Report, AnExactRunTakesItsFiguresFromSummaryJson) {
+  const fs::path run = WriteLongRun("long-exact", 1000000, Logged::kAllExact);
+  const std::string md = ReportUnderAddressSpaceLimit(run, 96u << 20);
+  ExpectRows(md, {"| final / best mean100 | 77.0 / 88.0 |", "| env steps, episodes | 123, 456 |",
+                  "| wall time | 7.5 s |", "16 env steps/s (last session); median of the log intervals 10,003",
+                  "| trained on | Test CPU 9000, 64 logical CPUs; asyncrl 9.9.9 (abc1234, dirty tree) |",
+                  "| figures from | summary.json, metrics.csv (exact over every episode"});
+  // a summary without provenance keys: a run from before them
+  std::ofstream(run / "summary.json") << "{\"solved\": false, \"final_mean_return_100\": 77}";
+  const std::string old = ReportUnderAddressSpaceLimit(run, 96u << 20);
+  ExpectRows(old, {"| trained on | unknown (run predates provenance) |", "| final / best mean100 | 77.0 / 49.5 |"});
+  fs::remove_all(run);
+}
+
+// runtime.episode_log none: no episodes.csv, or an empty one; metrics.csv has the figures.
+TEST(Report, WithoutEpisodeLogsTheFiguresComeFromMetricsCsv) {
+  for (const Logged logged : {Logged::kNone, Logged::kEmpty}) {
+    const fs::path run = WriteLongRun(logged == Logged::kNone ? "long-none" : "long-empty", 2000000, logged);
+    const std::string md = ReportUnderAddressSpaceLimit(run, 96u << 20);
+    // mean100 at the log rows: the best is at the last row before the zeros (49.5 + 1)
+    ExpectRows(md, {"| final / best mean100 | 0.0 / 50.5 |", "| env steps, episodes | 20,000,000, 2,000,000 |",
+                    "| figures from | metrics.csv (exact over every episode"});
+    const ScriptResult plot =
+        RunPythonScript(std::string(ASYNCRL_SOURCE_DIR) + "/scripts/plot_run.py", {run.string()});
+    EXPECT_TRUE(plot.ok) << plot.output;
+    EXPECT_NE(plot.output.find("2000000 episodes"), std::string::npos) << plot.output;
+    fs::remove_all(run);
+  }
+}
+
+// plot_run.py streams too: a million-episode run from before the interval columns (every
+// figure from episodes.csv) is drawn per bin with the python process under 200 MB (it
+// held every row as Python floats before, about 400 MB).
+TEST(Report, PlotRunOfAMillionEpisodesStaysSmall) {
+  const fs::path run = WriteLongRun("long-plot", 1000000, Logged::kAllLegacy);
+  const fs::path png = run / "curves.png";
+  const ScriptResult plot =
+      RunPythonScript(std::string(ASYNCRL_SOURCE_DIR) + "/scripts/plot_run.py", {run.string(), "--out", png.string()});
+  ASSERT_TRUE(plot.ok) << plot.output;
+  EXPECT_NE(plot.output.find("1000000 episodes"), std::string::npos) << plot.output;
+  rusage children{};
+  ASSERT_EQ(::getrusage(RUSAGE_CHILDREN, &children), 0);
+  EXPECT_LT(children.ru_maxrss, 200 * 1024) << "peak RSS of plot_run.py, KiB";
+  const cv::Mat img = cv::imread(png.string());
+  ASSERT_FALSE(img.empty());
+  EXPECT_GT(CountNear(img, kFirstRun, FirstPanel(img)), 200) << "no mean-100 line";
+  fs::remove_all(run);
 }
 
 }  // namespace

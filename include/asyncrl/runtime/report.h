@@ -3,6 +3,13 @@
 // and `asyncrl eval` leave there: episodes.csv, metrics.csv, eval.csv, summary.json, eval.json,
 // config.yaml. Works on a finished run, a stopped one, or one still being written.
 //
+// Every file is read in one pass through a fixed buffer (io::CsvReader), so memory does
+// not grow with the run's length. The figures come from where they are exact: summary.json
+// (what training knew at the end: solved at, final and best mean100, steps, episodes,
+// the machine and build that trained), else metrics.csv's interval_* columns (exact over
+// every episode, also when episodes.csv holds only a sample, runtime.episode_log), else,
+// for runs from before those columns and without a summary, episodes.csv streamed.
+//
 // curves.png is drawn by scripts/plot_run.py (matplotlib; see its docstring for the
 // panels), run with runtime::PythonInterpreter(); without Python or matplotlib report.md
 // is still written and says why there is no plot.
@@ -24,13 +31,14 @@ struct ReportOptions {
 struct ReportResult {
   std::string curves_path;
   std::string report_path;  // empty without markdown
-  int64_t episodes = 0;     // episodes in the runs' episodes.csv, all runs
+  int64_t episodes = 0;     // episodes the runs finished, all runs (summary.json, else the logs)
   bool plotted = false;     // curves.png written
   std::string plot_error;   // one line, why not: "curves.png was not drawn: ..."
 };
 
-// Throws InputError for a path that is not a run directory (no episodes.csv), a CSV whose
-// header is not the trainer's, or a curves path the script cannot write (it exits 2);
+// Throws InputError for a path that is not a run directory (neither episodes.csv nor
+// metrics.csv; with runtime.episode_log none episodes.csv may be missing or empty), a CSV
+// whose header lacks the trainer's columns, or a curves path the script cannot write (it exits 2);
 // a plot that cannot be drawn for want of Python or matplotlib is plotted = false, not
 // an error. Files are written atomically.
 ReportResult WriteReport(const std::string& run_dir, const ReportOptions& options = {});
