@@ -17,6 +17,7 @@
 # is that of the larger process). Env: ASYNCRL (default build/asyncrl), PYTHON (default
 # /usr/bin/python3), KEEP=1 keeps the run directories (curves.png to look at).
 #
+# (mawk's %d stops at 2^31: counts that can pass it are printed with %.0f.)
 # The episodes follow a made-up learning curve (mean return rising from 10 to 200, uniform
 # noise of +-60% around it, length = return, 400,000 env steps/s); the interval p10/p50/p90
 # are those of that noise (not sorted from the rows: mawk cannot sort), which is all a
@@ -30,7 +31,7 @@ make_run() {  # DIR ROWS
   mawk -v N="$rows" -v dir="$dir" '
   # one metrics.csv row (and its legacy twin) for the interval that ends at wall time t
   function log_row(t, u,   row) {
-    row = sprintf("%.6f,%d,%d,%d,%.6g,%d,%.6g,%.6g,%.6g,%.6g,%.6g,0,%d,%.4g,%d,0.41,0.18,0.2,0.09,0.05,0.04,0.02,0.01",
+    row = sprintf("%.6f,%.0f,%.0f,%d,%.6g,%.0f,%.6g,%.6g,%.6g,%.6g,%.6g,0,%d,%.4g,%d,0.41,0.18,0.2,0.09,0.05,0.04,0.02,0.01",
                   t, steps, int(steps / 20), i, sum100 / (i < 100 ? (i > 0 ? i : 1) : 100), steps - last_steps,
                   -0.1 + 0.05 * rand(), 5 + 20 * (1 - u) * rand(), 0.69 * (1 - 0.8 * u), 1 + rand(),
                   0.0007 * (1 - u), (steps - last_steps) / 20, 3 + rand(), 9)
@@ -65,17 +66,17 @@ make_run() {  # DIR ROWS
         log_row(next_log, u)
         next_log += 1
       }
-      printf "%.6f,%d,%d,%d,%d\n", wall, steps, i % 16, r, r > ep
+      printf "%.6f,%.0f,%d,%d,%d\n", wall, steps, i % 16, r, r > ep
       if (i >= 100) sum100 -= ring[i % 100]
       ring[i % 100] = r; sum100 += r
       if (i >= 99 && sum100 / 100 > best) best = sum100 / 100
       n++; isum += r; if (r < imin) imin = r; if (r > imax) imax = r; im = m
     }
-    log_row(wall, 1)  # the interval the run ended in
+    log_row(wall, u)  # the interval the run ended in
     final = sum100 / (N < 100 ? N : 100)
     printf "{\n  \"solved\": false,\n  \"solved_at_s\": null,\n  \"solved_at_steps\": -1,\n" \
            "  \"final_mean_return_100\": %.6g,\n  \"best_mean_return_100\": %.6g,\n  \"target_return\": 1e9,\n" \
-           "  \"global_steps\": %d,\n  \"episodes\": %d,\n  \"wall_s\": %.6f,\n  \"steps_per_s\": 400000,\n" \
+           "  \"global_steps\": %.0f,\n  \"episodes\": %d,\n  \"wall_s\": %.6f,\n  \"steps_per_s\": 400000,\n" \
            "  \"threads\": 16,\n  \"algo\": \"acer\",\n  \"env_id\": \"CartPole-v1\",\n" \
            "  \"stop_reason\": \"max_seconds\",\n  \"version\": \"0.1.0\",\n  \"git_commit\": \"synthetic\",\n" \
            "  \"git_dirty\": false,\n  \"compiler\": \"none (scripts/bench_report.sh)\",\n" \

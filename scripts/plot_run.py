@@ -62,19 +62,19 @@ class BadInput(Exception):
 
 
 def matplotlib_or_reexec():
-    """Returns when this interpreter has matplotlib; else runs the script again with
-    /usr/bin/python3 (which has Debian's python3-matplotlib), or returns the message."""
+    """Returns None when this interpreter has matplotlib; else runs the script again with
+    /usr/bin/python3 (which has Debian's python3-matplotlib; also when it is this one, run
+    with -S or -I), once; else returns the one-line message."""
     if importlib.util.find_spec("matplotlib") is not None:
         return None
     system = "/usr/bin/python3"
     first = os.environ.get(REEXEC_ENV)
-    here = os.path.realpath(sys.executable or "")
-    if first is None and os.path.exists(system) and here != os.path.realpath(system):
+    if first is None and os.path.exists(system):
         env = dict(os.environ, **{REEXEC_ENV: sys.executable or "python3"})
         sys.stdout.flush()
         sys.stderr.flush()
         os.execve(system, [system, os.path.abspath(__file__)] + sys.argv[1:], env)
-    tried = sys.executable if first is None else f"{first} nor {sys.executable}"
+    tried = sys.executable if first in (None, sys.executable) else f"{first} nor {sys.executable}"
     return (f"plot_run.py: matplotlib is not installed for {tried} (Debian: python3-matplotlib; "
             f"scripts/install_deps.sh installs it)")
 

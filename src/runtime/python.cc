@@ -11,6 +11,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
+constexpr size_t kMaxOutput = 64 * 1024;  // the last bytes of a script's output kept
+
 // single-quoted for /bin/sh
 std::string ShellQuote(const std::string& s) {
   std::string out = "'";
@@ -52,7 +54,11 @@ ScriptResult RunPythonScript(const std::string& script, const std::vector<std::s
   std::fflush(stderr);
   if (FILE* pipe = popen(cmd.c_str(), "r")) {
     char buf[512];
-    while (std::fgets(buf, sizeof buf, pipe) != nullptr) r.output += buf;
+    while (std::fgets(buf, sizeof buf, pipe) != nullptr) {
+      r.output += buf;
+      // the end is what callers show (the error line): a chatty script cannot grow this
+      if (r.output.size() > 2 * kMaxOutput) r.output.erase(0, r.output.size() - kMaxOutput);
+    }
     const int status = pclose(pipe);
     if (status != -1 && WIFEXITED(status)) r.exit_code = WEXITSTATUS(status);
     r.ok = r.exit_code == 0;

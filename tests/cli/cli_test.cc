@@ -441,4 +441,27 @@ TEST(Cli, PlotRunColumnsSelectsPanelsAndRejectsUnknownOnes) {
   EXPECT_FALSE(fs::exists(out));
 }
 
+// plot_run.py started with a python3 that has no matplotlib (here /usr/bin/python3 -S, which
+// does not see the system's packages, as a virtualenv or pyenv python3 does not) runs itself
+// again with /usr/bin/python3; without matplotlib there too it says so in one line, exit 1.
+TEST(Cli, PlotRunWithoutMatplotlibRunsAgainWithTheSystemPython) {
+  if (!fs::exists("/usr/bin/python3")) GTEST_SKIP() << "no /usr/bin/python3";
+  const fs::path a = FinishedRun("plot-reexec");
+  const fs::path out = Scratch() / "plot-reexec.png";
+  const std::string script = std::string(ASYNCRL_SOURCE_DIR) + "/scripts/plot_run.py ";
+  const Outcome o = RunCommand("/usr/bin/python3 -S " + script + a.string() + " --out " + out.string());
+  EXPECT_EQ(o.code, 0) << o.err;
+  EXPECT_NE(o.out.find("curves: " + out.string()), std::string::npos) << o.out;
+  EXPECT_TRUE(fs::exists(out));
+  fs::remove(out);
+  // as if /usr/bin/python3 had been tried already: the one line, nothing drawn
+  const Outcome none = RunCommand("/usr/bin/python3 -S " + script + a.string() + " --out " + out.string(),
+                                  "ASYNCRL_PLOT_RUN_FIRST_PYTHON=/venv/bin/python3");
+  EXPECT_EQ(none.code, 1) << none.out << none.err;
+  EXPECT_EQ(std::count(none.err.begin(), none.err.end(), '\n'), 1) << none.err;
+  EXPECT_NE(none.err.find("matplotlib is not installed for /venv/bin/python3 nor /usr/bin/python3"),
+            std::string::npos) << none.err;
+  EXPECT_FALSE(fs::exists(out));
+}
+
 }  // namespace

@@ -12,13 +12,14 @@ namespace asyncrl::runtime {
 std::string FindScript(const std::string& name);
 
 // The interpreter: $ASYNCRL_PYTHON when set, else Debian's /usr/bin/python3 (which has
-// python3-matplotlib) when it exists, else whatever python3 PATH names.
+// python3-matplotlib) when it exists, else whatever python3 PATH names. scripts/plot_run.py
+// started by hand with a python3 that lacks matplotlib runs itself again with /usr/bin/python3.
 std::string PythonInterpreter();
 
 struct ScriptResult {
   bool ok = false;     // ran and exited 0
   int exit_code = -1;  // -1: did not run or was killed
-  std::string output;  // stdout and stderr together, trailing newlines removed
+  std::string output;  // stdout and stderr together (the last 64-128 KiB), trailing newlines removed
 };
 
 // Runs `python script args...` through /bin/sh, every argument quoted; never throws.
