@@ -200,8 +200,8 @@ struct Run {
   std::string name;  // the folder name
   YAML::Node summary, eval;
   std::optional<MetricsFigures> metrics;
-  std::optional<EvalFigures> eval_csv;       // evaluations during training
-  std::optional<EpisodeFigures> episodes;    // streamed only when nothing better has the figures
+  std::optional<EvalFigures> eval_csv;     // evaluations during training
+  std::optional<EpisodeFigures> episodes;  // streamed only when nothing better has the figures
   std::optional<io::Config> config;
   std::string config_text;
 };
@@ -265,7 +265,8 @@ Run LoadRun(const std::string& dir) {
   const std::string episodes = (d / "episodes.csv").string(), metrics = (d / "metrics.csv").string();
   const bool has_episodes = fs::exists(episodes, ec), has_metrics = fs::exists(metrics, ec);
   if (!has_episodes && !has_metrics) {
-    throw InputError("'" + dir + "' is not a run directory: no episodes.csv or metrics.csv (asyncrl train writes them)");
+    throw InputError("'" + dir +
+                     "' is not a run directory: no episodes.csv or metrics.csv (asyncrl train writes them)");
   }
   if (has_episodes) {
     // the header only: with runtime.episode_log none the file may be empty
@@ -372,7 +373,8 @@ std::string Markdown(const Run& run, const std::string& curves_name, const std::
   row("env steps, episodes", Grouped(fig.steps) + ", " + Grouped(fig.episodes));
   row("wall time", Fixed(fig.wall, 1) + " s");
   std::string rate;
-  if (const auto sps = Get<double>(s, "steps_per_s")) rate = Grouped(std::llround(*sps)) + " env steps/s (last session)";
+  if (const auto sps = Get<double>(s, "steps_per_s"))
+    rate = Grouped(std::llround(*sps)) + " env steps/s (last session)";
   if (run.metrics && std::isfinite(run.metrics->median_rate)) {
     rate += std::string(rate.empty() ? "" : "; ") + "median of the log intervals " +
             Grouped(std::llround(run.metrics->median_rate));

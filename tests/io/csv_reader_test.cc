@@ -26,8 +26,7 @@ std::string Write(const std::string& name, const std::string& text) {
 TEST(CsvReader, ReadsRowsByColumnAndSkipsDamagedAndCutOffLines) {
   // a short row, a long row, a blank line, CRLF, a cell that is no number, and a last line
   // without its newline (a row still being written)
-  const std::string path = Write("rows.csv",
-                                 "a,b,c\n1,2,3\n4,5\n\n6,7,8,9\n10,x,1e-05\r\n-1.5,nan,2\n7,8,9");
+  const std::string path = Write("rows.csv", "a,b,c\n1,2,3\n4,5\n\n6,7,8,9\n10,x,1e-05\r\n-1.5,nan,2\n7,8,9");
   CsvReader in(path);
   ASSERT_EQ(in.header(), (std::vector<std::string>{"a", "b", "c"}));
   EXPECT_EQ(in.Find("c"), 2);
@@ -53,7 +52,8 @@ TEST(CsvReader, ReadsRowsByColumnAndSkipsDamagedAndCutOffLines) {
 TEST(CsvReader, RowsAcrossBufferEdgesComeBackWhole) {
   std::string text = "i,half,name\n";
   const int n = 200000;  // about 4 MB: several buffer fills
-  for (int i = 0; i < n; ++i) text += std::to_string(i) + "," + std::to_string(i * 0.5) + ",row" + std::to_string(i) + "\n";
+  for (int i = 0; i < n; ++i)
+    text += std::to_string(i) + "," + std::to_string(i * 0.5) + ",row" + std::to_string(i) + "\n";
   CsvReader in(Write("long.csv", text));
   int i = 0;
   while (in.Next()) {

@@ -229,8 +229,10 @@ fs::path WriteLongRun(const std::string& name, int64_t episodes, Logged logged) 
   std::FILE* me = std::fopen((dir / "metrics.csv").c_str(), "w");
   std::fputs("wall_s,global_steps,updates,episodes,mean_return_100,steps_per_s,policy_loss", me);
   if (exact) {
-    std::fputs(",interval_episodes,interval_return_mean,interval_return_min,interval_return_max,"
-               "interval_return_p10,interval_return_p50,interval_return_p90,interval_length_mean", me);
+    std::fputs(
+        ",interval_episodes,interval_return_mean,interval_return_min,interval_return_max,"
+        "interval_return_p10,interval_return_p50,interval_return_p90,interval_length_mean",
+        me);
   }
   std::fputc('\n', me);
   const auto ret = [&](int64_t i) { return i >= episodes - 1000 ? 0 : i % 100 + i / 1000000; };
@@ -271,6 +273,9 @@ fs::path WriteLongRun(const std::string& name, int64_t episodes, Logged logged) 
 // Runs WriteReport (without a plot) in a child whose address space may grow by at most
 // `headroom` bytes over what it has at the fork; returns report.md, or fails the test.
 std::string ReportUnderAddressSpaceLimit(const fs::path& run, size_t headroom) {
+#if defined(ASYNCRL_SANITIZE_address) || defined(ASYNCRL_SANITIZE_thread)
+  headroom = 0;  // the sanitizers' allocators reserve address space as they go: no limit
+#endif
   const pid_t pid = ::fork();
   if (pid == 0) {
     std::ifstream status("/proc/self/status");
@@ -283,7 +288,7 @@ std::string ReportUnderAddressSpaceLimit(const fs::path& run, size_t headroom) {
       }
     }
     const rlimit limit{vm_kb * 1024 + headroom, vm_kb * 1024 + headroom};
-    if (vm_kb == 0 || ::setrlimit(RLIMIT_AS, &limit) != 0) ::_exit(4);
+    if (headroom > 0 && (vm_kb == 0 || ::setrlimit(RLIMIT_AS, &limit) != 0)) ::_exit(4);
     ::setenv("ASYNCRL_PYTHON", "/nonexistent-asyncrl/python3", 1);
     try {
       const ReportResult r = WriteReport(run.string());
@@ -344,8 +349,7 @@ TEST(Report, WithoutEpisodeLogsTheFiguresComeFromMetricsCsv) {
     // mean100 at the log rows: the best is at the last row before the zeros (49.5 + 1)
     ExpectRows(md, {"| final / best mean100 | 0.0 / 50.5 |", "| env steps, episodes | 20,000,000, 2,000,000 |",
                     "| figures from | metrics.csv (exact over every episode"});
-    const ScriptResult plot =
-        RunPythonScript(std::string(ASYNCRL_SOURCE_DIR) + "/scripts/plot_run.py", {run.string()});
+    const ScriptResult plot = RunPythonScript(std::string(ASYNCRL_SOURCE_DIR) + "/scripts/plot_run.py", {run.string()});
     EXPECT_TRUE(plot.ok) << plot.output;
     EXPECT_NE(plot.output.find("2000000 episodes"), std::string::npos) << plot.output;
     fs::remove_all(run);
