@@ -50,8 +50,10 @@ std::string DescribeRunDir(const std::string& dir) {
   std::sort(names.begin(), names.end());
   const auto describe = [](const std::string& name) -> std::string {
     if (name == "config.yaml") return "the fully resolved config";
-    if (name == "metrics.csv") return "one row per log interval: steps, mean return, losses, lr";
-    if (name == "episodes.csv") return "one row per finished episode";
+    if (name == "metrics.csv") {
+      return "one row per log interval: steps, mean return, losses, lr, exact episode statistics";
+    }
+    if (name == "episodes.csv") return "finished episodes (all, or a sample beyond runtime.episode_log_rate per second)";
     if (name == "summary.json") return "final figures, stop reason, params_sha256";
     if (name == "checkpoints") return "checkpoints";
     if (name == "eval.json") return "the last asyncrl eval: returns, mean, std";

@@ -12,7 +12,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// episodes.csv keeps at most two seconds' worth of rows from one burst
+// episodes.csv keeps the first kInitialRows episodes of a session whole (a short run's
+// file is complete, as plot_run.py draws up to 10,000 episodes one by one), then at most
+// two seconds' worth of rows from one burst
+constexpr double kInitialRows = 10000.0;
 constexpr double kBurstSeconds = 2.0;
 
 std::string Joined(const std::vector<std::string>& header) {
@@ -84,13 +87,14 @@ EpisodeStats Summarise(std::vector<double>& returns, double length_sum) {
 EpisodeSampler::EpisodeSampler(const std::string& mode, double rate, uint64_t seed)
     : mode_(mode == "all" ? Mode::kAll : mode == "none" ? Mode::kNone : Mode::kAuto),
       rate_(rate),
-      budget_(rate * kBurstSeconds),
+      budget_(kInitialRows),
       rng_(seed) {}
 
 const std::vector<bool>& EpisodeSampler::Choose(size_t n, double dt) {
   keep_.assign(n, mode_ == Mode::kAll);
   if (mode_ != Mode::kAuto || n == 0) return keep_;
-  budget_ = std::min(budget_ + rate_ * std::max(dt, 0.0), rate_ * kBurstSeconds);
+  const double cap = rate_ * kBurstSeconds;
+  if (budget_ < cap) budget_ = std::min(budget_ + rate_ * std::max(dt, 0.0), cap);
   const size_t k = std::min(n, static_cast<size_t>(budget_));
   budget_ -= static_cast<double>(k);
   if (k == n) {

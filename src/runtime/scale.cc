@@ -116,7 +116,10 @@ std::vector<int> ParseThreadList(const std::string& text) {
   return out;
 }
 
-ScaleResult RunScale(const ScaleOptions& options, std::ostream& progress) {
+namespace {
+
+// The overrides every run of the study shares, checked before anything is created.
+std::vector<std::string> BaseOverrides(const ScaleOptions& options) {
   if (options.threads.empty()) throw InputError("--threads: no thread counts");
   if (!(options.seconds > 0)) throw InputError("--seconds must be > 0, got " + io::FormatDouble(options.seconds));
   if (options.seeds < 1 || options.seeds > 1000) throw InputError("--seeds must be in [1, 1000]");
@@ -124,16 +127,14 @@ ScaleResult RunScale(const ScaleOptions& options, std::ostream& progress) {
     throw InputError("--per-core-baseline: the thread list must start with 1 (the baseline), got --threads starting with " +
                      std::to_string(options.threads.front()));
   }
-  const std::vector<int> cores = ThreadCores();
-  if (options.per_core_baseline && cores.empty()) throw InputError("--per-core-baseline: cannot read this process's cores");
-  // every run's config, checked before anything is created
+  if (options.per_core_baseline && ThreadCores().empty()) {
+    throw InputError("--per-core-baseline: cannot read this process's cores");
+  }
   std::vector<std::string> base = options.overrides;
-  {
-    // a linear lr schedule keeps the horizon a normal run of the config would have
-    const io::Config as_given = io::LoadConfigFile(options.config_path, options.overrides);
-    if (as_given.optim.lr_schedule == "linear" && as_given.optim.lr_anneal_steps == 0 && as_given.runtime.max_steps > 0) {
-      base.push_back("optim.lr_anneal_steps=" + std::to_string(as_given.runtime.max_steps));
-    }
+  // a linear lr schedule keeps the horizon a normal run of the config would have
+  const io::Config as_given = io::LoadConfigFile(options.config_path, options.overrides);
+  if (as_given.optim.lr_schedule == "linear" && as_given.optim.lr_anneal_steps == 0 && as_given.runtime.max_steps > 0) {
+    base.push_back("optim.lr_anneal_steps=" + std::to_string(as_given.runtime.max_steps));
   }
   base.push_back("runtime.max_seconds=" + io::FormatDouble(options.seconds));
   base.push_back("runtime.max_steps=0");
@@ -146,78 +147,106 @@ ScaleResult RunScale(const ScaleOptions& options, std::ostream& progress) {
   } else {
     base.push_back("runtime.stop_on_target=false");
   }
-  const io::Config reference = io::LoadConfigFile(options.config_path, base);
-  CheckRunnable(reference);
-  const std::string config_hash = Sha256::Hex(io::ToYaml(reference).data(), io::ToYaml(reference).size()).substr(0, 16);
+  return base;
+}
 
-  ScaleResult out;
+// The output folder: new or empty, and writable.
+std::string PrepareOutDir(const ScaleOptions& options) {
   const std::string name = fs::path(options.config_path).stem().string();
-  out.out_dir = options.out_dir.empty() ? "out/scale/" + name + "-" + UtcNow("%Y%m%d-%H%M%S") : options.out_dir;
+  const std::string dir = options.out_dir.empty() ? "out/scale/" + name + "-" + UtcNow("%Y%m%d-%H%M%S") : options.out_dir;
   std::error_code ec;
-  if (fs::exists(out.out_dir, ec) && !fs::is_empty(out.out_dir, ec)) {
-    throw InputError("--out: '" + out.out_dir + "' exists and is not empty (choose another folder)");
+  if (fs::exists(dir, ec) && !fs::is_empty(dir, ec)) {
+    throw InputError("--out: '" + dir + "' exists and is not empty (choose another folder)");
   }
-  fs::create_directories(out.out_dir, ec);
-  if (ec) throw InputError("--out: cannot create '" + out.out_dir + "': " + ec.message());
-  const fs::path probe = fs::path(out.out_dir) / ".write-test";
+  fs::create_directories(dir, ec);
+  if (ec) throw InputError("--out: cannot create '" + dir + "': " + ec.message());
+  const fs::path probe = fs::path(dir) / ".write-test";
   {
     std::ofstream f(probe);
-    if (!f) throw InputError("--out: '" + out.out_dir + "' is not writable");
+    if (!f) throw InputError("--out: '" + dir + "' is not writable");
   }
   fs::remove(probe, ec);
+  return dir;
+}
 
-  const unsigned ncores = std::max(1u, std::thread::hardware_concurrency());
-  progress << "asyncrl scale: " << options.config_path << ", threads";
-  for (int n : options.threads) progress << ' ' << n;
-  progress << ", " << options.seeds << " seed(s), " << io::FormatDouble(options.seconds) << " s each, " << ncores
-           << " cores -> " << out.out_dir << "\n";
-
-  bool interrupted = false;
-  for (int seed = 0; seed < options.seeds && !interrupted; ++seed) {
+// The study's runs in order: per seed, per thread count, one run or (per-core baseline,
+// 1 thread) one pinned to each core.
+std::vector<ScaleRun> PlanRuns(const ScaleOptions& options, const std::string& out_dir) {
+  std::vector<ScaleRun> runs;
+  for (int seed = 0; seed < options.seeds; ++seed) {
     for (int n : options.threads) {
-      // one run, or with the per-core baseline one 1-thread run pinned to each core
       std::vector<int> placements = {-1};
-      if (options.per_core_baseline && n == 1) placements = cores;
+      if (options.per_core_baseline && n == 1) placements = ThreadCores();
       for (int core : placements) {
-        std::vector<std::string> o = base;
-        o.push_back("runtime.threads=" + std::to_string(n));
-        o.push_back("runtime.seed=" + std::to_string(seed));
         ScaleRun run;
         run.threads = n;
         run.seed = static_cast<uint64_t>(seed);
         run.core = core;
-        run.run_dir = (fs::path(out.out_dir) / ("threads" + std::to_string(n) + "-seed" + std::to_string(seed) +
-                                                (core >= 0 ? "-core" + std::to_string(core) : "")))
+        run.run_dir = (fs::path(out_dir) / ("threads" + std::to_string(n) + "-seed" + std::to_string(seed) +
+                                            (core >= 0 ? "-core" + std::to_string(core) : "")))
                           .string();
-        TrainOptions t;
-        t.run_dir = run.run_dir;
-        t.config_path = options.config_path;
-        t.console = TrainOptions::Console::kQuiet;
-        {
-          std::optional<OnCore> on;
-          if (core >= 0) on.emplace(core);
-          run.result = Train(io::LoadConfigFile(options.config_path, o), t);
-        }
-        const TrainResult& r = run.result;
-        progress << "  threads " << n << " seed " << seed << (core >= 0 ? " core " + std::to_string(core) : "") << ": "
-                 << Millions(r.steps_per_s) << " steps/s (" << Millions(r.steps_per_s / n) << " per thread), "
-                 << Fixed(r.updates_per_s, 0) << " updates/s, staleness " << Fixed(r.staleness_mean, 2) << " mean / "
-                 << Fixed(r.staleness_p95, 0) << " p95";
-        if (options.target_return) {
-          progress << ", " << (r.solved ? "target at " + Fixed(r.solved_at_s, 2) + " s" : std::string("target not reached"));
-        }
-        progress << "\n";
-        out.runs.push_back(std::move(run));
-        if (r.stop_reason == "signal") {
-          interrupted = true;
-          break;
-        }
+        runs.push_back(std::move(run));
       }
-      if (interrupted) break;
     }
   }
+  return runs;
+}
 
-  // ---- scale.csv: one row per run ----
+std::string Clock(double seconds) {
+  const long s = std::lround(std::max(0.0, seconds));
+  char buf[32];
+  if (s >= 3600) {
+    std::snprintf(buf, sizeof buf, "%ld:%02ld:%02ld", s / 3600, s / 60 % 60, s % 60);
+  } else {
+    std::snprintf(buf, sizeof buf, "%ld:%02ld", s / 60, s % 60);
+  }
+  return buf;
+}
+
+// Trains each planned run, a line before it (k/N, what, ETA) and one after it (figures).
+// Returns the runs done: all, or up to one stopped by a signal.
+std::vector<ScaleRun> TrainRuns(const ScaleOptions& options, const std::vector<std::string>& base,
+                                std::vector<ScaleRun> plan, std::ostream& progress) {
+  std::vector<ScaleRun> done;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (size_t k = 0; k < plan.size(); ++k) {
+    ScaleRun& run = plan[k];
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    // the measured mean per run once there is one; before, the time limit per run
+    const double per_run = k == 0 ? options.seconds + 1.0 : elapsed / static_cast<double>(k);
+    progress << "  [" << k + 1 << "/" << plan.size() << "] threads " << run.threads << " seed " << run.seed
+             << (run.core >= 0 ? " core " + std::to_string(run.core) : "") << ", elapsed " << Clock(elapsed)
+             << ", ETA " << Clock(per_run * static_cast<double>(plan.size() - k)) << std::endl;
+    std::vector<std::string> o = base;
+    o.push_back("runtime.threads=" + std::to_string(run.threads));
+    o.push_back("runtime.seed=" + std::to_string(run.seed));
+    TrainOptions t;
+    t.run_dir = run.run_dir;
+    t.config_path = options.config_path;
+    t.console = TrainOptions::Console::kQuiet;
+    {
+      std::optional<OnCore> on;
+      if (run.core >= 0) on.emplace(run.core);
+      run.result = Train(io::LoadConfigFile(options.config_path, o), t);
+    }
+    const TrainResult& r = run.result;
+    progress << "        " << Millions(r.steps_per_s) << " steps/s (" << Millions(r.steps_per_s / run.threads)
+             << " per thread), " << Fixed(r.updates_per_s, 0) << " updates/s, staleness "
+             << Fixed(r.staleness_mean, 2) << " mean / " << Fixed(r.staleness_p95, 0) << " p95";
+    if (options.target_return) {
+      progress << ", " << (r.solved ? "target at " + Fixed(r.solved_at_s, 2) + " s" : std::string("target not reached"));
+    }
+    progress << std::endl;
+    const bool interrupted = r.stop_reason == "signal";
+    done.push_back(std::move(run));
+    if (interrupted) break;
+  }
+  return done;
+}
+
+// scale.csv: one row per run, after a comment line with the machine and the study.
+std::string ScaleCsv(const ScaleOptions& options, const ScaleResult& out, const std::string& config_hash,
+                     unsigned ncores) {
   std::ostringstream csv;
   csv << "# asyncrl scale; nproc=" << ncores << "; cpu=" << CpuModel() << "; config=" << options.config_path
       << "; config_sha256=" << config_hash << "; date=" << UtcNow("%Y-%m-%dT%H:%M:%SZ")
@@ -230,35 +259,95 @@ ScaleResult RunScale(const ScaleOptions& options, std::ostream& progress) {
   for (const auto& run : out.runs) {
     const TrainResult& r = run.result;
     csv << run.threads << ',' << run.seed << ',' << (run.core >= 0 ? std::to_string(run.core) : "") << ','
-        << io::FormatDouble(r.steps_per_s) << ','
-        << io::FormatDouble(r.updates_per_s) << ',' << io::FormatDouble(r.steps_per_s / run.threads) << ','
-        << (r.solved ? io::FormatDouble(r.solved_at_s) : "") << ','
-        << (r.solved ? std::to_string(r.solved_at_steps) : "") << ',' << io::FormatDouble(r.staleness_mean) << ','
-        << io::FormatDouble(r.staleness_p95);
+        << io::FormatDouble(r.steps_per_s) << ',' << io::FormatDouble(r.updates_per_s) << ','
+        << io::FormatDouble(r.steps_per_s / run.threads) << ',' << (r.solved ? io::FormatDouble(r.solved_at_s) : "")
+        << ',' << (r.solved ? std::to_string(r.solved_at_steps) : "") << ',' << io::FormatDouble(r.staleness_mean)
+        << ',' << io::FormatDouble(r.staleness_p95);
     for (double s : r.phase_shares) csv << ',' << io::FormatDouble(s);
     csv << ',' << r.stop_reason << ',' << run.run_dir << "\n";
   }
-  const std::string csv_path = (fs::path(out.out_dir) / "scale.csv").string();
-  io::WriteFileAtomic(csv_path, csv.str());
+  return csv.str();
+}
 
-  // ---- scale.md: medians per thread count ----
-  // per thread count and seed, its runs (several only for a per-core baseline)
-  std::map<int, std::map<uint64_t, std::vector<const TrainResult*>>> by;
-  for (const auto& run : out.runs) by[run.threads][run.seed].push_back(&run.result);
-  // a figure of thread count n: per seed the mean over its runs (the cores), then the
-  // median over seeds
-  const auto med = [&](int n, auto field) {
+// Per thread count and seed, its runs (several only for a per-core baseline); a figure of
+// thread count n is per seed the mean over its runs (the cores), then the median over seeds.
+class ByThreads {
+ public:
+  explicit ByThreads(const std::vector<ScaleRun>& runs) {
+    for (const auto& run : runs) by_[run.threads][run.seed].push_back(&run.result);
+  }
+  template <typename Field>
+  double Median(int n, Field field) const {
     std::vector<double> v;
-    for (const auto& [seed, runs] : by[n]) {
+    for (const auto& [seed, runs] : by_.at(n)) {
       double sum = 0;
       for (const TrainResult* r : runs) sum += field(*r);
       v.push_back(sum / static_cast<double>(runs.size()));
     }
-    return Median(v);
-  };
+    return runtime::Median(v);
+  }
+  std::vector<int> counts() const {
+    std::vector<int> c;
+    for (const auto& [n, runs] : by_) c.push_back(n);
+    return c;
+  }
+
+ private:
+  std::map<int, std::map<uint64_t, std::vector<const TrainResult*>>> by_;
+};
+
+// The per-core line of scale.md: each core's 1-thread rate, median over seeds.
+std::string PerCoreLine(const std::vector<ScaleRun>& runs) {
+  std::map<int, std::vector<double>> per_core;
+  for (const auto& run : runs) {
+    if (run.core >= 0) per_core[run.core].push_back(run.result.steps_per_s);
+  }
+  std::ostringstream md;
+  double lo = INFINITY, hi = 0;
+  md << "The 1-thread figure is the mean of one run pinned to each core (per seed; then the median over seeds), "
+        "so that the speedups do not depend on which core an unpinned 1-thread run lands on. Per core (median "
+        "over seeds):";
+  for (const auto& [core, rates] : per_core) {
+    const double m = Median(rates);
+    lo = std::min(lo, m);
+    hi = std::max(hi, m);
+    md << " core " << core << " " << Millions(m) << ";";
+  }
+  md << " fastest / slowest " << Fixed(hi / lo, 2) << "x.\n\n";
+  return md.str();
+}
+
+// One row of scale.md's table: thread count n against the first thread count.
+std::string ScaleMdRow(const ByThreads& by, int n, int first, unsigned ncores) {
+  const auto rate_of = [](const TrainResult& r) { return r.steps_per_s; };
+  const auto ttt_of = [](const TrainResult& r) { return r.solved ? r.solved_at_s : NAN; };
+  const double base_rate = by.Median(first, rate_of), base_ttt = by.Median(first, ttt_of);
+  const double rate = by.Median(n, rate_of);
+  const double speedup = rate / base_rate;
+  const double efficiency = speedup * std::min<double>(first, ncores) / std::min<double>(n, ncores);
+  const double ttt = by.Median(n, ttt_of);
+  std::ostringstream md;
+  md << "| " << n << " | " << Millions(rate) << " | " << Fixed(speedup, 2) << "x | " << Fixed(100.0 * efficiency, 0)
+     << "% | " << Fixed(by.Median(n, [](const TrainResult& r) { return r.updates_per_s; }), 0) << " | "
+     << Fixed(by.Median(n, [](const TrainResult& r) { return r.staleness_mean; }), 2) << " / "
+     << Fixed(by.Median(n, [](const TrainResult& r) { return r.staleness_p95; }), 0) << " | "
+     << (std::isfinite(ttt) ? Fixed(ttt, 2) + " s" : std::string("not reached")) << " | "
+     << (std::isfinite(ttt) && std::isfinite(base_ttt) ? Fixed(base_ttt / ttt, 2) + "x" : "-") << " |";
+  for (int p = 0; p < algo::kNumPhases; ++p) {
+    const double share = by.Median(n, [p](const TrainResult& r) {
+      return static_cast<size_t>(p) < r.phase_shares.size() ? r.phase_shares[p] : NAN;
+    });
+    md << ' ' << (std::isfinite(share) ? Fixed(100.0 * share, 1) + "%" : "-") << " |";
+  }
+  md << "\n";
+  return md.str();
+}
+
+// scale.md: medians per thread count.
+std::string ScaleMd(const ScaleOptions& options, const ScaleResult& out, const io::Config& reference,
+                    const std::string& config_hash, unsigned ncores) {
+  const ByThreads by(out.runs);
   const int first = options.threads.front();
-  const double base_rate = med(first, [](const TrainResult& r) { return r.steps_per_s; });
-  const double base_ttt = med(first, [](const TrainResult& r) { return r.solved ? r.solved_at_s : NAN; });
   std::ostringstream md;
   md << "# Scaling study: `" << options.config_path << "`\n\n"
      << "`asyncrl scale " << options.config_path << "`, " << options.seeds << " seed(s) per thread count, "
@@ -269,59 +358,49 @@ ScaleResult RunScale(const ScaleOptions& options, std::ostream& progress) {
      << " threads this machine measures oversubscription, not scaling. Time to target: wall seconds until the mean "
      << "of the last 100 episodes first reached " << io::FormatDouble(Resolve(reference).runtime.target_return)
      << (options.target_return ? " (the runs stopped there)" : " (the runs went on to the time limit)") << ".\n\n";
-  if (options.per_core_baseline) {
-    // each core's 1-thread rate, median over seeds
-    std::map<int, std::vector<double>> per_core;
-    for (const auto& run : out.runs) {
-      if (run.core >= 0) per_core[run.core].push_back(run.result.steps_per_s);
-    }
-    double lo = INFINITY, hi = 0;
-    md << "The 1-thread figure is the mean of one run pinned to each core (per seed; then the median over seeds), "
-          "so that the speedups do not depend on which core an unpinned 1-thread run lands on. Per core (median "
-          "over seeds):";
-    for (const auto& [core, rates] : per_core) {
-      const double m = Median(rates);
-      lo = std::min(lo, m);
-      hi = std::max(hi, m);
-      md << " core " << core << " " << Millions(m) << ";";
-    }
-    md << " fastest / slowest " << Fixed(hi / lo, 2) << "x.\n\n";
-  }
+  if (options.per_core_baseline) md << PerCoreLine(out.runs);
   md << "| threads | env steps/s | speedup | efficiency | updates/s | staleness mean / p95 | time to target | its speedup |";
   for (int p = 0; p < algo::kNumPhases; ++p) md << ' ' << algo::PhaseName(static_cast<algo::Phase>(p)) << " |";
   md << "\n|";
   for (int c = 0; c < 8 + algo::kNumPhases; ++c) md << " --- |";
   md << "\n";
-  for (const auto& [n, runs] : by) {
-    const double rate = med(n, [](const TrainResult& r) { return r.steps_per_s; });
-    const double speedup = rate / base_rate;
-    const double efficiency = speedup * std::min<double>(first, ncores) / std::min<double>(n, ncores);
-    const double ttt = med(n, [](const TrainResult& r) { return r.solved ? r.solved_at_s : NAN; });
-    md << "| " << n << " | " << Millions(rate) << " | " << Fixed(speedup, 2) << "x | " << Fixed(100.0 * efficiency, 0)
-       << "% | "
-       << Fixed(med(n, [](const TrainResult& r) { return r.updates_per_s; }), 0) << " | "
-       << Fixed(med(n, [](const TrainResult& r) { return r.staleness_mean; }), 2) << " / "
-       << Fixed(med(n, [](const TrainResult& r) { return r.staleness_p95; }), 0) << " | "
-       << (std::isfinite(ttt) ? Fixed(ttt, 2) + " s" : std::string("not reached"))
-       << " | " << (std::isfinite(ttt) && std::isfinite(base_ttt) ? Fixed(base_ttt / ttt, 2) + "x" : "-") << " |";
-    for (int p = 0; p < algo::kNumPhases; ++p) {
-      const double share = med(n, [p](const TrainResult& r) {
-        return static_cast<size_t>(p) < r.phase_shares.size() ? r.phase_shares[p] : NAN;
-      });
-      md << ' ' << (std::isfinite(share) ? Fixed(100.0 * share, 1) + "%" : "-") << " |";
-    }
-    md << "\n";
-  }
+  for (int n : by.counts()) md << ScaleMdRow(by, n, first, ncores);
   md << "\nPhase shares are of the workers' wall time (a preempted thread's wait is charged to the "
         "phase it was in). Staleness: global updates applied by other workers between a worker's "
         "parameter sync and its own update. Files: `scale.csv` (every run), `scale.png` (plot), one run "
         "directory per run.\n";
-  io::WriteFileAtomic((fs::path(out.out_dir) / "scale.md").string(), md.str());
+  return md.str();
+}
 
-  // ---- scale.png through the plotting helper ----
+}  // namespace
+
+ScaleResult RunScale(const ScaleOptions& options, std::ostream& progress) {
+  const std::vector<std::string> base = BaseOverrides(options);
+  const io::Config reference = io::LoadConfigFile(options.config_path, base);
+  CheckRunnable(reference);
+  const std::string yaml = io::ToYaml(reference);
+  const std::string config_hash = Sha256::Hex(yaml.data(), yaml.size()).substr(0, 16);
+  ScaleResult out;
+  out.out_dir = PrepareOutDir(options);
+
+  const unsigned ncores = std::max(1u, std::thread::hardware_concurrency());
+  std::vector<ScaleRun> plan = PlanRuns(options, out.out_dir);
+  progress << "asyncrl scale: " << options.config_path << ", threads";
+  for (int n : options.threads) progress << ' ' << n;
+  progress << ", " << options.seeds << " seed(s), " << io::FormatDouble(options.seconds) << " s each, " << plan.size()
+           << " runs, " << ncores << " cores -> " << out.out_dir << std::endl;
+  out.runs = TrainRuns(options, base, std::move(plan), progress);
+
+  const std::string csv_path = (fs::path(out.out_dir) / "scale.csv").string();
+  io::WriteFileAtomic(csv_path, ScaleCsv(options, out, config_hash, ncores));
+  io::WriteFileAtomic((fs::path(out.out_dir) / "scale.md").string(),
+                      ScaleMd(options, out, reference, config_hash, ncores));
+
+  // scale.png through the plotting helper
   const std::string script = options.plot_script.empty() ? FindScript("plot_scale.py") : options.plot_script;
   const std::string png = (fs::path(out.out_dir) / "scale.png").string();
   const ScriptResult plot = RunPythonScript(script, {csv_path, png, "--ncores", std::to_string(ncores)});
+  std::error_code ec;
   out.plotted = plot.ok && fs::exists(png, ec);
   if (!out.plotted) {
     out.plot_error = "could not draw scale.png with " + script + (plot.output.empty() ? "" : ": " + plot.output);

@@ -59,6 +59,9 @@ TEST(EpisodeSampler, AllAndNoneKeepEverythingOrNothing) {
 
 TEST(EpisodeSampler, AutoKeepsEveryEpisodeUnderTheRateAndExactlyTheRateAbove) {
   EpisodeSampler s("auto", 50.0, 7);
+  // the first 10,000 of a session are kept whole (a short run's file is complete)
+  const auto& first = s.Choose(25000, 0.0);
+  EXPECT_EQ(std::count(first.begin(), first.end(), true), 10000);
   // 40 episodes a second: all kept, second after second
   for (int i = 0; i < 20; ++i) {
     const auto& k = s.Choose(40, 1.0);
@@ -78,7 +81,7 @@ TEST(EpisodeSampler, AutoKeepsEveryEpisodeUnderTheRateAndExactlyTheRateAbove) {
 // 5, each position's share is 1/4 within a few standard errors
 TEST(EpisodeSampler, TheSampleIsUniformOverTheRows) {
   EpisodeSampler s("auto", 5.0, 11);
-  s.Choose(1000, 0.0);  // spend the burst allowance
+  s.Choose(20000, 0.0);  // spend the first-rows allowance
   std::vector<int64_t> hits(20, 0);
   const int trials = 20000;
   for (int t = 0; t < trials; ++t) {
@@ -92,9 +95,9 @@ TEST(EpisodeSampler, TheSampleIsUniformOverTheRows) {
 
 TEST(EpisodeSampler, TheSameSeedChoosesTheSameRows) {
   EpisodeSampler a("auto", 3.0, 5), b("auto", 3.0, 5), c("auto", 3.0, 6);
-  a.Choose(100, 0.0);
-  b.Choose(100, 0.0);
-  c.Choose(100, 0.0);
+  a.Choose(20000, 0.0);
+  b.Choose(20000, 0.0);
+  c.Choose(20000, 0.0);
   const std::vector<bool> ka = a.Choose(200, 1.0), kb = b.Choose(200, 1.0), kc = c.Choose(200, 1.0);
   EXPECT_EQ(ka, kb);
   EXPECT_NE(ka, kc);
@@ -192,7 +195,7 @@ io::Config CartPole(int threads, int64_t max_steps) {
 TEST(RunLogger, IntervalColumnsCountEveryEpisodeInEveryLogMode) {
   for (const std::string mode : {"all", "auto", "none"}) {
     const std::string dir = TempRunDir("episode-log-" + mode);
-    io::Config c = CartPole(2, 60000);
+    io::Config c = CartPole(2, 400000);  // ~18,000 episodes: past the first 10,000 kept whole
     c.runtime.episode_log = mode;
     c.runtime.episode_log_rate = 20;
     const TrainResult r = Train(c, Quiet(dir));
@@ -219,7 +222,8 @@ TEST(RunLogger, IntervalColumnsCountEveryEpisodeInEveryLogMode) {
       EXPECT_EQ(rows, 0);
     } else {
       EXPECT_GT(rows, 0);
-      EXPECT_LT(rows, r.episodes);  // ~2,700 episodes in well under the seconds 20 rows/s allow
+      EXPECT_LT(rows, r.episodes);  // the first 10,000, then 20 a second
+      EXPECT_GE(rows, 10000);
     }
     fs::remove_all(dir);
   }

@@ -38,9 +38,10 @@ struct EpisodeStats {
 EpisodeStats Summarise(std::vector<double>& returns, double length_sum);
 
 // Chooses which of the episodes finished since the last call go to episodes.csv: all, none,
-// or (auto) all while they come at most `rate` per second, else a uniform sample of
-// exactly as many as the rate allows (a token bucket, so a burst after a quiet second is
-// kept whole), drawn without replacement in their order (selection sampling).
+// or (auto) the first 10,000 of the session and then all while they come at most `rate`
+// per second, else a uniform sample of exactly as many as the rate allows (a token bucket,
+// so a burst after a quiet second is kept whole), drawn without replacement in their
+// order (selection sampling).
 class EpisodeSampler {
  public:
   EpisodeSampler(const std::string& mode, double rate, uint64_t seed);
