@@ -22,6 +22,7 @@ include(CMakePackageConfigHelpers)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc videoio imgcodecs)
 find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(box2d 2.4 REQUIRED)
 find_package(Threads REQUIRED)
@@ -60,7 +61,7 @@ foreach(area ${ASYNCRL_AREAS})
   add_library(asyncrl_obj_${area} OBJECT ${area_sources})
   target_include_directories(asyncrl_obj_${area} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
   target_link_libraries(asyncrl_obj_${area} PUBLIC Eigen3::Eigen ${OpenCV_LIBS} Threads::Threads yaml-cpp box2d::box2d
-    CLI11::CLI11 asyncrl_flags)
+    nlohmann_json::nlohmann_json CLI11::CLI11 asyncrl_flags)
   target_compile_definitions(asyncrl_obj_${area} PRIVATE ASYNCRL_VERSION="${PROJECT_VERSION}")
   set_target_properties(asyncrl_obj_${area} PROPERTIES POSITION_INDEPENDENT_CODE ON)
   list(APPEND ASYNCRL_AREA_OBJECTS $<TARGET_OBJECTS:asyncrl_obj_${area}>)
@@ -71,7 +72,8 @@ add_library(asyncrl::asyncrl ALIAS asyncrl)
 target_include_directories(asyncrl PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(asyncrl PUBLIC Eigen3::Eigen ${OpenCV_LIBS} Threads::Threads yaml-cpp box2d::box2d)
+target_link_libraries(asyncrl PUBLIC Eigen3::Eigen ${OpenCV_LIBS} Threads::Threads yaml-cpp box2d::box2d
+  nlohmann_json::nlohmann_json)
 target_compile_definitions(asyncrl PUBLIC EIGEN_DONT_PARALLELIZE)
 if(ASYNCRL_SANITIZE)
   target_link_options(asyncrl INTERFACE $<BUILD_INTERFACE:-fsanitize=${ASYNCRL_SANITIZE}>)
@@ -124,8 +126,9 @@ if(ASYNCRL_BUILD_TESTS)
     if(NOT DEFINED ASYNCRL_DEPS_${area})
       add_dependencies(test_${area} asyncrl_cli)
     endif()
+    # TIMEOUT: a hang fails in minutes instead of holding the suite
     gtest_discover_tests(test_${area} DISCOVERY_TIMEOUT 60
-      PROPERTIES LABELS ${area})
+      PROPERTIES LABELS ${area} TIMEOUT 300)
   endforeach()
 endif()
 

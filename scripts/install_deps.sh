@@ -13,6 +13,7 @@ packages=(
   libopencv-dev        # preprocessing, rendering, video
   libbox2d-dev         # physics (LunarLander, CarRacing)
   libyaml-cpp-dev      # configs
+  nlohmann-json3-dev   # summary.json, eval.json
   libcli11-dev         # command line
   libgtest-dev         # tests
   libgmock-dev

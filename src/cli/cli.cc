@@ -176,12 +176,8 @@ int RunEval(EvalArgs args) {
   if (!json.empty()) {
     // before any episode (or video): eval.json will be writable
     const std::filesystem::path p(json);
-    const std::filesystem::path probe =
-        (p.has_parent_path() ? p.parent_path() : std::filesystem::path(".")) / ".asyncrl-eval-probe";
-    std::FILE* f = std::fopen(probe.c_str(), "wb");
-    if (f == nullptr) throw InputError("cannot write '" + json + "': " + std::strerror(errno));
-    std::fclose(f);
-    std::filesystem::remove(probe);
+    const int e = io::ProbeWritableDir((p.has_parent_path() ? p.parent_path() : std::filesystem::path(".")).string());
+    if (e != 0) throw InputError("cannot write '" + json + "': " + std::strerror(e));
   }
   std::printf("checkpoint: %s (%s on %s, %lld env steps, %.1f s of training)\n", policy.checkpoint_path.c_str(),
               policy.header.algo.c_str(), policy.config.env.id.c_str(),
@@ -207,11 +203,7 @@ int RunEval(EvalArgs args) {
     }
   }
   if (!json.empty()) {
-    try {
-      io::WriteFileAtomic(json, runtime::EvalJson(policy, o, r));
-    } catch (const std::runtime_error& e) {
-      throw InputError(e.what());
-    }
+    io::WriteFileAtomic(json, runtime::EvalJson(policy, o, r));  // IoError: exit 1
     std::printf("eval.json: %s\n", json.c_str());
   }
   return 0;
@@ -330,6 +322,7 @@ int Main(int argc, char** argv) {
   }
 
   try {
+    io::fault::LoadFromEnvironment();  // a bad ASYNCRL_FAULT is rejected before anything runs
     if (*train_cmd) return RunTrain(train);
     if (*resume_cmd) {
       if (resume_quiet) resume.console = runtime::TrainOptions::Console::kQuiet;
@@ -370,6 +363,9 @@ int Main(int argc, char** argv) {
   } catch (const InputError& e) {
     std::fprintf(stderr, "asyncrl: %s\n", e.what());
     return kExitBadInput;
+  } catch (const IoError& e) {  // "cannot write 'PATH': No space left on device"
+    std::fprintf(stderr, "asyncrl: %s\n", e.what());
+    return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "asyncrl: error: %s\n", e.what());
     return 1;

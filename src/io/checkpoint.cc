@@ -188,7 +188,7 @@ std::vector<std::string> ListCheckpoints(const std::string& dir) {
 std::string WriteCheckpointFile(const std::string& dir, const Checkpoint& checkpoint, int keep) {
   std::error_code ec;
   fs::create_directories(dir, ec);
-  if (ec) throw std::runtime_error("cannot create '" + dir + "': " + ec.message());
+  if (ec) ThrowIoError(dir, ec.value(), "create");
   const std::string name = "ckpt-" + std::to_string(checkpoint.header.global_steps) + ".bin";
   const std::string path = (fs::path(dir) / name).string();
   // the bytes of EncodeCheckpoint, written piece by piece: the payloads (a replay can be
@@ -206,8 +206,17 @@ std::string WriteCheckpointFile(const std::string& dir, const Checkpoint& checkp
     parts.emplace_back(heads[i]);
     parts.emplace_back(payload);
   }
+  // a checkpoint that could not be written leaves nothing under its name; one whose
+  // `latest` could not be updated is removed again, so that `latest` keeps naming the
+  // newest complete checkpoint (unless the new file replaced one of the same steps)
+  const bool existed = fs::exists(path, ec);
   WriteFileAtomic(path, parts);
-  WriteFileAtomic((fs::path(dir) / "latest").string(), name + "\n");
+  try {
+    WriteFileAtomic((fs::path(dir) / "latest").string(), name + "\n");
+  } catch (const IoError&) {
+    if (!existed) fs::remove(path, ec);
+    throw;
+  }
   const std::vector<std::string> all = ListCheckpoints(dir);
   for (size_t i = static_cast<size_t>(std::max(keep, 1)); i < all.size(); ++i) fs::remove(all[i], ec);
   return path;

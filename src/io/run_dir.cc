@@ -1,6 +1,7 @@
 #include "asyncrl/io/run_dir.h"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -39,59 +40,10 @@ void CreateRunDir(const std::string& path) {
   } else if (!fs::create_directories(path, ec) || ec) {
     throw InputError("cannot create run directory '" + path + "': " + ec.message());
   }
-  const std::string probe = (fs::path(path) / ".write-test").string();
-  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  if (fd < 0) {
-    const std::string reason = std::strerror(errno);
+  if (const int e = ProbeWritableDir(path)) {
     fs::remove(path, ec);  // only removes it if empty, i.e. if we made it
-    throw InputError("run directory '" + path + "' is not writable: " + reason);
+    throw InputError("run directory '" + path + "' is not writable: " + std::strerror(e));
   }
-  ::close(fd);
-  fs::remove(probe, ec);
-}
-
-void WriteFileAtomic(const std::string& path, std::span<const std::span<const uint8_t>> parts) {
-  const fs::path target(path);
-  const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
-  std::string tmp_name = ".";
-  tmp_name += target.filename().string();
-  tmp_name += ".tmp";
-  const std::string tmp = (dir / tmp_name).string();
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  if (fd < 0) throw std::runtime_error("cannot write '" + tmp + "': " + std::strerror(errno));
-  for (const std::span<const uint8_t> content : parts) {
-    size_t done = 0;
-    while (done < content.size()) {
-      const ssize_t n = ::write(fd, content.data() + done, content.size() - done);
-      if (n < 0) {
-        if (errno == EINTR) continue;
-        const std::string reason = std::strerror(errno);
-        ::close(fd);
-        ::unlink(tmp.c_str());
-        throw std::runtime_error("cannot write '" + tmp + "': " + reason);
-      }
-      done += static_cast<size_t>(n);
-    }
-  }
-  if (::fsync(fd) != 0 || ::close(fd) != 0) {
-    ::unlink(tmp.c_str());
-    throw std::runtime_error("cannot sync '" + tmp + "': " + std::strerror(errno));
-  }
-  if (::rename(tmp.c_str(), path.c_str()) != 0) {
-    const std::string reason = std::strerror(errno);
-    ::unlink(tmp.c_str());
-    throw std::runtime_error("cannot rename '" + tmp + "' to '" + path + "': " + reason);
-  }
-  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
-  if (dfd >= 0) {
-    ::fsync(dfd);
-    ::close(dfd);
-  }
-}
-
-void WriteFileAtomic(const std::string& path, const std::string& content) {
-  const std::span<const uint8_t> part(reinterpret_cast<const uint8_t*>(content.data()), content.size());
-  WriteFileAtomic(path, std::span<const std::span<const uint8_t>>(&part, 1));
 }
 
 std::string ReadFile(const std::string& path) {
@@ -103,9 +55,7 @@ std::string ReadFile(const std::string& path) {
 }
 
 CsvWriter::CsvWriter(const std::string& path, const std::vector<std::string>& header, bool append)
-    : path_(path), columns_(header.size()) {
-  file_ = std::fopen(path.c_str(), append ? "a" : "w");
-  if (file_ == nullptr) throw std::runtime_error("cannot open '" + path + "': " + std::strerror(errno));
+    : file_(path, append ? OutFile::Mode::kAppend : OutFile::Mode::kCreate), columns_(header.size()) {
   if (!append) {
     Row(header);
     rows_ = 0;
@@ -113,47 +63,119 @@ CsvWriter::CsvWriter(const std::string& path, const std::vector<std::string>& he
   }
 }
 
-void CsvWriter::Sync() {
-  Flush();
-  ::fsync(fileno(file_));
-}
-
-int64_t TruncateCsv(const std::string& path, const std::vector<std::string>& header, int64_t rows) {
-  std::string joined;
-  for (size_t i = 0; i < header.size(); ++i) joined += (i ? "," : "") + header[i];
-  const std::string text = ReadFile(path);
-  const size_t first_end = text.find('\n');
-  if (text.substr(0, first_end) != joined) {
-    throw InputError("'" + path + "' does not start with the expected header '" + joined + "'");
-  }
-  size_t end = first_end + 1;
-  int64_t kept = 0;
-  while (kept < rows) {
-    const size_t next = text.find('\n', end);
-    if (next == std::string::npos) break;  // a cut-off last line is dropped
-    end = next + 1;
-    ++kept;
-  }
-  WriteFileAtomic(path, text.substr(0, end));
-  return kept;
-}
-
 CsvWriter::~CsvWriter() {
-  if (file_ != nullptr) std::fclose(file_);
+  try {
+    Flush();
+  } catch (const std::exception&) {
+    // the error that matters was (or will be) reported by the Flush the caller made
+  }
 }
 
 void CsvWriter::Row(const std::vector<std::string>& cells) {
   ASYNCRL_CHECK_EQ(cells.size(), columns_);
   for (size_t i = 0; i < cells.size(); ++i) {
-    if (i > 0) std::fputc(',', file_);
-    std::fputs(cells[i].c_str(), file_);
+    if (i > 0) buffer_ += ',';
+    buffer_ += cells[i];
   }
-  std::fputc('\n', file_);
+  buffer_ += '\n';
   ++rows_;
+  if (buffer_.size() >= kBufferBytes) Flush();
 }
 
 void CsvWriter::Flush() {
-  if (std::fflush(file_) != 0) throw std::runtime_error("cannot write '" + path_ + "': " + std::strerror(errno));
+  if (buffer_.empty()) return;
+  std::string pending;
+  pending.swap(buffer_);  // on failure these rows are dropped, not written twice later
+  file_.Write(pending);
+  pending.clear();
+  buffer_.swap(pending);  // keeps the capacity
+}
+
+void CsvWriter::Sync() {
+  Flush();
+  file_.Sync();
+}
+
+namespace {
+// the file's descriptor, closed on every way out
+struct Fd {
+  int fd;
+  ~Fd() {
+    if (fd >= 0) ::close(fd);
+  }
+};
+}  // namespace
+
+int64_t TruncateCsv(const std::string& path, const std::vector<std::string>& header, int64_t rows) {
+  std::string joined;
+  for (size_t i = 0; i < header.size(); ++i) joined += (i ? "," : "") + header[i];
+  const auto bad_header = [&] {
+    return InputError("'" + path + "' does not start with the expected header '" + joined + "'");
+  };
+  if (const int e = fault::Check(path, fault::Op::kOpen)) ThrowIoError(path, e);
+  const Fd file{::open(path.c_str(), O_RDWR | O_CLOEXEC)};
+  if (file.fd < 0) {
+    if (errno == ENOENT || errno == ENOTDIR) throw InputError("cannot read '" + path + "': " + std::strerror(errno));
+    ThrowIoError(path, errno);
+  }
+  // one pass over the header and the rows kept, a chunk at a time: `end` is the byte
+  // offset just past the last complete line kept
+  constexpr size_t kChunk = 1 << 20;
+  std::vector<char> chunk(kChunk);
+  std::string first_line;  // the header as read, at most joined.size() + 1 bytes
+  bool header_done = false;
+  off_t offset = 0;  // of chunk[0] in the file
+  off_t end = 0;
+  int64_t kept = 0;
+  while (!header_done || kept < rows) {
+    ssize_t n = ::pread(file.fd, chunk.data(), kChunk, offset);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      ThrowIoError(path, errno, "read");
+    }
+    if (n == 0) break;
+    const char* p = chunk.data();
+    const char* const stop = chunk.data() + n;
+    if (!header_done) {
+      const char* nl = static_cast<const char*>(std::memchr(p, '\n', static_cast<size_t>(stop - p)));
+      first_line.append(p, nl != nullptr ? nl : stop);
+      if (first_line.size() > joined.size()) throw bad_header();
+      if (nl == nullptr) {
+        offset += n;
+        continue;
+      }
+      if (first_line != joined) throw bad_header();
+      header_done = true;
+      p = nl + 1;
+      end = offset + (p - chunk.data());
+    }
+    while (kept < rows && p < stop) {
+      const char* nl = static_cast<const char*>(std::memchr(p, '\n', static_cast<size_t>(stop - p)));
+      if (nl == nullptr) break;
+      p = nl + 1;
+      end = offset + (p - chunk.data());
+      ++kept;
+    }
+    offset += n;
+  }
+  if (!header_done) {
+    // nothing but the header, without its newline (cut off mid-write): complete it
+    if (first_line != joined) throw bad_header();
+    end = static_cast<off_t>(joined.size());
+    if (const int e = fault::Check(path, fault::Op::kWrite)) ThrowIoError(path, e);
+    if (::ftruncate(file.fd, end) != 0 || ::pwrite(file.fd, "\n", 1, end) != 1) ThrowIoError(path, errno);
+    if (const int e = fault::Check(path, fault::Op::kSync)) ThrowIoError(path, e);
+    if (::fsync(file.fd) != 0) ThrowIoError(path, errno);
+    return 0;
+  }
+  struct stat st {};
+  if (::fstat(file.fd, &st) != 0) ThrowIoError(path, errno, "read");
+  if (st.st_size == end) return kept;  // already cut where it should be
+  if (const int e = fault::Check(path, fault::Op::kWrite)) ThrowIoError(path, e);
+  if (::ftruncate(file.fd, end) != 0) ThrowIoError(path, errno);
+  if (const int e = fault::Check(path, fault::Op::kSync)) ThrowIoError(path, e);
+  if (::fsync(file.fd) != 0) ThrowIoError(path, errno);
+  return kept;
 }
 
 std::string FormatDouble(double value) {
@@ -161,65 +183,6 @@ std::string FormatDouble(double value) {
   char buf[64];
   const auto res = std::to_chars(buf, buf + sizeof buf, value);
   return std::string(buf, res.ptr);
-}
-
-namespace {
-std::string JsonString(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", c);
-          out += buf;
-        } else {
-          out += c;
-        }
-    }
-  }
-  return out + "\"";
-}
-}  // namespace
-
-JsonObject& JsonObject::Add(const std::string& key, const std::string& value) {
-  fields_.emplace_back(key, JsonString(value));
-  return *this;
-}
-JsonObject& JsonObject::Add(const std::string& key, double value) {
-  fields_.emplace_back(key, std::isfinite(value) ? FormatDouble(value) : "null");
-  return *this;
-}
-JsonObject& JsonObject::Add(const std::string& key, int64_t value) {
-  fields_.emplace_back(key, std::to_string(value));
-  return *this;
-}
-JsonObject& JsonObject::Add(const std::string& key, bool value) {
-  fields_.emplace_back(key, value ? "true" : "false");
-  return *this;
-}
-
-JsonObject& JsonObject::Add(const std::string& key, const std::vector<double>& values) {
-  std::string text = "[";
-  for (size_t i = 0; i < values.size(); ++i) {
-    text += i ? ", " : "";
-    text += std::isfinite(values[i]) ? FormatDouble(values[i]) : "null";
-  }
-  fields_.emplace_back(key, text + "]");
-  return *this;
-}
-
-std::string JsonObject::ToString() const {
-  std::string out = "{\n";
-  for (size_t i = 0; i < fields_.size(); ++i) {
-    out += "  " + JsonString(fields_[i].first) + ": " + fields_[i].second;
-    out += i + 1 < fields_.size() ? ",\n" : "\n";
-  }
-  return out + "}\n";
 }
 
 }  // namespace asyncrl::io

@@ -1,5 +1,7 @@
 #include "asyncrl/io/video.h"
 
+#include <sys/resource.h>
+#include <sys/statvfs.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -10,6 +12,7 @@
 #include <filesystem>
 #include <opencv2/imgproc.hpp>
 
+#include "asyncrl/io/file.h"
 #include "asyncrl/util/error.h"
 
 namespace asyncrl::io {
@@ -112,6 +115,44 @@ bool TryOpen(cv::VideoWriter& writer, const std::string& path, const std::string
   return opened;
 }
 
+// The frames a video file holds, by reading it back (grab decodes without converting).
+int64_t CountFrames(const std::string& path) {
+  StderrCapture capture;  // a damaged file makes the backend complain; the count says it
+  cv::VideoCapture cap;
+  int64_t n = 0;
+  try {
+    if (cap.open(path)) {
+      while (cap.grab()) ++n;
+    }
+  } catch (const cv::Exception&) {
+    // a file the backend throws on holds no more frames than it could read
+  }
+  cap.release();
+  capture.Text();
+  return n;
+}
+
+// Why the encoder's file came out short, as the encoder itself cannot say: the process's
+// file size limit reached (EFBIG), its filesystem full (ENOSPC), else an I/O error.
+int GuessWriteError(const std::string& path) {
+  constexpr uint64_t kSlack = 1 << 20;  // an encoder's pending packets and trailer
+  std::error_code ec;
+  const uintmax_t size = fs::file_size(path, ec);
+  rlimit limit{};
+  if (!ec && ::getrlimit(RLIMIT_FSIZE, &limit) == 0 && limit.rlim_cur != RLIM_INFINITY &&
+      size + kSlack >= limit.rlim_cur) {
+    return EFBIG;
+  }
+  struct statvfs fs_stat {};
+  const fs::path dir = fs::path(path).has_parent_path() ? fs::path(path).parent_path() : fs::path(".");
+  if (::statvfs(dir.c_str(), &fs_stat) == 0) {
+    const uint64_t free_bytes = static_cast<uint64_t>(::geteuid() == 0 ? fs_stat.f_bfree : fs_stat.f_bavail) *
+                                static_cast<uint64_t>(fs_stat.f_frsize);
+    if (free_bytes < kSlack) return ENOSPC;
+  }
+  return EIO;
+}
+
 }  // namespace
 
 std::vector<std::string> CodecsFor(const std::string& path) {
@@ -160,15 +201,9 @@ VideoFile::VideoFile(const std::string& path, cv::Size size, const VideoOptions&
     name += file.extension().string();
     return (dir / name).string();
   };
-  {
-    // a probe, rather than access(): root passes access() on folders it still cannot write
-    const std::string probe = temp_for(target);
-    std::FILE* f = std::fopen(probe.c_str(), "wb");
-    if (f == nullptr) {
-      throw InputError(what + ": cannot write to folder '" + dir.string() + "': " + std::strerror(errno));
-    }
-    std::fclose(f);
-    fs::remove(probe, ec);
+  // a probe, rather than access(): root passes access() on folders it still cannot write
+  if (const int e = ProbeWritableDir(dir.string())) {
+    throw InputError(what + ": cannot write to folder '" + dir.string() + "': " + std::strerror(e));
   }
   std::string tried;
   for (const auto& fourcc : codecs) {
@@ -216,27 +251,23 @@ void VideoFile::Write(const cv::Mat& rgb) {
 
 void VideoFile::Finish() {
   ASYNCRL_CHECK(!finished_, "Finish twice");
+  finished_ = true;  // every way out below removes the temporary itself
   writer_.release();
   std::error_code ec;
   if (frames_ == 0) {
     fs::remove(temp_path_, ec);
-    finished_ = true;
     throw InputError("video '" + path_ + "': no frames to write");
   }
-  const auto bytes = fs::file_size(temp_path_, ec);
-  if (ec || bytes == 0) {
+  // the encoder cannot report a failed write (a full disk, a file size limit): the file
+  // is read back, and one that holds fewer frames than were written is not kept
+  const int64_t readable = CountFrames(temp_path_);
+  if (readable < frames_) {
+    const int error_number = GuessWriteError(temp_path_);
     fs::remove(temp_path_, ec);
-    finished_ = true;
-    throw InputError("video '" + path_ + "': the encoder wrote nothing");
+    ThrowIoError(path_, error_number, "write",
+                 error_number == EIO ? Format("the encoder's file holds ", readable, " of ", frames_, " frames") : "");
   }
-  fs::rename(temp_path_, path_, ec);
-  if (ec) {
-    std::error_code ignored;
-    fs::remove(temp_path_, ignored);
-    finished_ = true;
-    throw InputError("video '" + path_ + "': cannot move it into place: " + ec.message());
-  }
-  finished_ = true;
+  CommitFile(temp_path_, path_);
 }
 
 }  // namespace asyncrl::io

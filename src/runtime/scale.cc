@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -159,12 +160,9 @@ ScaleResult RunScale(const ScaleOptions& options, std::ostream& progress) {
   }
   fs::create_directories(out.out_dir, ec);
   if (ec) throw InputError("--out: cannot create '" + out.out_dir + "': " + ec.message());
-  const fs::path probe = fs::path(out.out_dir) / ".write-test";
-  {
-    std::ofstream f(probe);
-    if (!f) throw InputError("--out: '" + out.out_dir + "' is not writable");
+  if (const int e = io::ProbeWritableDir(out.out_dir)) {
+    throw InputError("--out: '" + out.out_dir + "' is not writable: " + std::strerror(e));
   }
-  fs::remove(probe, ec);
 
   const unsigned ncores = std::max(1u, std::thread::hardware_concurrency());
   progress << "asyncrl scale: " << options.config_path << ", threads";

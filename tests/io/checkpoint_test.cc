@@ -10,6 +10,7 @@
 #include "asyncrl/io/run_dir.h"
 #include "asyncrl/util/error.h"
 #include "asyncrl/util/rng.h"
+#include "io/io_test_util.h"
 
 namespace asyncrl::io {
 namespace {
@@ -157,6 +158,83 @@ TEST(CheckpointFiles, KeepsTheNewestKAndFallsBackPastADamagedLatest) {
   EXPECT_NE(skipped[0].find("ckpt-400.bin"), std::string::npos) << skipped[0];
   fs::remove_all(dir);
   EXPECT_THROW(LoadNewestCheckpoint(dir.string(), nullptr, nullptr), InputError);
+}
+
+struct CheckpointFaultCase {
+  std::string glob;  // the file that fails: the checkpoint or `latest`
+  int error;
+  fault::Op op;
+};
+
+class CheckpointFault : public ::testing::TestWithParam<CheckpointFaultCase> {};
+
+// A checkpoint that cannot be written: one IoError naming the file that failed, nothing
+// under the new checkpoint's name, no temporary, and `latest` still naming the previous
+// checkpoint, which loads.
+TEST_P(CheckpointFault, LatestKeepsNamingThePreviousIntactCheckpoint) {
+  const fs::path dir = testing::ScratchDir("ckptfault");
+  const CheckpointFaultCase& c = GetParam();
+  WriteCheckpointFile(dir.string(), Sample(100), 3);
+  {
+    const fault::Scoped faults({.path_glob = c.glob, .error = c.error, .op = c.op});
+    const std::string failing = (dir / (c.glob == "latest" ? "latest" : "ckpt-200.bin")).string();
+    try {
+      WriteCheckpointFile(dir.string(), Sample(200), 3);
+      FAIL() << "expected IoError";
+    } catch (const IoError& e) {
+      EXPECT_EQ(std::string(e.what()), testing::WriteError(failing, c.error));
+      EXPECT_EQ(e.path(), failing);
+      EXPECT_EQ(e.error_number(), c.error);
+    }
+  }
+  EXPECT_EQ(testing::Names(dir), (std::vector<std::string>{"ckpt-100.bin", "latest"}));
+  EXPECT_EQ(testing::Slurp(dir / "latest"), "ckpt-100.bin\n");
+  std::string loaded;
+  std::vector<std::string> skipped;
+  const Checkpoint back = LoadNewestCheckpoint(dir.string(), &loaded, &skipped);
+  EXPECT_EQ(loaded, (dir / "ckpt-100.bin").string());
+  EXPECT_TRUE(skipped.empty());
+  EXPECT_EQ(back.header.global_steps, 100);
+  // with the fault gone the next checkpoint is written as if nothing had happened
+  WriteCheckpointFile(dir.string(), Sample(300), 3);
+  EXPECT_EQ(testing::Slurp(dir / "latest"), "ckpt-300.bin\n");
+  fs::remove_all(dir);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    EveryFileAndStage, CheckpointFault,
+    ::testing::Values(CheckpointFaultCase{"ckpt-*.bin", ENOSPC, fault::Op::kWrite},
+                      CheckpointFaultCase{"ckpt-*.bin", EIO, fault::Op::kWrite},
+                      CheckpointFaultCase{"ckpt-*.bin", EFBIG, fault::Op::kWrite},
+                      CheckpointFaultCase{"ckpt-*.bin", EIO, fault::Op::kSync},
+                      CheckpointFaultCase{"ckpt-*.bin", EIO, fault::Op::kRename},
+                      CheckpointFaultCase{"latest", ENOSPC, fault::Op::kWrite},
+                      CheckpointFaultCase{"latest", EIO, fault::Op::kRename}),
+    [](const auto& info) {
+      return std::string(info.param.glob == "latest" ? "latest" : "ckpt") + "_" +
+             testing::OpName(info.param.op) + "_" + std::to_string(info.param.error);
+    });
+
+// the disk-full case itself, without a disk: a file size limit between the first and the
+// second checkpoint's size (real EFBIG from the kernel, not an injected one)
+TEST(CheckpointFiles, AFileSizeLimitFailsTheBigCheckpointAndKeepsTheSmallOne) {
+  const fs::path dir = testing::ScratchDir("ckptfsize");
+  const std::string failure = testing::InChild({.file_size = 64 * 1024}, [&]() -> std::string {
+    WriteCheckpointFile(dir.string(), Sample(100), 3);
+    Checkpoint big = Sample(200);
+    big.sections.emplace_back("replay", std::vector<uint8_t>(1 << 20, 0x5a));
+    try {
+      WriteCheckpointFile(dir.string(), big, 3);
+    } catch (const IoError& e) {
+      const std::string expected = testing::WriteError((dir / "ckpt-200.bin").string(), EFBIG);
+      return e.what() == expected ? "" : std::string("wrong message: ") + e.what();
+    }
+    return "no IoError";
+  });
+  EXPECT_EQ(failure, "");
+  EXPECT_EQ(testing::Names(dir), (std::vector<std::string>{"ckpt-100.bin", "latest"}));
+  EXPECT_EQ(ReadCheckpointFile((dir / "ckpt-100.bin").string()).header.global_steps, 100);
+  fs::remove_all(dir);
 }
 
 }  // namespace

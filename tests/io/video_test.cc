@@ -8,7 +8,9 @@
 #include <opencv2/videoio.hpp>
 #include <string>
 
+#include "asyncrl/io/file.h"
 #include "asyncrl/util/error.h"
+#include "io/io_test_util.h"
 
 namespace asyncrl::io {
 namespace {
@@ -171,6 +173,61 @@ TEST(Video, AbandonedOrEmptyVideosLeaveNothing) {
   EXPECT_THROW(VideoFile((dir / "v.avi").string(), size, Options(0.0)), InputError);
   fs::remove_all(dir);
 }
+
+// frames that do not compress: a file that grows with every frame
+cv::Mat Noise(int i, cv::Size size) {
+  cv::Mat m(size, CV_8UC3);
+  cv::randu(m, cv::Scalar::all(0), cv::Scalar::all(255));
+  m.at<cv::Vec3b>(0, 0) = cv::Vec3b(static_cast<uint8_t>(i), 0, 0);
+  return m;
+}
+
+class VideoWriteFailure : public ::testing::TestWithParam<std::string> {};
+
+// a failed commit (injected): one IoError naming the video, nothing left in the folder
+TEST_P(VideoWriteFailure, AnInjectedFaultIsAnIoErrorAndLeavesNothing) {
+  const fs::path dir = Scratch("fault");
+  const std::string path = (dir / ("clip" + GetParam())).string();
+  const cv::Size size(64, 48);
+  for (const int error : {ENOSPC, EIO, EFBIG}) {
+    const fault::Scoped faults({.path_glob = "clip.*", .error = error});
+    VideoFile v(path, size, Options(25.0));
+    for (int i = 0; i < 10; ++i) v.Write(Frame(i, 10, size));
+    try {
+      v.Finish();
+      ADD_FAILURE() << "expected IoError";
+    } catch (const IoError& e) {
+      EXPECT_EQ(std::string(e.what()), testing::WriteError(path, error));
+      EXPECT_EQ(e.path(), path);
+    }
+    EXPECT_EQ(FilesIn(dir), 0);
+  }
+  fs::remove_all(dir);
+}
+
+// the encoder cannot report a failed write: under a real file size limit (EFBIG from the
+// kernel, which the encoder ignores) the short file is found by reading it back
+TEST_P(VideoWriteFailure, AFileSizeLimitTheEncoderIgnoresIsFoundAndLeavesNothing) {
+  const fs::path dir = Scratch("fsize");
+  const std::string path = (dir / ("clip" + GetParam())).string();
+  const std::string failure = testing::InChild({.file_size = 32 * 1024}, [&]() -> std::string {
+    const cv::Size size(160, 120);
+    VideoFile v(path, size, Options(25.0));
+    for (int i = 0; i < 60; ++i) v.Write(Noise(i, size));
+    try {
+      v.Finish();
+    } catch (const IoError& e) {
+      return e.what() == testing::WriteError(path, EFBIG) ? "" : std::string("wrong message: ") + e.what();
+    }
+    return "no IoError";
+  });
+  EXPECT_EQ(failure, "");
+  EXPECT_EQ(FilesIn(dir), 0);
+  fs::remove_all(dir);
+}
+
+INSTANTIATE_TEST_SUITE_P(Containers, VideoWriteFailure, ::testing::Values(".mp4", ".avi"),
+                         [](const auto& info) { return info.param.substr(1); });
 
 }  // namespace
 }  // namespace asyncrl::io

@@ -53,6 +53,9 @@ Checkpoint ReadCheckpointFile(const std::string& path);
 
 // Writes ckpt-<global_steps>.bin atomically into dir (created if missing), then the
 // `latest` file naming it, then removes all but the newest `keep`. Returns the path.
+// Any failure throws IoError naming the file that failed (the checkpoint or `latest`);
+// then no file is left under the new checkpoint's name and `latest` still names the
+// previous checkpoint, which is untouched.
 std::string WriteCheckpointFile(const std::string& dir, const Checkpoint& checkpoint, int keep);
 
 // The checkpoint files of dir, newest (most steps) first.

@@ -1,13 +1,14 @@
-// The run directory and the small files in it: creation without clobbering, atomic
-// whole-file writes, CSV appenders and the one-line JSON writer of summary.json.
+// The run directory and the files in it: creation without clobbering, CSV appenders and
+// their cut-back on resume. Every write goes through io/file.h (IoError on failure, fault
+// injection); JsonObject lives in io/json.h.
 #pragma once
 
 #include <cstdint>
-#include <cstdio>
-#include <span>
 #include <string>
-#include <utility>
 #include <vector>
+
+#include "asyncrl/io/file.h"
+#include "asyncrl/io/json.h"
 
 namespace asyncrl::io {
 
@@ -18,23 +19,20 @@ std::string DefaultRunDir(const std::string& config_path);
 // empty (a run is never overwritten) or cannot be created or written.
 void CreateRunDir(const std::string& path);
 
-// Writes content to path via a temporary file in the same folder: write, fsync, rename,
-// fsync the folder. Readers see the old file or the new one, never half of one.
-void WriteFileAtomic(const std::string& path, const std::string& content);
-// The same for content in pieces, written in order without joining them (a checkpoint's
-// sections are written straight from where they are held, not copied into one buffer).
-void WriteFileAtomic(const std::string& path, std::span<const std::span<const uint8_t>> parts);
-
 // Reads a whole file; throws InputError naming it when it cannot.
 std::string ReadFile(const std::string& path);
 
-// An append-only CSV file with a fixed header; rows are flushed by Flush().
+// An append-only CSV file with a fixed header. Rows are buffered and reach the file at
+// Flush() (or when the buffer passes kBufferBytes); any failure throws IoError naming the
+// file, and the rows of a failed write are dropped (a partial last line they may leave is
+// what TruncateCsv removes on resume).
 class CsvWriter {
  public:
+  static constexpr size_t kBufferBytes = 64 * 1024;
   // append = false: creates the file and writes the header; true: appends rows to an
   // existing file (whose header the caller has checked, see TruncateCsv).
   CsvWriter(const std::string& path, const std::vector<std::string>& header, bool append = false);
-  ~CsvWriter();
+  ~CsvWriter();  // writes what is buffered, ignoring errors (call Flush() to see them)
   CsvWriter(const CsvWriter&) = delete;
   CsvWriter& operator=(const CsvWriter&) = delete;
   void Row(const std::vector<std::string>& cells);
@@ -42,35 +40,23 @@ class CsvWriter {
   // Flush and fsync: the rows survive a crash of the machine, not only of the process.
   void Sync();
   int64_t rows() const { return rows_; }
+  const std::string& path() const { return file_.path(); }
 
  private:
-  std::string path_;
+  OutFile file_;
+  std::string buffer_;  // rows not yet written
   int64_t rows_ = 0;
-  std::FILE* file_ = nullptr;
   size_t columns_;
 };
 
-// Cuts a CSV file back to its header and first `rows` rows (atomically); throws
-// InputError if the header differs. Returns the rows kept (fewer if the file had fewer).
+// Cuts a CSV file back to its header and first `rows` rows, in place: one streaming pass
+// over the rows kept (bounded memory, no second copy of the file on disk), then ftruncate
+// and fsync. A cut-off last line is dropped. Returns the rows kept (fewer if the file had
+// fewer). Throws InputError when the file does not exist or its header differs, IoError
+// when reading or cutting it fails.
 int64_t TruncateCsv(const std::string& path, const std::vector<std::string>& header, int64_t rows);
 
 // Shortest text that reads back as the same double ("nan"/"inf" spelt as JSON null).
 std::string FormatDouble(double value);
-
-// A flat JSON object built in insertion order.
-class JsonObject {
- public:
-  JsonObject& Add(const std::string& key, const std::string& value);
-  JsonObject& Add(const std::string& key, const char* value) { return Add(key, std::string(value)); }
-  JsonObject& Add(const std::string& key, double value);
-  JsonObject& Add(const std::string& key, int64_t value);
-  JsonObject& Add(const std::string& key, int value) { return Add(key, static_cast<int64_t>(value)); }
-  JsonObject& Add(const std::string& key, bool value);
-  JsonObject& Add(const std::string& key, const std::vector<double>& values);  // an array; non-finite: null
-  std::string ToString() const;  // pretty-printed, one key per line
-
- private:
-  std::vector<std::pair<std::string, std::string>> fields_;  // key, JSON text of the value
-};
 
 }  // namespace asyncrl::io

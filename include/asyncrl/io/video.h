@@ -1,8 +1,9 @@
 // Video files of rendered episodes, through OpenCV's VideoWriter (its FFMPEG backend).
 //
 // The file appears whole or not at all: frames go to a temporary file beside the target
-// (same extension, so FFMPEG picks the same container), Finish() renames it onto the
-// target, and a VideoFile destroyed before Finish() removes it. The codec follows from
+// (same extension, so FFMPEG picks the same container), Finish() checks it and renames it
+// onto the target through the io layer (io/file.h), and a VideoFile destroyed before
+// Finish() removes it. The codec follows from
 // the extension (CodecsFor) unless one is given; every failure to open is one InputError
 // naming the file and what was tried, with the backend's own complaint (which would
 // otherwise go to stderr) folded into the message.
@@ -47,8 +48,12 @@ class VideoFile {
 
   // Appends a CV_8UC3 frame in RGB order of the opened size (InternalError otherwise).
   void Write(const cv::Mat& rgb);
-  // Closes the stream and renames the temporary file onto path(). Throws InputError when
-  // no frame was written or the rename fails (and removes the temporary file).
+  // Closes the stream, reads the file back and commits it onto path() (io::CommitFile:
+  // fsync, rename). Throws InputError when no frame was written, IoError naming path()
+  // when the file holds fewer frames than were written (the encoder cannot report a full
+  // disk or a file size limit: the errno is ENOSPC or EFBIG when that is what the file's
+  // folder or the process's limit show, else EIO) or the commit fails. On every failure
+  // the temporary file is removed and nothing appears under path().
   void Finish();
 
   const std::string& path() const { return path_; }      // the file it writes
