@@ -106,7 +106,17 @@ def main():
     title = os.path.basename(os.path.dirname(os.path.abspath(a.csv)))
     fig.suptitle(f"asyncrl scale: {title}", fontsize=10)
     fig.tight_layout()
-    fig.savefig(a.png, dpi=110)
+    # a temporary name, then a rename: a failed write (a full disk) leaves no partial scale.png
+    root, ext = os.path.splitext(a.png)
+    tmp = os.path.join(os.path.dirname(a.png), "." + os.path.basename(root) + ".tmp" + ext)
+    try:
+        fig.savefig(tmp, dpi=110)
+        os.replace(tmp, a.png)
+    except OSError as e:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        print(f"cannot write '{a.png}': {e.strerror}")
+        return 1
     return 0
 
 
