@@ -355,7 +355,7 @@ std::string EvalJson(const Policy& policy, const EvalOptions& options, const Eva
       .Add("mode", EvalModeName(options.mode))
       .Add("epsilon", options.epsilon)
       .Add("policy", result.policy)
-      .Add("seed", static_cast<uint64_t>(options.seed))
+      .Add("seed", options.seed)
       .Add("episodes", static_cast<int64_t>(result.episodes.size()))
       .Add("mean_return", result.stats.mean)
       .Add("std_return", result.stats.std)
