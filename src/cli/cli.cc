@@ -116,9 +116,14 @@ int Finish(const runtime::TrainResult& r, const std::string& run_dir, const std:
   if (!r.last_checkpoint.empty()) std::printf("checkpoint: %s\n", r.last_checkpoint.c_str());
   // the learning curves and report.md (asyncrl report), to look at the run; failing to
   // draw them does not fail the run
+  int report_failed = 0;
   try {
     const runtime::ReportResult report = runtime::WriteReport(run_dir);
     if (!report.plotted) std::fprintf(stderr, "asyncrl: %s\n", report.plot_error.c_str());
+  } catch (const IoError& e) {
+    // the disk refused report.md: the run itself is complete, but a full disk is news
+    std::fprintf(stderr, "asyncrl: %s\n", e.what());
+    report_failed = 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "asyncrl: curves.png and report.md were not written: %s\n", e.what());
   }
@@ -126,7 +131,8 @@ int Finish(const runtime::TrainResult& r, const std::string& run_dir, const std:
   if (r.stop_reason == "signal" || r.stop_reason == "nonfinite" || r.stop_reason == "error") {
     std::printf("to continue: asyncrl resume %s\n", resume_dir.c_str());
   }
-  return runtime::ExitCode(r);
+  const int code = runtime::ExitCode(r);
+  return code != 0 ? code : report_failed;
 }
 
 // `asyncrl inspect`: a checkpoint's header and sections; exit 2 when it is damaged.
@@ -178,12 +184,8 @@ int RunEval(EvalArgs args) {
   if (!json.empty()) {
     // before any episode (or video): eval.json will be writable
     const std::filesystem::path p(json);
-    const std::filesystem::path probe =
-        (p.has_parent_path() ? p.parent_path() : std::filesystem::path(".")) / ".asyncrl-eval-probe";
-    std::FILE* f = std::fopen(probe.c_str(), "wb");
-    if (f == nullptr) throw InputError("cannot write '" + json + "': " + std::strerror(errno));
-    std::fclose(f);
-    std::filesystem::remove(probe);
+    const int e = io::ProbeWritableDir((p.has_parent_path() ? p.parent_path() : std::filesystem::path(".")).string());
+    if (e != 0) throw InputError("cannot write '" + json + "': " + std::strerror(e));
   }
   std::printf("checkpoint: %s (%s on %s, %lld env steps, %.1f s of training)\n", policy.checkpoint_path.c_str(),
               policy.header.algo.c_str(), policy.config.env.id.c_str(),
@@ -209,11 +211,7 @@ int RunEval(EvalArgs args) {
     }
   }
   if (!json.empty()) {
-    try {
-      io::WriteFileAtomic(json, runtime::EvalJson(policy, o, r));
-    } catch (const std::runtime_error& e) {
-      throw InputError(e.what());
-    }
+    io::WriteFileAtomic(json, runtime::EvalJson(policy, o, r));  // IoError: exit 1
     std::printf("eval.json: %s\n", json.c_str());
   }
   return 0;
@@ -332,6 +330,7 @@ int Main(int argc, char** argv) {
   }
 
   try {
+    io::fault::LoadFromEnvironment();  // a bad ASYNCRL_FAULT is rejected before anything runs
     if (*train_cmd) return RunTrain(train);
     if (*resume_cmd) {
       if (resume_quiet) resume.console = runtime::TrainOptions::Console::kQuiet;

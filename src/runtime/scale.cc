@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -160,12 +161,9 @@ std::string PrepareOutDir(const ScaleOptions& options) {
   }
   fs::create_directories(dir, ec);
   if (ec) throw InputError("--out: cannot create '" + dir + "': " + ec.message());
-  const fs::path probe = fs::path(dir) / ".write-test";
-  {
-    std::ofstream f(probe);
-    if (!f) throw InputError("--out: '" + dir + "' is not writable");
+  if (const int e = io::ProbeWritableDir(dir)) {
+    throw InputError("--out: '" + dir + "' is not writable: " + std::strerror(e));
   }
-  fs::remove(probe, ec);
   return dir;
 }
 

@@ -26,7 +26,7 @@ std::string SummaryJson(const io::Config& config, const std::string& model_signa
       .Add("threads", result.threads)
       .Add("algo", config.algo)
       .Add("env_id", config.env.id)
-      .Add("seed", static_cast<int64_t>(config.runtime.seed))
+      .Add("seed", config.runtime.seed)
       .Add("model", model_signature)
       .Add("resumed", resumed)
       .Add("checkpoints_written", result.checkpoints_written)

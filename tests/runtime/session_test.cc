@@ -261,7 +261,7 @@ TEST(Checkpointer, SkipsAPeriodicCheckpointWhenFreeSpaceIsShort) {
 // A checkpoint write that fails (here: EFBIG under RLIMIT_FSIZE, in a child process) stops
 // the run with an IoError naming the file; the workers were joined (the child exits
 // normally), `latest` still names the newest complete checkpoint and the run resumes.
-TEST(Session, DISABLED_AFailedCheckpointWriteStopsTheRunAndKeepsTheNewestCheckpoint) {
+TEST(Session, AFailedCheckpointWriteStopsTheRunAndKeepsTheNewestCheckpoint) {
   const std::string dir = TempRunDir("efbig");
   io::Config c = CartPole(2, 400000);
   c.algo = "dqn";
