@@ -147,9 +147,13 @@ void ParamServer::UpdateAux(int64_t steps_before, int64_t steps_after) {
       AverageRacy(aux_, params_, size_, static_cast<float>(aux_options_.alpha));
       return;
     case AuxOptions::Kind::kPeriodicCopy:
-      if (steps_after / aux_options_.period > steps_before / aux_options_.period) CopyRacy(aux_, params_, size_);
+      CopyIfPeriodPassed(steps_before, steps_after);
       return;
   }
+}
+
+void ParamServer::CopyIfPeriodPassed(int64_t steps_before, int64_t steps_after) {
+  if (steps_after / aux_options_.period > steps_before / aux_options_.period) CopyRacy(aux_, params_, size_);
 }
 
 void ParamServer::Initialise(const float* params) {

@@ -434,6 +434,62 @@ TEST(DqnWorker, StateWithoutTheReplayRestoresAnEmptyReplay) {
   EXPECT_THROW(c.RestoreState(rc), InputError);
 }
 
+// A WorkerContext over a real ParamServer, calling it as the runtime's worker slot does:
+// an applied gradient advances the counters, applies and updates the target; steps
+// without one (the replay warm-up) go to AddSteps.
+class ServerContext : public WorkerContext {
+ public:
+  explicit ServerContext(optim::ParamServer& server) : server_(server) {}
+  void SyncParams(float* dst) override { server_.Sync(dst); }
+  void SyncAux(float* dst) override { server_.SyncAux(dst); }
+  bool SubmitGradient(float* grad, int64_t env_steps, const LossStats&) override {
+    const int64_t t = server_.AddUpdate(env_steps);
+    server_.Apply(grad, 1e-2f);
+    server_.UpdateAux(t - env_steps, t);
+    return true;
+  }
+  void AddSteps(int64_t env_steps) override { server_.AddSteps(env_steps); }
+  void EpisodeFinished(double, int64_t) override {}
+  int64_t GlobalSteps() override { return server_.global_steps(); }
+
+ private:
+  optim::ParamServer& server_;
+};
+
+// Two DQN workers on one server, target copied every 100 steps. Worker 0 learns from T = 8
+// on; worker 1 is still warming up its replay when its steps take T past 100. The target
+// must be copied there, not a period later.
+TEST(DqnTargetNetwork, CopiedWhenAWarmingUpWorkerPassesTheMultiple) {
+  DqnOptions learner;
+  learner.replay_capacity = 64;
+  learner.replay_start = 8;
+  learner.batch_size = 4;
+  learner.update_every = 1;
+  DqnOptions warming = learner;
+  warming.replay_start = 1000;
+  warming.update_every = 30;
+  DqnWorker w0(learner, SmallQ(), std::make_unique<ScriptedEnv>(9, true), 1, 2);
+  DqnWorker w1(warming, SmallQ(), std::make_unique<ScriptedEnv>(9, true), 3, 4);
+  w0.model().Init(7);
+  io::Config c;
+  c.algo = "dqn";
+  c.dqn.target_update = 100;
+  optim::ParamServer server(w0.num_params(), {});
+  server.EnableAux(runtime::AuxFor(c));
+  server.Initialise(w0.model().params());
+  ServerContext ctx0(server), ctx1(server);
+  for (int i = 0; i < 80; ++i) w0.RunIteration(ctx0);  // T 0 -> 80, an update per step after the first 8
+  std::vector<float> target(server.size()), theta(server.size());
+  server.SyncAux(target.data());
+  server.Sync(theta.data());
+  ASSERT_NE(theta, target) << "the learner's updates moved theta";
+  w1.RunIteration(ctx1);  // 30 warm-up steps: T 80 -> 110
+  ASSERT_EQ(server.global_steps(), 110);
+  ASSERT_GT(server.updates(), 60);
+  server.SyncAux(target.data());
+  EXPECT_EQ(target, theta) << "the target was not copied when T passed 100";
+}
+
 TEST(DqnWorker, RejectsContinuousActionsAndPolicyHeads) {
   DqnOptions o;
   EXPECT_THROW(DqnWorker(o, SmallQ(), env::Make("LunarLanderContinuous-v3"), 1, 2), InputError);

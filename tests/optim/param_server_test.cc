@@ -188,6 +188,49 @@ TEST(ParamServerAux, PeriodicCopyOnlyWhenTPassesAMultiple) {
   EXPECT_EQ(out[0], server.params()[0]);
 }
 
+// Two workers in the order the runtime calls the server: worker 0 applies updates, worker 1
+// is still filling its replay and only adds steps (as does a skipped non-finite update).
+// Worker 1's steps pass T = 100; the copy is due then, not a period later.
+TEST(ParamServerAux, PeriodicCopyWhenStepsWithoutAnUpdatePassTheMultiple) {
+  const size_t n = 8;
+  std::vector<float> init(n, 1.0f), d(n, 1.0f), out(n);
+  ParamServer server(n, {0.99f, 0.1f});
+  server.EnableAux({AuxOptions::Kind::kPeriodicCopy, 0.0, 100, "target"});
+  server.Initialise(init.data());
+  for (int k = 0; k < 9; ++k) {  // worker 0: T 0 -> 90, theta moves, no multiple passed
+    const int64_t t = server.AddUpdate(10);
+    server.Apply(d.data(), 1e-2f);
+    server.UpdateAux(t - 10, t);
+  }
+  server.SyncAux(out.data());
+  ASSERT_EQ(out[0], 1.0f);
+  EXPECT_EQ(server.AddSteps(20), 110);  // worker 1's warm-up steps pass 100
+  server.SyncAux(out.data());
+  EXPECT_EQ(out[0], server.params()[0]);
+  EXPECT_LT(out[0], 1.0f);
+  // the next update, at T 110 -> 120, passes no multiple: the target stays where it was
+  const float copied = out[0];
+  const int64_t t = server.AddUpdate(10);
+  server.Apply(d.data(), 1e-2f);
+  server.UpdateAux(t - 10, t);
+  server.SyncAux(out.data());
+  EXPECT_EQ(out[0], copied);
+  EXPECT_NE(server.params()[0], copied);
+}
+
+// AddSteps leaves an averaged auxiliary vector alone: it averages after applied updates only.
+TEST(ParamServerAux, AddStepsDoesNotAverage) {
+  const size_t n = 4;
+  std::vector<float> init(n, 1.0f), out(n);
+  ParamServer server(n, {0.99f, 0.1f});
+  server.EnableAux({AuxOptions::Kind::kAverage, 0.5, 0, "average"});
+  server.Initialise(init.data());
+  server.params()[0] = 3.0f;
+  server.AddSteps(1000);
+  server.SyncAux(out.data());
+  EXPECT_EQ(out[0], 1.0f);
+}
+
 TEST(LrSchedule, ConstantAndLinear) {
   LrSchedule c(LrSchedule::Kind::kConstant, 1e-3, 0);
   EXPECT_FLOAT_EQ(c.At(0), 1e-3f);

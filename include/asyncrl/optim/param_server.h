@@ -33,7 +33,9 @@ const char* KernelName(ApplyKernel kernel);
 //   kAverage        aux <- alpha * aux + (1 - alpha) * theta, after every update (ACER's
 //                   average policy network; a DQN soft target with alpha = 1 - tau)
 //   kPeriodicCopy   aux <- theta whenever T passes a multiple of period (the DQN target
-//                   network, "updated every N steps")
+//                   network, "updated every N steps"), whichever call advanced T past it:
+//                   an applied update (UpdateAux) or steps without one (AddSteps: a
+//                   replay warm-up, a skipped non-finite update)
 // Racy by design like the parameters: the copy or average runs while others apply.
 struct AuxOptions {
   enum class Kind { kNone, kAverage, kPeriodicCopy };
@@ -97,9 +99,14 @@ class ParamServer {
     if (updates_before != nullptr) *updates_before = u;
     return counters_.global_steps.fetch_add(env_steps, std::memory_order_relaxed) + env_steps;
   }
-  // Steps of an update that was skipped (non-finite): T advances, the update count does not.
+  // Steps without an applied update (a replay warm-up, a skipped non-finite update): T
+  // advances, the update count does not. A periodic copy due on the way is made here, since
+  // no UpdateAux follows: the multiple is passed by exactly one fetch_add, and a copy left to
+  // the next update would leave the target a period stale when this call passed it.
   int64_t AddSteps(int64_t env_steps) {
-    return counters_.global_steps.fetch_add(env_steps, std::memory_order_relaxed) + env_steps;
+    const int64_t t = counters_.global_steps.fetch_add(env_steps, std::memory_order_relaxed) + env_steps;
+    if (aux_options_.kind == AuxOptions::Kind::kPeriodicCopy) CopyIfPeriodPassed(t - env_steps, t);
+    return t;
   }
   int64_t global_steps() const { return counters_.global_steps.load(std::memory_order_relaxed); }
   int64_t updates() const { return counters_.updates.load(std::memory_order_relaxed); }
@@ -109,6 +116,9 @@ class ParamServer {
   }
 
  private:
+  // kPeriodicCopy: aux <- params when [before, after) of T crossed a multiple of the period
+  void CopyIfPeriodPassed(int64_t steps_before, int64_t steps_after);
+
   size_t size_;
   RmsPropOptions options_;
   ApplyKernel kernel_;
