@@ -4,7 +4,10 @@
 
 #include "algo/worker_test_util.h"
 
+#include <algorithm>
 #include <cmath>
+#include <optional>
+#include <span>
 #include <vector>
 
 #include "asyncrl/nn/functional.h"
@@ -277,23 +280,250 @@ TEST(A3CLoss, GaussianGradientMatchesFiniteDifferences) {
   }
 }
 
+// Observation [step * 0.1, 1], reward 1 per step, a Box(1) action in [-1, 1] that it
+// records; the episode never ends within the tests.
+class RecordingBoxEnv : public env::Env {
+ public:
+  RecordingBoxEnv() {
+    spec_.id = "RecordingBox-v0";
+    obs_space_ = env::Space::Box({2}, {-1e9f, -1e9f}, {1e9f, 1e9f});
+    act_space_ = env::Space::Box({1}, {-1.0f}, {1.0f});
+  }
+  const env::EnvSpec& spec() const override { return spec_; }
+  const env::Space& observation_space() const override { return obs_space_; }
+  const env::Space& action_space() const override { return act_space_; }
+  void Reset(std::optional<uint64_t>, std::span<float> obs) override {
+    t_ = 0;
+    Write(obs);
+  }
+  env::StepResult Step(const env::Action& a, std::span<float> obs) override {
+    received.push_back(a.values[0]);
+    ++t_;
+    Write(obs);
+    env::StepResult r;
+    r.reward = 1.0;
+    return r;
+  }
+  cv::Mat Render() const override { return cv::Mat(); }
+  std::vector<uint8_t> SaveState() const override { return {}; }
+  void RestoreState(std::span<const uint8_t>) override {}
+
+  std::vector<float> received;  // the actions the env was sent
+
+ private:
+  void Write(std::span<float> obs) const {
+    obs[0] = static_cast<float>(t_) * 0.1f;
+    obs[1] = 1.0f;
+  }
+  env::EnvSpec spec_;
+  env::Space obs_space_, act_space_;
+  int t_ = 0;
+};
+
+// With a wide sigma the samples leave [-1, 1]: the env gets each sample clipped to its box,
+// the loss the sample itself. The samples are redrawn from the worker's RNG seed (one
+// normal per step and dimension, mu + sigma * z) and the loss recomputed from them.
 TEST(A3CWorker, ContinuousActionsAreClippedOnlyWhenSentToTheEnv) {
-  // LunarLanderContinuous with a wide initial sigma: samples leave [-1, 1], the env still runs
   A3COptions options;
+  options.t_max = 5;
+  options.gamma = 0.9;
   nn::ModelSpec spec;
   spec.hidden = {16};
   spec.head = nn::HeadKind::kGaussianValue;
-  spec.log_std_init = 1.0f;
-  A3CWorker worker(options, spec, env::Make("LunarLanderContinuous-v3"), 1, 2);
+  spec.log_std_init = 2.0f;  // sigma ~ 7.4
+  auto env = std::make_unique<RecordingBoxEnv>();
+  RecordingBoxEnv* box = env.get();
+  const uint64_t rng_seed = 2;
+  A3CWorker worker(options, spec, std::move(env), 1, rng_seed);
   worker.model().Init(5);
   std::vector<float> params(worker.model().params(), worker.model().params() + worker.num_params());
   RecordingContext ctx(params, /*has_aux=*/false);
-  for (int i = 0; i < 20; ++i) worker.RunIteration(ctx);
-  EXPECT_EQ(ctx.steps.size(), 20u);
-  for (double v : ctx.value_losses) EXPECT_TRUE(std::isfinite(v));
+  worker.RunIteration(ctx);
+  ASSERT_EQ(ctx.steps, (std::vector<int64_t>{5}));
+  ASSERT_EQ(box->received.size(), 5u);
+
+  nn::Matrix obs(2, 6);
+  for (int t = 0; t < 6; ++t) obs.col(t) << 0.1f * t, 1.0f;
+  const nn::Matrix out = worker.model().Forward(obs);  // rows: mu, log sigma, V
+  Rng rng(rng_seed);
+  nn::Matrix unclipped(1, 5), clipped(1, 5);
+  int outside = 0;
+  for (int t = 0; t < 5; ++t) {
+    unclipped(0, t) = out(0, t) + std::exp(out(1, t)) * static_cast<float>(rng.Normal());
+    clipped(0, t) = std::clamp(unclipped(0, t), -1.0f, 1.0f);
+    EXPECT_EQ(box->received[t], clipped(0, t)) << "step " << t;
+    outside += clipped(0, t) != unclipped(0, t) ? 1 : 0;
+  }
+  ASSERT_GT(outside, 0) << "no sample left [-1, 1]: the test cannot tell the two apart";
+  std::vector<float> returns(5);
+  NStepReturns(std::vector<float>(5, 1.0f), out(2, 5), 0.9, returns);
+  nn::Buffer grad;
+  const double beta = options.EntropyAt(0);
+  const double with_samples =
+      GaussianA3CLossAndGrad(out, 1, unclipped, returns, beta, options.value_coef, grad).policy_loss;
+  const double with_clipped =
+      GaussianA3CLossAndGrad(out, 1, clipped, returns, beta, options.value_coef, grad).policy_loss;
+  ASSERT_GT(std::fabs(with_samples - with_clipped), 1e-3);
+  EXPECT_NEAR(ctx.policy_losses[0], with_samples, 1e-4 * std::max(1.0, std::fabs(with_samples)));
+
   nn::ModelSpec wrong = spec;
   wrong.head = nn::HeadKind::kPolicyValue;
   EXPECT_THROW(A3CWorker(options, wrong, env::Make("LunarLanderContinuous-v3"), 1, 2), InputError);
+}
+
+// ---- LSTM A3C ----
+
+nn::ModelSpec SmallLstm() {
+  nn::ModelSpec spec;
+  spec.hidden = {8};
+  spec.lstm = 6;
+  spec.value_gain = 5.0f;
+  return spec;
+}
+
+// The network's outputs over a rollout's columns, stepped one observation at a time from
+// `start`, the state reset where an episode starts (as the worker acts).
+nn::Matrix SteppedOutputs(nn::Model& model, const nn::RecurrentState& start, const std::vector<nn::Vector>& cols,
+                          const std::vector<uint8_t>& starts) {
+  nn::RecurrentState s = start;
+  nn::Matrix out(model.output_rows(), static_cast<Eigen::Index>(cols.size()));
+  for (size_t t = 0; t < cols.size(); ++t) {
+    if (starts[t] != 0) s.Reset(model.spec().lstm);
+    out.col(static_cast<Eigen::Index>(t)) = model.Forward(cols[t], &s);
+  }
+  return out;
+}
+
+// The A3C losses of each rollout recomputed by stepping a copy of the network one
+// observation at a time, as the worker acts, with the LSTM state carried over from the
+// previous rollout and reset at an episode start: the batched training forward must start
+// from the state the policy acted from. The episodes (7 steps, truncated) span rollouts of
+// 3, so rollouts 1, 2 and 4 start mid-episode from a non-zero state; from a zero state
+// their losses differ.
+TEST(A3CWorker, LstmTrainsFromTheRecurrentStateItActedFrom) {
+  A3COptions options;
+  options.t_max = 3;
+  options.gamma = 0.9;
+  const nn::ModelSpec spec = SmallLstm();
+  A3CWorker worker(options, spec, std::make_unique<ScriptedEnv>(7, false), 1, 2);
+  worker.model().Init(8);
+  std::vector<float> params(worker.model().params(), worker.model().params() + worker.num_params());
+  RecordingContext ctx(params, /*has_aux=*/false);
+  const int iterations = 5;
+  for (int i = 0; i < iterations; ++i) worker.RunIteration(ctx);
+  ASSERT_EQ(ctx.steps, (std::vector<int64_t>{3, 3, 1, 3, 3}));
+
+  nn::Model ref(spec, nn::Shape{{2}}, 2);
+  std::copy(params.begin(), params.end(), ref.params());
+  nn::RecurrentState state, zero;
+  state.Reset(spec.lstm);
+  zero.Reset(spec.lstm);
+  ScriptedEnv env(7, false);
+  nn::Vector o(2);
+  const auto span = [](nn::Vector& v) { return std::span<float>(v.data(), static_cast<size_t>(v.size())); };
+  env.Reset(1, span(o));
+  Rng rng(2);
+  bool episode_start = true;
+  int mid_episode_starts = 0;
+  const auto loss = [&](const nn::Matrix& out, const std::vector<int>& actions, const std::vector<float>& rewards) {
+    const int T = static_cast<int>(actions.size());
+    std::vector<float> returns(T);
+    NStepReturns(rewards, out(2, T), 0.9, returns);
+    nn::Buffer grad;
+    return A3CLossAndGrad(out, 2, actions, returns, options.EntropyAt(0), options.value_coef, grad);
+  };
+  for (int i = 0; i < iterations; ++i) {
+    const nn::RecurrentState start = state;
+    std::vector<nn::Vector> cols;
+    std::vector<uint8_t> starts;
+    std::vector<int> actions;
+    std::vector<float> rewards;
+    bool done = false;
+    while (static_cast<int64_t>(actions.size()) < ctx.steps[i]) {
+      cols.push_back(o);
+      starts.push_back(episode_start ? 1 : 0);
+      episode_start = false;
+      const nn::Vector z = ref.Forward(o, &state);
+      // the worker's categorical draw: one uniform against the cumulative exp(z - max)
+      const float m = std::max(z[0], z[1]);
+      const float p0 = std::exp(z[0] - m), p1 = std::exp(z[1] - m);
+      env::Action a;
+      a.index = static_cast<float>(rng.Uniform()) * (p0 + p1) < p0 ? 0 : 1;
+      actions.push_back(a.index);
+      const env::StepResult r = env.Step(a, span(o));
+      rewards.push_back(static_cast<float>(r.reward));
+      if (r.done()) {
+        done = true;
+        cols.push_back(o);  // truncated: the bootstrap state is the episode's last
+        starts.push_back(0);
+        env.Reset(std::nullopt, span(o));
+        state.Reset(spec.lstm);
+        episode_start = true;
+      }
+    }
+    if (!done) {
+      cols.push_back(o);
+      starts.push_back(0);
+    }
+    const LossStats expect = loss(SteppedOutputs(ref, start, cols, starts), actions, rewards);
+    EXPECT_NEAR(ctx.policy_losses[i], expect.policy_loss, 1e-4) << "rollout " << i;
+    EXPECT_NEAR(ctx.value_losses[i], expect.value_loss, 1e-4) << "rollout " << i;
+    if (starts[0] == 0) {
+      ++mid_episode_starts;
+      const LossStats from_zero = loss(SteppedOutputs(ref, zero, cols, starts), actions, rewards);
+      EXPECT_GT(std::fabs(from_zero.value_loss - expect.value_loss), 1e-3) << "rollout " << i;
+    }
+  }
+  EXPECT_EQ(mid_episode_starts, 3);
+}
+
+// A worker saved mid-episode (non-zero LSTM state) and restored into a fresh one submits
+// exactly the gradients of the uninterrupted worker; restoring without the saved state
+// (a fresh worker at the same env step) would not.
+TEST(A3CWorker, LstmWorkerRestoresItsRecurrentStateExactly) {
+  A3COptions options;
+  options.t_max = 3;
+  const nn::ModelSpec spec = SmallLstm();
+  const auto make = [&] {
+    auto w = std::make_unique<A3CWorker>(options, spec, std::make_unique<ScriptedEnv>(7, false), 1, 2);
+    w->model().Init(9);
+    return w;
+  };
+  auto a = make();
+  const std::vector<float> params(a->model().params(), a->model().params() + a->num_params());
+  RecordingContext ca(params, false), cb(params, false);
+  for (int i = 0; i < 4; ++i) a->RunIteration(ca);  // 10 steps: 3 into the second episode
+  ByteWriter w;
+  a->SaveState(w);
+  const std::vector<uint8_t> bytes = w.Take();
+  auto b = make();
+  ByteReader r(bytes, "a3c state");
+  b->RestoreState(r);
+  r.ExpectEnd();
+  for (int i = 0; i < 4; ++i) {
+    a->RunIteration(ca);
+    b->RunIteration(cb);
+  }
+  ASSERT_EQ(cb.grads.size(), 4u);
+  for (size_t i = 0; i < cb.grads.size(); ++i) EXPECT_EQ(cb.grads[i], ca.grads[4 + i]) << "gradient " << i;
+  // the saved bytes hold the state: zeroing its cell state changes the next gradient
+  std::vector<uint8_t> zeroed = bytes;
+  const size_t lstm_bytes = static_cast<size_t>(spec.lstm) * sizeof(float);  // the cell state c, last
+  ASSERT_GT(zeroed.size(), lstm_bytes);
+  std::fill(zeroed.end() - static_cast<std::ptrdiff_t>(lstm_bytes), zeroed.end(), uint8_t{0});
+  auto c = make();
+  ByteReader rz(zeroed, "a3c state");
+  c->RestoreState(rz);
+  RecordingContext cc(params, false);
+  c->RunIteration(cc);
+  ASSERT_EQ(cc.grads.size(), 1u);
+  EXPECT_NE(cc.grads[0], ca.grads[4]);
+  // a recurrent state does not restore into a feed-forward worker
+  nn::ModelSpec ff = spec;
+  ff.lstm = 0;
+  A3CWorker d(options, ff, std::make_unique<ScriptedEnv>(7, false), 1, 2);
+  ByteReader rd(bytes, "a3c state");
+  EXPECT_THROW(d.RestoreState(rd), InputError);
 }
 
 }  // namespace

@@ -80,6 +80,7 @@ class RecordingContext : public WorkerContext {
   bool SubmitGradient(float* grad, int64_t env_steps, const LossStats& stats) override {
     t += env_steps;
     steps.push_back(env_steps);
+    policy_losses.push_back(stats.policy_loss);
     value_losses.push_back(stats.value_loss);
     grads.emplace_back(grad, grad + params_.size());
     return true;
@@ -94,7 +95,7 @@ class RecordingContext : public WorkerContext {
   int64_t t = 0;  // the global step count: submitted plus added steps
   int aux_syncs = 0;
   std::vector<int64_t> steps, added;  // env steps per submission, per AddSteps
-  std::vector<double> value_losses;
+  std::vector<double> policy_losses, value_losses;
   std::vector<std::vector<float>> grads;
   std::vector<std::pair<double, int64_t>> episodes;
 

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -89,7 +90,34 @@ TEST(Scale, WritesOneRowPerRunAndTheTable) {
   std::stringstream mds;
   mds << md.rdbuf();
   EXPECT_NE(mds.str().find("| 2 |"), std::string::npos) << mds.str();
-  EXPECT_EQ(r.plotted, fs::exists(fs::path(dir) / "scale.png")) << r.plot_error;
+  // the plot is a real image of the size plot_scale.py draws: 12 x 4.8 inches at 110 dpi
+  ASSERT_TRUE(r.plotted) << r.plot_error;
+  const cv::Mat png = cv::imread((fs::path(dir) / "scale.png").string());
+  ASSERT_FALSE(png.empty()) << "scale.png does not decode as an image";
+  EXPECT_EQ(png.cols, 1320);
+  EXPECT_EQ(png.rows, 528);
+  fs::remove_all(dir);
+  fs::remove_all(dir + "-cfg");
+}
+
+// A plot script that fails: the study's tables are still written, there is no scale.png,
+// and the result says which script failed and what it printed.
+TEST(Scale, ABrokenPlotScriptLeavesNoPlotAndSaysWhy) {
+  const std::string dir = TempDir("broken-plot");
+  ScaleOptions o;
+  o.config_path = WriteConfig(dir + "-cfg");
+  o.plot_script = dir + "-cfg/broken_plot.py";
+  std::ofstream(o.plot_script) << "raise SystemExit('plot script broken on purpose')\n";
+  o.threads = {1};
+  o.seconds = 0.2;
+  o.out_dir = dir;
+  std::ostringstream progress;
+  const ScaleResult r = RunScale(o, progress);
+  EXPECT_FALSE(r.plotted);
+  EXPECT_FALSE(fs::exists(fs::path(dir) / "scale.png"));
+  EXPECT_NE(r.plot_error.find("could not draw scale.png with " + o.plot_script), std::string::npos) << r.plot_error;
+  EXPECT_NE(r.plot_error.find("plot script broken on purpose"), std::string::npos) << r.plot_error;
+  EXPECT_TRUE(fs::exists(fs::path(dir) / "scale.csv"));
   fs::remove_all(dir);
   fs::remove_all(dir + "-cfg");
 }
