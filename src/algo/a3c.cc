@@ -1,4 +1,5 @@
 #include "asyncrl/algo/a3c.h"
+#include "asyncrl/algo/categorical.h"
 #include "asyncrl/algo/worker_state.h"
 
 #include <algorithm>
@@ -32,8 +33,8 @@ LossStats A3CLossAndGrad(const Eigen::Ref<const nn::Matrix>& output, int num_act
   const float beta = static_cast<float>(entropy_beta);
   const float cv = static_cast<float>(value_coef);
   for (int t = 0; t < T; ++t) {
-    // log softmax and entropy of column t (as nn::LogSoftmax and nn::Entropy compute them),
-    // in place in grad's column: no allocation per rollout
+    // log softmax and entropy of column t (shifted by the column's maximum: finite for
+    // finite logits), in place in grad's column: no allocation per rollout
     const float* z = output.col(t).data();
     float m = z[0];
     for (int i = 1; i < num_actions; ++i) m = std::max(m, z[i]);
@@ -147,19 +148,8 @@ A3CWorker::A3CWorker(const A3COptions& options, const nn::ModelSpec& model_spec,
 }
 
 int A3CWorker::SampleAction(const float* logits) {
-  float max_logit = logits[0];
-  for (int i = 1; i < num_actions_; ++i) max_logit = std::max(max_logit, logits[i]);
-  float total = 0.0f;
-  for (int i = 0; i < num_actions_; ++i) {
-    probs_[i] = std::exp(logits[i] - max_logit);
-    total += probs_[i];
-  }
-  float u = static_cast<float>(rng_.Uniform()) * total;
-  for (int i = 0; i < num_actions_ - 1; ++i) {
-    if (u < probs_[i]) return i;
-    u -= probs_[i];
-  }
-  return num_actions_ - 1;
+  const float total = SoftmaxWeights(logits, num_actions_, probs_.data());
+  return SampleCategorical(probs_.data(), num_actions_, static_cast<float>(rng_.Uniform()) * total);
 }
 
 void A3CWorker::SampleGaussian(const float* mean, const float* log_std, float* out) {

@@ -1,4 +1,5 @@
 #include "asyncrl/algo/acer.h"
+#include "asyncrl/algo/categorical.h"
 #include "asyncrl/algo/worker_state.h"
 
 #include <algorithm>
@@ -226,12 +227,7 @@ AcerWorker::AcerWorker(const AcerOptions& options, const nn::ModelSpec& model_sp
 }
 
 int AcerWorker::SampleAction(const float* probs) {
-  float u = static_cast<float>(rng_.Uniform());
-  for (int i = 0; i < num_actions_ - 1; ++i) {
-    if (u < probs[i]) return i;
-    u -= probs[i];
-  }
-  return num_actions_ - 1;
+  return SampleCategorical(probs, num_actions_, static_cast<float>(rng_.Uniform()));
 }
 
 void AcerWorker::RunIteration(WorkerContext& ctx) {
@@ -247,14 +243,7 @@ void AcerWorker::RunIteration(WorkerContext& ctx) {
   while (T < options_.t_max) {
     ctx.timer().Enter(Phase::kForward);
     const nn::MatrixMap& out = model_.Forward(obs_);
-    const float* z = out.data();
-    float m = z[0];
-    for (int i = 1; i < A; ++i) m = std::max(m, z[i]);
-    float total = 0.0f;
-    for (int i = 0; i < A; ++i) {
-      mu_[i] = std::exp(z[i] - m);
-      total += mu_[i];
-    }
+    const float total = SoftmaxWeights(out.data(), A, mu_.data());
     for (int i = 0; i < A; ++i) mu_[i] /= total;
     env::Action act;
     act.index = SampleAction(mu_.data());

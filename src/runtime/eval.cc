@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 #include <optional>
 
+#include "asyncrl/algo/categorical.h"
 #include "asyncrl/env/pixels.h"
 #include "asyncrl/io/run_dir.h"
 #include "asyncrl/io/video.h"
@@ -216,6 +217,7 @@ EvalResult Evaluator::Run(std::span<const float> params, const EvalOptions& opti
   nn::Matrix obs(obs_size, 1);
   const std::span<float> obs_span(obs.data(), static_cast<size_t>(obs_size));
   std::vector<float> action_values(continuous ? static_cast<size_t>(num_actions) : 0);
+  std::vector<double> weights(continuous ? 0 : static_cast<size_t>(num_actions));  // softmax sampling
   const std::vector<float>& low = action_space_.low;
   const std::vector<float>& high = action_space_.high;
   nn::RecurrentState state;
@@ -262,18 +264,8 @@ EvalResult Evaluator::Run(std::span<const float> params, const EvalOptions& opti
           if (options.mode == EvalMode::kGreedy) {
             act.index = static_cast<int>(std::max_element(z, z + num_actions) - z);
           } else {  // softmax sample of the logits
-            const float zmax = *std::max_element(z, z + num_actions);
-            double total = 0.0;
-            for (int a = 0; a < num_actions; ++a) total += std::exp(static_cast<double>(z[a] - zmax));
-            double u = rng.Uniform() * total;
-            act.index = num_actions - 1;
-            for (int a = 0; a < num_actions - 1; ++a) {
-              u -= std::exp(static_cast<double>(z[a] - zmax));
-              if (u < 0.0) {
-                act.index = a;
-                break;
-              }
-            }
+            const double total = algo::SoftmaxWeights(z, num_actions, weights.data());
+            act.index = algo::SampleCategorical(weights.data(), num_actions, rng.Uniform() * total);
           }
         }
       } else {

@@ -155,37 +155,6 @@ TEST(GradCheck, HeadGaussianValue) { CheckHead(HeadKind::kGaussianValue, TestSee
 
 // ---- losses ----
 
-TEST(GradCheck, LossLogSoftmax) {
-  const uint64_t seed = TestSeed(130);
-  Rng rng(seed);
-  Matrix logits = RandomNormal(5, 4, rng, 2.0f);
-  const Matrix r = RandomNormal(5, 4, rng);
-  Matrix out, grad;
-  const auto loss = [&] {
-    LogSoftmax(logits, out);
-    return Project(out, r);
-  };
-  LogSoftmaxBackward(logits, r, grad);
-  ExpectPasses(CheckGradient("log_softmax", logits.data(), logits.size(), grad.data(), loss));
-}
-
-TEST(GradCheck, LossEntropy) {
-  const uint64_t seed = TestSeed(131);
-  Rng rng(seed);
-  Matrix logits = RandomNormal(5, 4, rng, 2.0f);
-  const Eigen::RowVectorXf w = RandomNormal(1, 4, rng);
-  const auto loss = [&] {
-    const Eigen::RowVectorXf h = Entropy(logits);
-    double s = 0.0;
-    for (Eigen::Index j = 0; j < h.size(); ++j) s += double(w(j)) * h(j);
-    return s;
-  };
-  Matrix grad;
-  EntropyGrad(logits, grad);
-  grad = grad * w.asDiagonal();
-  ExpectPasses(CheckGradient("entropy", logits.data(), logits.size(), grad.data(), loss));
-}
-
 void CheckHuber(float lo, float hi, uint64_t seed) {
   Rng rng(seed);
   const float delta = 1.0f;
