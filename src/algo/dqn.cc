@@ -184,8 +184,13 @@ DqnWorker::DqnWorker(const DqnOptions& options, const nn::ModelSpec& model_spec,
   if (replay_) replay_->BeginEpisode(Obs(obs_));
 }
 
+int64_t DqnWorker::AnnealSteps(int64_t t) const {
+  if (!options_.anneal_from_learning || !replay_) return t;
+  return learning_start_ < 0 ? 0 : t - learning_start_;
+}
+
 double DqnWorker::Epsilon(int64_t t) const {
-  return LinearSchedule(options_.epsilon_start, final_epsilon_, options_.epsilon_steps, t);
+  return LinearSchedule(options_.epsilon_start, final_epsilon_, options_.epsilon_steps, AnnealSteps(t));
 }
 
 int DqnWorker::Act(double epsilon, const float* q) {
@@ -238,6 +243,7 @@ void DqnWorker::RunReplayIteration(WorkerContext& ctx) {
   for (int k = 0; k < options_.update_every; ++k) {
     // before replay_start: uniformly random actions (Mnih et al. 2015, "replay start size")
     const bool warm_up = replay_->sampleable() < learn_start;
+    if (!warm_up && learning_start_ < 0) learning_start_ = ctx.GlobalSteps() + pending_steps_;
     const double epsilon = warm_up ? 1.0 : Epsilon(ctx.GlobalSteps() + pending_steps_);
     ctx.timer().Enter(Phase::kForward);
     const int a = ActOnObs(epsilon);
@@ -260,7 +266,7 @@ void DqnWorker::RunReplayIteration(WorkerContext& ctx) {
   const int64_t t = ctx.GlobalSteps() + pending_steps_;
   ctx.timer().Enter(Phase::kReplay);
   if (options_.prioritized) {
-    const double beta = LinearSchedule(options_.priority_beta, 1.0, options_.priority_beta_steps, t);
+    const double beta = LinearSchedule(options_.priority_beta, 1.0, options_.priority_beta_steps, AnnealSteps(t));
     replay_->SamplePrioritized(options_.batch_size, beta, rng_, batch_);
   } else {
     replay_->SampleUniform(options_.batch_size, rng_, batch_);
@@ -351,7 +357,8 @@ void DqnWorker::RunAsyncIteration(WorkerContext& ctx) {
 }
 
 namespace {
-constexpr uint32_t kDqnStateVersion = 1;
+// 2: the learning start (anneal_from learning) after Sarsa's next action
+constexpr uint32_t kDqnStateVersion = 2;
 }  // namespace
 
 void DqnWorker::SaveState(ByteWriter& w) const {
@@ -359,6 +366,7 @@ void DqnWorker::SaveState(ByteWriter& w) const {
   w.WriteI64(pending_steps_);
   w.WriteF64(final_epsilon_);
   w.WriteI32(next_action_);
+  w.WriteI64(learning_start_);
   w.WriteBool(recording_);
   w.WriteBool(replay_ != nullptr);
   if (replay_) {
@@ -372,11 +380,13 @@ void DqnWorker::RestoreState(ByteReader& r) {
   const int64_t pending_steps = r.ReadI64();
   const double final_epsilon = r.ReadF64();
   const int next_action = r.ReadI32();
+  const int64_t learning_start = r.ReadI64();
   const bool recording = r.ReadBool();
   const bool has_replay = r.ReadBool();
   if (pending_steps < 0) r.Fail("negative step count");
   if (!(final_epsilon >= 0.0 && final_epsilon <= 1.0)) r.Fail(Format("final epsilon ", final_epsilon));
   if (next_action < -1 || next_action >= num_actions_) r.Fail(Format("next action ", next_action));
+  if (learning_start < -1) r.Fail(Format("learning start ", learning_start));
   if (has_replay != (replay_ != nullptr)) {
     r.Fail(has_replay ? "the state has a replay, this worker (async_q) has none"
                       : "the state has no replay, this worker (dqn) needs one");
@@ -395,6 +405,7 @@ void DqnWorker::RestoreState(ByteReader& r) {
   pending_steps_ = pending_steps;
   final_epsilon_ = final_epsilon;
   next_action_ = next_action;
+  learning_start_ = learning_start;
   recording_ = recording;
   if (replay_ && !replay_restored) {
     // saved without its replay: start empty, recording from the next episode start (an

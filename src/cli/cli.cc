@@ -308,6 +308,11 @@ int Main(int argc, char** argv) {
   auto* inspect_cmd = app.add_subcommand("inspect", "verify a checkpoint (or a run's newest) and print its header");
   inspect_cmd->add_option("target", inspect_target, "checkpoint file or run directory")->required();
 
+  std::string config_prefix;
+  auto* config_cmd =
+      app.add_subcommand("config", "list every config key with its default, type, allowed values and description");
+  config_cmd->add_option("prefix", config_prefix, "only the keys that start with it, e.g. dqn or optim.lr");
+
   std::string bench_what = "all";
   double bench_seconds = 0.5;
   auto* bench_cmd =
@@ -338,6 +343,10 @@ int Main(int argc, char** argv) {
       return Finish(runtime::Resume(resume), resume.run_dir, resume.run_dir);
     }
     if (*inspect_cmd) return RunInspect(inspect_target);
+    if (*config_cmd) {
+      std::fputs(io::ConfigReferenceText(config_prefix).c_str(), stdout);
+      return 0;
+    }
     if (*eval_cmd) return RunEval(eval);
     if (*report_cmd) {
       const runtime::ReportResult r = runtime::WriteReport(report_dir, report);

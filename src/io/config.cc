@@ -336,6 +336,13 @@ std::vector<Field> DqnFields() {
       Number("eval_epsilon", S::At<&DqnConfig::eval_epsilon>, Closed(0, 1),
              "Epsilon of the epsilon-greedy policy when a DQN run is evaluated (0.05 in the "
              "DQN papers)."),
+      Choice("anneal_from", S::At<&DqnConfig::anneal_from>, {"start", "learning"},
+             "dqn: where the epsilon and prioritized-replay beta schedules start counting. "
+             "`start`: from T = 0, so the random replay warm-up uses up part of "
+             "dqn.epsilon_steps; `learning`: from the global step T at which the worker's "
+             "replay reached dqn.replay_start and its learning began (DeepMind's DQN code "
+             "anneals from learn_start). No effect on async_q, which has no warm-up. Default "
+             "measured in docs/DQN.md."),
   };
 }
 
@@ -402,9 +409,11 @@ std::vector<Field> RuntimeFields() {
              "Consecutive non-finite losses or gradients (each skips its update and is "
              "counted in metrics.csv) after which the run stops with an error."),
       Flag("phase_timers", S::At<&RuntimeConfig::phase_timers>,
-           "Per-phase timers (env, forward, backward, apply, sync, replay, wait) on one "
-           "iteration in 16; their shares go to metrics.csv (`share_*`) and summary.json. "
-           "Off: those columns are empty."),
+           "Per-phase timers (env, forward, backward, apply, sync, replay, wait) on a sample "
+           "of iterations: one in N, N chosen per worker so that timed iterations come about "
+           "1 ms apart, at most 64 (a CartPole iteration is timed once in 64, a pixel one "
+           "every time); their shares go to metrics.csv (`share_*`) and summary.json. Off: "
+           "those columns are empty."),
       Flag("pin", S::At<&RuntimeConfig::pin>,
            "Pin worker i to CPU core i mod (cores available to the process)."),
   };
@@ -1164,15 +1173,17 @@ std::string ConfigReferenceMarkdown() {
   return md.str();
 }
 
-std::string ConfigReferenceText() {
+std::string ConfigReferenceText(const std::string& prefix) {
   const Config defaults;
   std::string out;
   for (const Section& s : Sections()) {
     for (const Field& f : s.fields) {
+      if (f.path.rfind(prefix, 0) != 0) continue;
       out += "  " + f.path + " = " + YamlValue(f, defaults) + "  (" + TypeName(f) + ", " + AllowedText(f, false) +
              ")\n      " + f.description + "\n";
     }
   }
+  if (out.empty()) throw InputError("config: no key starts with '" + prefix + "' (asyncrl config lists them all)");
   return out;
 }
 

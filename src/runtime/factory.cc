@@ -58,6 +58,7 @@ algo::DqnOptions MakeDqnOptions(const io::Config& config) {
   o.epsilon_final = d.epsilon_final;
   o.epsilon_steps = d.epsilon_steps;
   o.epsilon_draw = d.epsilon_draw;
+  o.anneal_from_learning = d.anneal_from == "learning";
   return o;
 }
 

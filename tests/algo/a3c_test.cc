@@ -280,46 +280,6 @@ TEST(A3CLoss, GaussianGradientMatchesFiniteDifferences) {
   }
 }
 
-// Observation [step * 0.1, 1], reward 1 per step, a Box(1) action in [-1, 1] that it
-// records; the episode never ends within the tests.
-class RecordingBoxEnv : public env::Env {
- public:
-  RecordingBoxEnv() {
-    spec_.id = "RecordingBox-v0";
-    obs_space_ = env::Space::Box({2}, {-1e9f, -1e9f}, {1e9f, 1e9f});
-    act_space_ = env::Space::Box({1}, {-1.0f}, {1.0f});
-  }
-  const env::EnvSpec& spec() const override { return spec_; }
-  const env::Space& observation_space() const override { return obs_space_; }
-  const env::Space& action_space() const override { return act_space_; }
-  void Reset(std::optional<uint64_t>, std::span<float> obs) override {
-    t_ = 0;
-    Write(obs);
-  }
-  env::StepResult Step(const env::Action& a, std::span<float> obs) override {
-    received.push_back(a.values[0]);
-    ++t_;
-    Write(obs);
-    env::StepResult r;
-    r.reward = 1.0;
-    return r;
-  }
-  cv::Mat Render() const override { return cv::Mat(); }
-  std::vector<uint8_t> SaveState() const override { return {}; }
-  void RestoreState(std::span<const uint8_t>) override {}
-
-  std::vector<float> received;  // the actions the env was sent
-
- private:
-  void Write(std::span<float> obs) const {
-    obs[0] = static_cast<float>(t_) * 0.1f;
-    obs[1] = 1.0f;
-  }
-  env::EnvSpec spec_;
-  env::Space obs_space_, act_space_;
-  int t_ = 0;
-};
-
 // With a wide sigma the samples leave [-1, 1]: the env gets each sample clipped to its box,
 // the loss the sample itself. The samples are redrawn from the worker's RNG seed (one
 // normal per step and dimension, mu + sigma * z) and the loss recomputed from them.
@@ -331,8 +291,8 @@ TEST(A3CWorker, ContinuousActionsAreClippedOnlyWhenSentToTheEnv) {
   spec.hidden = {16};
   spec.head = nn::HeadKind::kGaussianValue;
   spec.log_std_init = 2.0f;  // sigma ~ 7.4
-  auto env = std::make_unique<RecordingBoxEnv>();
-  RecordingBoxEnv* box = env.get();
+  auto env = std::make_unique<ScriptedEnv>(1000, false, /*box_actions=*/true);
+  ScriptedEnv* box = env.get();
   const uint64_t rng_seed = 2;
   A3CWorker worker(options, spec, std::move(env), 1, rng_seed);
   worker.model().Init(5);
@@ -493,13 +453,9 @@ TEST(A3CWorker, LstmWorkerRestoresItsRecurrentStateExactly) {
   const std::vector<float> params(a->model().params(), a->model().params() + a->num_params());
   RecordingContext ca(params, false), cb(params, false);
   for (int i = 0; i < 4; ++i) a->RunIteration(ca);  // 10 steps: 3 into the second episode
-  ByteWriter w;
-  a->SaveState(w);
-  const std::vector<uint8_t> bytes = w.Take();
+  const std::vector<uint8_t> bytes = test_util::SavedState(*a);
   auto b = make();
-  ByteReader r(bytes, "a3c state");
-  b->RestoreState(r);
-  r.ExpectEnd();
+  test_util::RestoreState(*b, bytes);
   for (int i = 0; i < 4; ++i) {
     a->RunIteration(ca);
     b->RunIteration(cb);

@@ -272,6 +272,16 @@ nn::ModelSpec SmallQ(nn::HeadKind head = nn::HeadKind::kQ) {
 
 std::vector<float> Params(nn::Model& m) { return {m.params(), m.params() + m.num_params()}; }
 
+// Replay mode with a 64-entry replay, for scripted episodes of a few steps.
+DqnOptions SmallReplay(int64_t replay_start, int batch_size, int update_every) {
+  DqnOptions o;
+  o.replay_capacity = 64;
+  o.replay_start = replay_start;
+  o.batch_size = batch_size;
+  o.update_every = update_every;
+  return o;
+}
+
 class DqnAsyncEnds : public ::testing::TestWithParam<bool> {};
 
 // One-step async Q over a 3-step episode (t_max 5 > 3): y_i = 1 + gamma max Q(s_{i+1}),
@@ -325,12 +335,7 @@ TEST(DqnWorker, AsyncRolloutsAreCutAtTmax) {
 }
 
 TEST(DqnWorker, ReplayWarmsUpThenUpdatesEveryUpdateEverySteps) {
-  DqnOptions o;
-  o.replay = true;
-  o.replay_capacity = 64;
-  o.replay_start = 10;
-  o.batch_size = 4;
-  o.update_every = 2;
+  const DqnOptions o = SmallReplay(10, 4, 2);
   DqnWorker worker(o, SmallQ(nn::HeadKind::kDuelingQ), std::make_unique<ScriptedEnv>(7, true), 1, 2);
   worker.model().Init(5);
   RecordingContext ctx(Params(worker.model()));
@@ -357,13 +362,8 @@ void ExpectRestoredWorkerContinuesExactly(DqnOptions o, nn::HeadKind head) {
   const std::vector<float> params = Params(a->model());
   RecordingContext ca(params), cb(params);
   for (int i = 0; i < 25; ++i) a->RunIteration(ca);
-  ByteWriter w;
-  a->SaveState(w);
-  const std::vector<uint8_t> bytes = w.Take();
   auto b = make();
-  ByteReader r(bytes, "dqn state");
-  b->RestoreState(r);
-  r.ExpectEnd();
+  test_util::RestoreState(*b, test_util::SavedState(*a));
   cb.t = ca.t;
   const size_t before = ca.grads.size();
   for (int i = 0; i < 25; ++i) {
@@ -401,11 +401,7 @@ TEST(DqnWorker, RestoredAsyncSarsaWorkerContinuesExactly) {
 }
 
 TEST(DqnWorker, StateWithoutTheReplayRestoresAnEmptyReplay) {
-  DqnOptions o;
-  o.replay_capacity = 64;
-  o.replay_start = 4;
-  o.batch_size = 2;
-  o.update_every = 1;
+  DqnOptions o = SmallReplay(4, 2, 1);
   o.include_replay = false;
   DqnWorker a(o, SmallQ(), std::make_unique<ScriptedEnv>(5, true), 1, 2);
   a.model().Init(1);
@@ -460,14 +456,7 @@ class ServerContext : public WorkerContext {
 // on; worker 1 is still warming up its replay when its steps take T past 100. The target
 // must be copied there, not a period later.
 TEST(DqnTargetNetwork, CopiedWhenAWarmingUpWorkerPassesTheMultiple) {
-  DqnOptions learner;
-  learner.replay_capacity = 64;
-  learner.replay_start = 8;
-  learner.batch_size = 4;
-  learner.update_every = 1;
-  DqnOptions warming = learner;
-  warming.replay_start = 1000;
-  warming.update_every = 30;
+  const DqnOptions learner = SmallReplay(8, 4, 1), warming = SmallReplay(1000, 4, 30);
   DqnWorker w0(learner, SmallQ(), std::make_unique<ScriptedEnv>(9, true), 1, 2);
   DqnWorker w1(warming, SmallQ(), std::make_unique<ScriptedEnv>(9, true), 3, 4);
   w0.model().Init(7);
@@ -488,6 +477,45 @@ TEST(DqnTargetNetwork, CopiedWhenAWarmingUpWorkerPassesTheMultiple) {
   ASSERT_GT(server.updates(), 60);
   server.SyncAux(target.data());
   EXPECT_EQ(target, theta) << "the target was not copied when T passed 100";
+}
+
+// dqn.anneal_from: learning counts the epsilon schedule from the global step of the
+// worker's first step after its warm-up (T = 10 here: see the test above), start from
+// T = 0; the learning start survives SaveState / RestoreState.
+TEST(DqnExploration, AnnealFromLearningCountsFromTheEndOfTheWarmUp) {
+  io::Config c;
+  c.algo = "dqn";
+  c.model.hidden = {8};
+  c.dqn.epsilon_steps = 100;
+  const nn::ModelSpec spec = runtime::MakeModelSpec(c, runtime::MakeEnv(c)->action_space());
+  c.dqn.anneal_from = "learning";
+  EXPECT_DOUBLE_EQ(dynamic_cast<DqnWorker&>(*runtime::MakeWorker(c, spec, 0)).Epsilon(40), 1.0);
+  c.dqn.anneal_from = "start";
+  EXPECT_DOUBLE_EQ(dynamic_cast<DqnWorker&>(*runtime::MakeWorker(c, spec, 0)).Epsilon(40), 1.0 - 0.9 * 0.4);
+  DqnOptions o = SmallReplay(10, 4, 2);
+  o.epsilon_start = 1.0;
+  o.epsilon_final = 0.1;
+  o.epsilon_steps = 100;
+  DqnOptions from_start = o;
+  o.anneal_from_learning = true;
+  DqnWorker worker(o, SmallQ(), std::make_unique<ScriptedEnv>(7, true), 1, 2);
+  DqnWorker other(from_start, SmallQ(), std::make_unique<ScriptedEnv>(7, true), 1, 2);
+  worker.model().Init(5);
+  RecordingContext ctx(Params(worker.model()));
+  EXPECT_EQ(worker.learning_start(), -1);
+  EXPECT_DOUBLE_EQ(worker.Epsilon(40), 1.0);  // still warming up: the schedule has not begun
+  for (int i = 0; i < 5; ++i) worker.RunIteration(ctx);
+  EXPECT_EQ(worker.learning_start(), -1);
+  worker.RunIteration(ctx);
+  ASSERT_EQ(worker.learning_start(), 10);
+  EXPECT_DOUBLE_EQ(worker.Epsilon(10), 1.0);
+  EXPECT_DOUBLE_EQ(worker.Epsilon(60), 0.55);   // 50 of 100 steps into the schedule
+  EXPECT_DOUBLE_EQ(other.Epsilon(60), 1.0 - 0.9 * 0.6);
+  EXPECT_DOUBLE_EQ(worker.Epsilon(110), 0.1);
+  DqnWorker restored(o, SmallQ(), std::make_unique<ScriptedEnv>(7, true), 1, 2);
+  test_util::RestoreState(restored, test_util::SavedState(worker));
+  EXPECT_EQ(restored.learning_start(), 10);
+  EXPECT_DOUBLE_EQ(restored.Epsilon(60), 0.55);
 }
 
 TEST(DqnWorker, RejectsContinuousActionsAndPolicyHeads) {

@@ -18,15 +18,17 @@
 
 namespace asyncrl::algo::test_util {
 
-// Observation [step * 0.1, 1], reward 1 per step, Discrete(2) actions that change
-// nothing; the episode ends after `length` steps, terminated or truncated as configured.
-// Its state is the step counter.
+// Observation [step * 0.1, 1], reward 1 per step, Discrete(2) actions (or, box_actions, a
+// Box(1) action in [-1, 1], each one recorded in `received`) that change nothing; the
+// episode ends after `length` steps, terminated or truncated as configured. Its state is
+// the step counter.
 class ScriptedEnv : public env::Env {
  public:
-  ScriptedEnv(int length, bool terminate) : length_(length), terminate_(terminate) {
+  ScriptedEnv(int length, bool terminate, bool box_actions = false)
+      : length_(length), terminate_(terminate), box_actions_(box_actions) {
     spec_.id = "Scripted-v0";
     obs_space_ = env::Space::Box({2}, {-1e9f, -1e9f}, {1e9f, 1e9f});
-    act_space_ = env::Space::Discrete(2);
+    act_space_ = box_actions ? env::Space::Box({1}, {-1.0f}, {1.0f}) : env::Space::Discrete(2);
   }
   const env::EnvSpec& spec() const override { return spec_; }
   const env::Space& observation_space() const override { return obs_space_; }
@@ -35,7 +37,8 @@ class ScriptedEnv : public env::Env {
     t_ = 0;
     Write(obs);
   }
-  env::StepResult Step(const env::Action&, std::span<float> obs) override {
+  env::StepResult Step(const env::Action& a, std::span<float> obs) override {
+    if (box_actions_) received.push_back(a.values[0]);
     ++t_;
     Write(obs);
     env::StepResult r;
@@ -54,6 +57,8 @@ class ScriptedEnv : public env::Env {
     t_ = r.ReadI32();
   }
 
+  std::vector<float> received;  // box_actions: the actions the env was sent
+
  private:
   void Write(std::span<float> obs) const {
     obs[0] = static_cast<float>(t_) * 0.1f;
@@ -62,8 +67,20 @@ class ScriptedEnv : public env::Env {
   env::EnvSpec spec_;
   env::Space obs_space_, act_space_;
   int length_, t_ = 0;
-  bool terminate_;
+  bool terminate_, box_actions_;
 };
+
+// A worker's SaveState bytes, and restoring them into another worker (all bytes read).
+inline std::vector<uint8_t> SavedState(const Worker& worker) {
+  ByteWriter w;
+  worker.SaveState(w);
+  return w.Take();
+}
+inline void RestoreState(Worker& worker, const std::vector<uint8_t>& bytes) {
+  ByteReader r(bytes, "worker state");
+  worker.RestoreState(r);
+  r.ExpectEnd();
+}
 
 // Serves fixed parameters (also as the auxiliary network, unless has_aux is false: then a
 // SyncAux is a test failure) and records every submission, step count and episode.

@@ -117,9 +117,27 @@ INSTANTIATE_TEST_SUITE_P(
 TEST(Cli, HelpListsEverySubcommand) {
   const Outcome o = RunCli("--help");
   EXPECT_EQ(o.code, 0);
-  for (const char* sub : {"train", "resume", "eval", "report", "scale", "bench"}) {
+  for (const char* sub : {"train", "resume", "eval", "report", "scale", "inspect", "config", "bench"}) {
     EXPECT_NE(o.out.find(sub), std::string::npos) << sub << " missing from:\n" << o.out;
   }
+}
+
+// `asyncrl config` lists every key with its default; a prefix narrows the list, and one
+// that names no key is bad input.
+TEST(Cli, ConfigListsEveryKeyWithItsDefault) {
+  const Outcome all = RunCli("config");
+  EXPECT_EQ(all.code, 0) << all.err;
+  for (const char* line : {"  algo = a3c  (", "  dqn.anneal_from = start  (", "  optim.lr = ", "  runtime.threads = 16  ("}) {
+    EXPECT_NE(all.out.find(line), std::string::npos) << line << " missing from:\n" << all.out;
+  }
+  const Outcome dqn = RunCli("config dqn.eps");
+  EXPECT_EQ(dqn.code, 0) << dqn.err;
+  EXPECT_NE(dqn.out.find("  dqn.epsilon_final = 0.1  ("), std::string::npos) << dqn.out;
+  EXPECT_EQ(dqn.out.find("optim.lr"), std::string::npos) << dqn.out;
+  const Outcome none = RunCli("config nosuch");
+  EXPECT_EQ(none.code, 2);
+  EXPECT_EQ(none.out, "");
+  EXPECT_NE(none.err.find("no key starts with 'nosuch'"), std::string::npos) << none.err;
 }
 
 TEST(Cli, ScaleBadThreadListOrMissingConfigIsOneLineAndExitTwo) {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 #include <thread>
 #include <vector>
 
@@ -164,12 +165,19 @@ TEST(ParamServerAux, AverageFollowsFormula) {
   for (size_t i = 0; i < n; ++i) ASSERT_NEAR(out[i], avg[i], 1e-6) << i;
 }
 
+// 8 parameters, all 1, and a target copied every 100 steps
+std::unique_ptr<ParamServer> TargetServer() {
+  auto server = std::make_unique<ParamServer>(8, RmsPropOptions{0.99f, 0.1f});
+  server->EnableAux({AuxOptions::Kind::kPeriodicCopy, 0.0, 100, "target"});
+  const std::vector<float> init(8, 1.0f);
+  server->Initialise(init.data());
+  return server;
+}
+
 TEST(ParamServerAux, PeriodicCopyOnlyWhenTPassesAMultiple) {
-  const size_t n = 8;
-  std::vector<float> init(n, 1.0f), d(n, 1.0f), out(n);
-  ParamServer server(n, {0.99f, 0.1f});
-  server.EnableAux({AuxOptions::Kind::kPeriodicCopy, 0.0, 100, "target"});
-  server.Initialise(init.data());
+  const auto owned = TargetServer();
+  ParamServer& server = *owned;
+  std::vector<float> d(server.size(), 1.0f), out(server.size());
   server.Apply(d.data(), 1e-2f);
   server.UpdateAux(90, 99);  // T stays below 100: the target keeps the initial values
   server.SyncAux(out.data());
@@ -192,11 +200,9 @@ TEST(ParamServerAux, PeriodicCopyOnlyWhenTPassesAMultiple) {
 // is still filling its replay and only adds steps (as does a skipped non-finite update).
 // Worker 1's steps pass T = 100; the copy is due then, not a period later.
 TEST(ParamServerAux, PeriodicCopyWhenStepsWithoutAnUpdatePassTheMultiple) {
-  const size_t n = 8;
-  std::vector<float> init(n, 1.0f), d(n, 1.0f), out(n);
-  ParamServer server(n, {0.99f, 0.1f});
-  server.EnableAux({AuxOptions::Kind::kPeriodicCopy, 0.0, 100, "target"});
-  server.Initialise(init.data());
+  const auto owned = TargetServer();
+  ParamServer& server = *owned;
+  std::vector<float> d(server.size(), 1.0f), out(server.size());
   for (int k = 0; k < 9; ++k) {  // worker 0: T 0 -> 90, theta moves, no multiple passed
     const int64_t t = server.AddUpdate(10);
     server.Apply(d.data(), 1e-2f);

@@ -34,7 +34,9 @@
 // epsilon_steps of the global step counter T; the final epsilon is epsilon_final, or with
 // epsilon_draw one of {0.1, 0.01, 0.5} drawn per worker with probabilities {0.4, 0.3, 0.3}
 // (Mnih et al. 2016, Supp. §8). In replay mode the steps before replay_start are uniformly
-// random (the DQN paper's replay start).
+// random (the DQN paper's replay start); with anneal_from_learning the epsilon and beta
+// schedules count from the global step at which the worker's learning began (the first step
+// after its warm-up), as DeepMind's DQN code counts from learn_start, else from T = 0.
 #pragma once
 
 #include <cstdint>
@@ -81,6 +83,9 @@ struct DqnOptions {
   double epsilon_final = 0.1;
   int64_t epsilon_steps = 1000000;
   bool epsilon_draw = false;
+  // replay mode: epsilon and beta count T from the global step at which this worker's
+  // learning began (its replay reached replay_start), not from T = 0
+  bool anneal_from_learning = false;
 };
 
 // Linear from start at t = 0 to end at t = steps, then end (steps <= 0: end).
@@ -132,8 +137,11 @@ class DqnWorker : public Worker {
   void RestoreState(ByteReader& r) override;
 
   double final_epsilon() const { return final_epsilon_; }
-  // epsilon at global step t
+  // epsilon at global step t (counted from learning_start() with anneal_from_learning)
   double Epsilon(int64_t t) const;
+  // replay mode: the global step at which this worker's first post-warm-up step was taken
+  // (-1 while it is still warming up)
+  int64_t learning_start() const { return learning_start_; }
   const replay::TransitionReplay* transition_replay() const { return replay_.get(); }
 
  private:
@@ -146,6 +154,8 @@ class DqnWorker : public Worker {
   // one env step from obs_ into next_obs_, with the episode and replay bookkeeping of both modes
   env::StepResult StepEnv(int action);
   void EndEpisode(WorkerContext& ctx);
+  // global step t as the epsilon and beta schedules count it
+  int64_t AnnealSteps(int64_t t) const;
   std::span<float> Obs(nn::Vector& v) { return std::span<float>(v.data(), static_cast<size_t>(v.size())); }
 
   DqnOptions options_;
@@ -163,6 +173,7 @@ class DqnWorker : public Worker {
   int64_t pending_steps_ = 0;  // env steps taken and not yet handed to the runtime
   bool recording_ = true;      // replay: the running episode is being stored
   int next_action_ = -1;       // Sarsa: the action already chosen for obs_ (-1: none)
+  int64_t learning_start_ = -1;  // see learning_start()
   // scratch, allocated once
   replay::TransitionBatch batch_;
   nn::Matrix rollout_obs_;  // obs_size x (t_max + 1)

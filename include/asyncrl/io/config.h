@@ -85,6 +85,7 @@ struct DqnConfig {
   int64_t epsilon_steps = 1000000;
   bool epsilon_draw = false;
   double eval_epsilon = 0.05;
+  std::string anneal_from = "start";  // start | learning: the clock of epsilon and PER beta
 };
 
 struct OptimConfig {
@@ -159,8 +160,10 @@ std::string ToYaml(const Config& config);
 std::vector<std::string> DifferingKeys(const Config& a, const Config& b);
 // Markdown reference of every key: path, type, default, allowed values, description.
 std::string ConfigReferenceMarkdown();
-// The same reference as plain text, one key per line, for --help.
-std::string ConfigReferenceText();
+// The same reference as plain text for `asyncrl config`: each key with its default, type
+// and allowed values, its description on the next line. With a prefix only the keys whose
+// path starts with it ("dqn", "dqn.eps"); an InputError when none does.
+std::string ConfigReferenceText(const std::string& prefix = "");
 // Every key path ("algo", "env.id", ..., "checkpoint.include_replay"), in ToYaml order.
 std::vector<std::string> ConfigKeys();
 
