@@ -357,8 +357,10 @@ void DqnWorker::RunAsyncIteration(WorkerContext& ctx) {
 }
 
 namespace {
-// 2: the learning start (anneal_from learning) after Sarsa's next action
+// 2: the learning start (anneal_from learning) after Sarsa's next action; a version-1
+// state reads as one whose learning start is not known yet (-1)
 constexpr uint32_t kDqnStateVersion = 2;
+constexpr uint32_t kDqnOldestStateVersion = 1;
 }  // namespace
 
 void DqnWorker::SaveState(ByteWriter& w) const {
@@ -376,11 +378,12 @@ void DqnWorker::SaveState(ByteWriter& w) const {
 }
 
 void DqnWorker::RestoreState(ByteReader& r) {
-  const EpisodeState e = ReadEpisodeState(r, "dqn", kDqnStateVersion, static_cast<int>(obs_.size()));
+  const EpisodeState e =
+      ReadEpisodeState(r, "dqn", kDqnStateVersion, static_cast<int>(obs_.size()), kDqnOldestStateVersion);
   const int64_t pending_steps = r.ReadI64();
   const double final_epsilon = r.ReadF64();
   const int next_action = r.ReadI32();
-  const int64_t learning_start = r.ReadI64();
+  const int64_t learning_start = e.version >= 2 ? r.ReadI64() : -1;
   const bool recording = r.ReadBool();
   const bool has_replay = r.ReadBool();
   if (pending_steps < 0) r.Fail("negative step count");

@@ -26,10 +26,15 @@ void WriteEpisodeState(ByteWriter& w, uint32_t version, const Rng& rng, const en
   w.WriteI64(episode_length);
 }
 
-EpisodeState ReadEpisodeState(ByteReader& r, const char* algo, uint32_t version, int obs_size) {
+EpisodeState ReadEpisodeState(ByteReader& r, const char* algo, uint32_t version, int obs_size, uint32_t oldest) {
   const uint32_t got = r.ReadU32();
-  if (got != version) r.Fail(Format(algo, " worker state version ", got, ", expected ", version));
+  if (oldest == 0) oldest = version;
+  if (got < oldest || got > version) {
+    r.Fail(oldest == version ? Format(algo, " worker state version ", got, ", expected ", version)
+                             : Format(algo, " worker state version ", got, ", expected ", oldest, " to ", version));
+  }
   EpisodeState s;
+  s.version = got;
   s.rng = env::ReadRng(r);
   s.env_state = r.ReadBlob();
   s.obs.resize(obs_size);

@@ -518,6 +518,31 @@ TEST(DqnExploration, AnnealFromLearningCountsFromTheEndOfTheWarmUp) {
   EXPECT_DOUBLE_EQ(restored.Epsilon(60), 0.55);
 }
 
+// A version-1 state (before the learning start was kept) still restores, its learning start
+// unknown (-1); a newer version is refused. Without the replay in the state, its last
+// bytes are u8 recording, u8 has replay, u8 replay included, after the i64 learning start.
+TEST(DqnWorker, RestoresAVersionOneStateWithoutTheLearningStart) {
+  DqnOptions o = SmallReplay(4, 2, 1);
+  o.include_replay = false;
+  o.anneal_from_learning = true;
+  DqnWorker a(o, SmallQ(), std::make_unique<ScriptedEnv>(5, true), 1, 2);
+  a.model().Init(1);
+  RecordingContext ctx(Params(a.model()));
+  for (int i = 0; i < 12; ++i) a.RunIteration(ctx);
+  ASSERT_GT(a.learning_start(), 0);
+  std::vector<uint8_t> v1 = test_util::SavedState(a);
+  ASSERT_EQ(v1[0], 2u);  // u32 version, little-endian
+  v1[0] = 1;
+  v1.erase(v1.end() - 11, v1.end() - 3);
+  DqnWorker b(o, SmallQ(), std::make_unique<ScriptedEnv>(5, true), 1, 2);
+  test_util::RestoreState(b, v1);
+  EXPECT_EQ(b.learning_start(), -1);
+  std::vector<uint8_t> v3 = test_util::SavedState(a);
+  v3[0] = 3;
+  ByteReader r(v3, "dqn state");
+  EXPECT_THROW(b.RestoreState(r), InputError);
+}
+
 TEST(DqnWorker, RejectsContinuousActionsAndPolicyHeads) {
   DqnOptions o;
   EXPECT_THROW(DqnWorker(o, SmallQ(), env::Make("LunarLanderContinuous-v3"), 1, 2), InputError);

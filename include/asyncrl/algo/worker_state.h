@@ -24,6 +24,7 @@ void WriteVector(ByteWriter& w, const nn::Vector& v);
 void ReadVectorInto(ByteReader& r, nn::Vector& v, const char* what);
 
 struct EpisodeState {
+  uint32_t version = 0;  // the state's format version, as read
   Rng::State rng{};
   std::span<const uint8_t> env_state;  // views the reader's bytes
   nn::Vector obs;
@@ -36,7 +37,8 @@ void WriteEpisodeState(ByteWriter& w, uint32_t version, const Rng& rng, const en
 
 // Reads and checks (version, observation size, a non-negative length) without changing
 // anything: the caller decodes its own fields, then changes the worker. `algo` names the
-// worker in error messages ("a3c", "acer", "dqn").
-EpisodeState ReadEpisodeState(ByteReader& r, const char* algo, uint32_t version, int obs_size);
+// worker in error messages ("a3c", "acer", "dqn"). Versions from oldest to version are
+// accepted (oldest 0: only version); the caller reads the fields of the one it got.
+EpisodeState ReadEpisodeState(ByteReader& r, const char* algo, uint32_t version, int obs_size, uint32_t oldest = 0);
 
 }  // namespace asyncrl::algo
