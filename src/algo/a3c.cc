@@ -1,10 +1,10 @@
 #include "asyncrl/algo/a3c.h"
-#include "asyncrl/algo/categorical.h"
 #include "asyncrl/algo/worker_state.h"
 
 #include <algorithm>
 #include <cmath>
 
+#include "asyncrl/algo/categorical.h"
 #include "asyncrl/env/pixels.h"
 #include "asyncrl/env/state_io.h"
 #include "asyncrl/nn/functional.h"

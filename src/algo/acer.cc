@@ -1,5 +1,4 @@
 #include "asyncrl/algo/acer.h"
-#include "asyncrl/algo/categorical.h"
 #include "asyncrl/algo/worker_state.h"
 
 #include <algorithm>
@@ -7,6 +6,7 @@
 #include <cmath>
 #include <limits>
 
+#include "asyncrl/algo/categorical.h"
 #include "asyncrl/env/pixels.h"
 #include "asyncrl/env/state_io.h"
 #include "asyncrl/util/error.h"

@@ -509,7 +509,7 @@ TEST(DqnExploration, AnnealFromLearningCountsFromTheEndOfTheWarmUp) {
   worker.RunIteration(ctx);
   ASSERT_EQ(worker.learning_start(), 10);
   EXPECT_DOUBLE_EQ(worker.Epsilon(10), 1.0);
-  EXPECT_DOUBLE_EQ(worker.Epsilon(60), 0.55);   // 50 of 100 steps into the schedule
+  EXPECT_DOUBLE_EQ(worker.Epsilon(60), 0.55);  // 50 of 100 steps into the schedule
   EXPECT_DOUBLE_EQ(other.Epsilon(60), 1.0 - 0.9 * 0.6);
   EXPECT_DOUBLE_EQ(worker.Epsilon(110), 0.1);
   DqnWorker restored(o, SmallQ(), std::make_unique<ScriptedEnv>(7, true), 1, 2);

@@ -127,7 +127,8 @@ TEST(Cli, HelpListsEverySubcommand) {
 TEST(Cli, ConfigListsEveryKeyWithItsDefault) {
   const Outcome all = RunCli("config");
   EXPECT_EQ(all.code, 0) << all.err;
-  for (const char* line : {"  algo = a3c  (", "  dqn.anneal_from = start  (", "  optim.lr = ", "  runtime.threads = 16  ("}) {
+  for (const char* line :
+       {"  algo = a3c  (", "  dqn.anneal_from = start  (", "  optim.lr = ", "  runtime.threads = 16  ("}) {
     EXPECT_NE(all.out.find(line), std::string::npos) << line << " missing from:\n" << all.out;
   }
   const Outcome dqn = RunCli("config dqn.eps");
