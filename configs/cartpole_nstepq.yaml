@@ -10,6 +10,16 @@
 # 0 of 2 seeds solved in 60 s (mean100 100-160), against a median of 0.5 s with one epsilon.
 # Also measured (4 seeds, median env steps to solve): n_step 1 (one-step Q) 12M against
 # 0.4M; Double DQN targets 1 of 4 solve; target copies every 10,000 steps 0.8M.
+#
+# Second deviation, measured: the Huber loss (the DQN paper's error clipping) instead of the
+# paper's squared loss. `scripts/bench_learning.sh` on this config with max_seconds 60 and
+# (a) as is, (b) dqn.loss: mse, (c) the paper's settings, mse and dqn.epsilon_draw: true;
+# 4 seeds each, 2026-12-17 08:03-08:13 UTC, a 2-core machine shared with other work (env
+# steps comparable, seconds not):
+#   (a) huber, one epsilon ........ 4/4 solved, median 0.30M env steps (0.26M-0.41M)
+#   (b) mse, one epsilon .......... 4/4 solved, median 0.77M (0.52M-1.50M): 2.6x (a)
+#   (c) mse + per-thread draw ..... 2/4 solved in 60 s (5.2M, 10.9M); the others at mean100
+#                                   147 and 121 after 13.4M and 20.8M steps
 algo: async_q
 env:
   id: CartPole-v1

@@ -1,5 +1,12 @@
 # Asynchronous n-step Q-learning on LunarLander-v3, 16 threads, no replay (Mnih et al. 2016,
 # Supp. Algorithm S2). Solved: mean100 >= 200. Not tuned: a sanity configuration.
+#
+# Deviations from the paper, as in configs/cartpole_nstepq.yaml and measured there (its
+# header has the figures): one final epsilon for every thread instead of the per-thread draw
+# from {0.1, 0.01, 0.5} (with the draw, the threads at epsilon 0.5 end most episodes and so
+# fill the last-100 window the solved criterion reads), and the Huber loss instead of the
+# squared loss (2.6x the env steps to solve CartPole with the squared loss). Not measured on
+# LunarLander itself (a run here takes up to 15 minutes on 16 free cores).
 algo: async_q
 env:
   id: LunarLander-v3
