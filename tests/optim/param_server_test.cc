@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 #include <thread>
 #include <vector>
 
@@ -164,12 +165,19 @@ TEST(ParamServerAux, AverageFollowsFormula) {
   for (size_t i = 0; i < n; ++i) ASSERT_NEAR(out[i], avg[i], 1e-6) << i;
 }
 
+// 8 parameters, all 1, and a target copied every 100 steps
+std::unique_ptr<ParamServer> TargetServer() {
+  auto server = std::make_unique<ParamServer>(8, RmsPropOptions{0.99f, 0.1f});
+  server->EnableAux({AuxOptions::Kind::kPeriodicCopy, 0.0, 100, "target"});
+  const std::vector<float> init(8, 1.0f);
+  server->Initialise(init.data());
+  return server;
+}
+
 TEST(ParamServerAux, PeriodicCopyOnlyWhenTPassesAMultiple) {
-  const size_t n = 8;
-  std::vector<float> init(n, 1.0f), d(n, 1.0f), out(n);
-  ParamServer server(n, {0.99f, 0.1f});
-  server.EnableAux({AuxOptions::Kind::kPeriodicCopy, 0.0, 100, "target"});
-  server.Initialise(init.data());
+  const auto owned = TargetServer();
+  ParamServer& server = *owned;
+  std::vector<float> d(server.size(), 1.0f), out(server.size());
   server.Apply(d.data(), 1e-2f);
   server.UpdateAux(90, 99);  // T stays below 100: the target keeps the initial values
   server.SyncAux(out.data());
@@ -186,6 +194,47 @@ TEST(ParamServerAux, PeriodicCopyOnlyWhenTPassesAMultiple) {
   server.UpdateAux(199, 230);
   server.SyncAux(out.data());
   EXPECT_EQ(out[0], server.params()[0]);
+}
+
+// Two workers in the order the runtime calls the server: worker 0 applies updates, worker 1
+// is still filling its replay and only adds steps (as does a skipped non-finite update).
+// Worker 1's steps pass T = 100; the copy is due then, not a period later.
+TEST(ParamServerAux, PeriodicCopyWhenStepsWithoutAnUpdatePassTheMultiple) {
+  const auto owned = TargetServer();
+  ParamServer& server = *owned;
+  std::vector<float> d(server.size(), 1.0f), out(server.size());
+  for (int k = 0; k < 9; ++k) {  // worker 0: T 0 -> 90, theta moves, no multiple passed
+    const int64_t t = server.AddUpdate(10);
+    server.Apply(d.data(), 1e-2f);
+    server.UpdateAux(t - 10, t);
+  }
+  server.SyncAux(out.data());
+  ASSERT_EQ(out[0], 1.0f);
+  EXPECT_EQ(server.AddSteps(20), 110);  // worker 1's warm-up steps pass 100
+  server.SyncAux(out.data());
+  EXPECT_EQ(out[0], server.params()[0]);
+  EXPECT_LT(out[0], 1.0f);
+  // the next update, at T 110 -> 120, passes no multiple: the target stays where it was
+  const float copied = out[0];
+  const int64_t t = server.AddUpdate(10);
+  server.Apply(d.data(), 1e-2f);
+  server.UpdateAux(t - 10, t);
+  server.SyncAux(out.data());
+  EXPECT_EQ(out[0], copied);
+  EXPECT_NE(server.params()[0], copied);
+}
+
+// AddSteps leaves an averaged auxiliary vector alone: it averages after applied updates only.
+TEST(ParamServerAux, AddStepsDoesNotAverage) {
+  const size_t n = 4;
+  std::vector<float> init(n, 1.0f), out(n);
+  ParamServer server(n, {0.99f, 0.1f});
+  server.EnableAux({AuxOptions::Kind::kAverage, 0.5, 0, "average"});
+  server.Initialise(init.data());
+  server.params()[0] = 3.0f;
+  server.AddSteps(1000);
+  server.SyncAux(out.data());
+  EXPECT_EQ(out[0], 1.0f);
 }
 
 TEST(LrSchedule, ConstantAndLinear) {
