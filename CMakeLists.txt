@@ -25,6 +25,8 @@ find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(box2d 2.4 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED)    # CRC-32 of checkpoint sections, zlib-compressed sections
+find_package(zstd REQUIRED)    # zstd-compressed checkpoint sections (replays)
 
 # warnings and optimisation flags for our own targets only
 add_library(asyncrl_flags INTERFACE)
@@ -46,6 +48,34 @@ if(ASYNCRL_SANITIZE)
   target_compile_definitions(asyncrl_flags INTERFACE ASYNCRL_SANITIZE_${ASYNCRL_SANITIZE}=1)
 endif()
 
+# provenance of the build (include/asyncrl/util/build_info.h): version, git commit and
+# dirty flag, compiler and the flags our targets compile with, written into a header at
+# configure time and refreshed before every build (a new commit needs no reconfigure);
+# the header changes only when its content does, and only src/util/build_info.cc includes it
+find_package(Git QUIET)
+string(TOUPPER "${CMAKE_BUILD_TYPE}" asyncrl_build_type)
+set(ASYNCRL_BUILD_STAMP ${PROJECT_BINARY_DIR}/generated/asyncrl_build_stamp.h)
+set(asyncrl_base_flags "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${asyncrl_build_type}} -std=c++${CMAKE_CXX_STANDARD}")
+get_target_property(asyncrl_own_flags asyncrl_flags INTERFACE_COMPILE_OPTIONS)
+# configure time: the $<CONFIG:...> conditions resolved by hand (single-config generators)
+string(REGEX REPLACE "\\$<\\$<CONFIG:${CMAKE_BUILD_TYPE}>:([^>]*)>" "\\1" asyncrl_own_flags "${asyncrl_own_flags}")
+string(GENEX_STRIP "${asyncrl_own_flags}" asyncrl_own_flags)
+string(REPLACE ";" " " asyncrl_own_flags "${asyncrl_own_flags}")
+set(asyncrl_stamp_args -DOUT=${ASYNCRL_BUILD_STAMP} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DVERSION=${PROJECT_VERSION}
+  "-DCOMPILER=${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}" -DGIT=${GIT_EXECUTABLE})
+execute_process(COMMAND ${CMAKE_COMMAND} ${asyncrl_stamp_args} "-DFLAGS=${asyncrl_base_flags} ${asyncrl_own_flags}"
+  -P ${PROJECT_SOURCE_DIR}/cmake/BuildInfo.cmake COMMAND_ERROR_IS_FATAL ANY)
+# build time: the same, with the flags as the generator resolves them
+add_custom_target(asyncrl_build_info
+  COMMAND ${CMAKE_COMMAND} ${asyncrl_stamp_args}
+    "-DFLAGS=${asyncrl_base_flags} $<JOIN:$<TARGET_PROPERTY:asyncrl_flags,INTERFACE_COMPILE_OPTIONS>, >"
+    -P ${PROJECT_SOURCE_DIR}/cmake/BuildInfo.cmake
+  BYPRODUCTS ${ASYNCRL_BUILD_STAMP}
+  COMMENT "provenance: ${ASYNCRL_BUILD_STAMP}"
+  VERBATIM)
+set_source_files_properties(${PROJECT_SOURCE_DIR}/src/util/build_info.cc PROPERTIES
+  INCLUDE_DIRECTORIES ${PROJECT_BINARY_DIR}/generated)
+
 # the library: everything but main. Each area (src/<area>/) is an object library, so a
 # test binary of one area builds and links only that area and the areas below it.
 set(ASYNCRL_AREAS util nn optim env replay algo io runtime cli)
@@ -60,18 +90,20 @@ foreach(area ${ASYNCRL_AREAS})
   add_library(asyncrl_obj_${area} OBJECT ${area_sources})
   target_include_directories(asyncrl_obj_${area} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
   target_link_libraries(asyncrl_obj_${area} PUBLIC Eigen3::Eigen ${OpenCV_LIBS} Threads::Threads yaml-cpp box2d::box2d
-    CLI11::CLI11 asyncrl_flags)
+    CLI11::CLI11 ZLIB::ZLIB zstd::libzstd_shared asyncrl_flags)
   target_compile_definitions(asyncrl_obj_${area} PRIVATE ASYNCRL_VERSION="${PROJECT_VERSION}")
   set_target_properties(asyncrl_obj_${area} PROPERTIES POSITION_INDEPENDENT_CODE ON)
   list(APPEND ASYNCRL_AREA_OBJECTS $<TARGET_OBJECTS:asyncrl_obj_${area}>)
   list(APPEND ASYNCRL_PRESENT_AREAS ${area})
 endforeach()
 add_library(asyncrl STATIC ${ASYNCRL_AREA_OBJECTS})
+add_dependencies(asyncrl_obj_util asyncrl_build_info)
 add_library(asyncrl::asyncrl ALIAS asyncrl)
 target_include_directories(asyncrl PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(asyncrl PUBLIC Eigen3::Eigen ${OpenCV_LIBS} Threads::Threads yaml-cpp box2d::box2d)
+target_link_libraries(asyncrl PUBLIC Eigen3::Eigen ${OpenCV_LIBS} Threads::Threads yaml-cpp box2d::box2d ZLIB::ZLIB
+  zstd::libzstd_shared)
 target_compile_definitions(asyncrl PUBLIC EIGEN_DONT_PARALLELIZE)
 if(ASYNCRL_SANITIZE)
   target_link_options(asyncrl INTERFACE $<BUILD_INTERFACE:-fsanitize=${ASYNCRL_SANITIZE}>)

@@ -14,6 +14,8 @@ packages=(
   libbox2d-dev         # physics (LunarLander, CarRacing)
   libyaml-cpp-dev      # configs
   libcli11-dev         # command line
+  zlib1g-dev           # CRC-32, zlib-compressed checkpoint sections
+  libzstd-dev          # zstd-compressed checkpoint sections
   libgtest-dev         # tests
   libgmock-dev
   libbenchmark-dev     # bench/

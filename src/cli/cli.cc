@@ -13,6 +13,7 @@
 
 #include "asyncrl/env/bench.h"
 #include "asyncrl/io/checkpoint.h"
+#include "asyncrl/io/checkpoint_bench.h"
 #include "asyncrl/io/config.h"
 #include "asyncrl/io/run_dir.h"
 #include "asyncrl/nn/bench.h"
@@ -21,6 +22,8 @@
 #include "asyncrl/runtime/report.h"
 #include "asyncrl/runtime/scale.h"
 #include "asyncrl/runtime/trainer.h"
+#include "asyncrl/util/build_info.h"
+#include "asyncrl/util/compress.h"
 #include "asyncrl/util/error.h"
 
 namespace asyncrl::cli {
@@ -140,15 +143,37 @@ int RunInspect(const std::string& target) {
     c = io::ReadCheckpointFile(target);
   }
   const auto& h = c.header;
-  std::printf("file: %s\nformat: %u\nalgo: %s\nenv_id: %s\nmodel: %s\nnum_params: %llu\n", path.c_str(),
-              io::kCheckpointFormat, h.algo.c_str(), h.env_id.c_str(), h.model_signature.c_str(),
-              static_cast<unsigned long long>(h.num_params));
+  std::printf("file: %s\nformat: %u\nalgo: %s\nenv_id: %s\nmodel: %s\nnum_params: %llu\n", path.c_str(), c.format,
+              h.algo.c_str(), h.env_id.c_str(), h.model_signature.c_str(), static_cast<unsigned long long>(h.num_params));
   std::printf("global_steps: %lld\nupdates: %lld\nepisodes: %lld\nwall_s: %s\nthreads: %d\n",
               static_cast<long long>(h.global_steps), static_cast<long long>(h.updates),
               static_cast<long long>(h.episodes), io::FormatDouble(h.wall_s).c_str(), h.threads);
-  size_t total = 0;
-  for (const auto& [name, bytes] : c.sections) total += bytes.size();
-  std::printf("sections: %zu (%zu bytes, every CRC-32 verified)\n", c.sections.size(), total);
+  // the build and machine that wrote it (format 1 files do not record them)
+  const Provenance& p = h.provenance;
+  const auto known = [](const std::string& s) { return s.empty() ? std::string("unknown") : s; };
+  std::printf("version: %s\ngit_commit: %s\ngit_dirty: %s\ncompiler: %s\ncompiler_flags: %s\ncpu_model: %s\n",
+              known(p.version).c_str(), known(p.git_commit).c_str(),
+              p.version.empty() ? "unknown" : (p.git_dirty ? "true" : "false"), known(p.compiler).c_str(),
+              known(p.compiler_flags).c_str(), known(p.cpu_model).c_str());
+  if (p.nproc > 0) {
+    std::printf("nproc: %d\n", p.nproc);
+  } else {
+    std::printf("nproc: unknown\n");
+  }
+  const std::string change = DescribeProvenanceChange(p, ThisBuild());
+  if (!change.empty()) std::printf("note: %s\n", change.c_str());
+  uint64_t raw = 0, stored = 0;
+  for (size_t i = 0; i < c.sections.size(); ++i) {
+    raw += c.sections[i].second.size();
+    stored += i < c.storage.size() ? c.storage[i].stored_bytes : c.sections[i].second.size();
+  }
+  std::printf("sections: %zu (%llu bytes, %llu on disk, every CRC-32 verified)\n", c.sections.size(),
+              static_cast<unsigned long long>(raw), static_cast<unsigned long long>(stored));
+  for (size_t i = 0; i < c.sections.size(); ++i) {
+    const io::SectionStorage s = i < c.storage.size() ? c.storage[i] : io::SectionStorage{};
+    std::printf("  %-12s %12zu bytes  %s %llu\n", c.sections[i].first.c_str(), c.sections[i].second.size(),
+                CodecName(s.codec), static_cast<unsigned long long>(s.stored_bytes));
+  }
   return 0;
 }
 
@@ -312,9 +337,13 @@ int Main(int argc, char** argv) {
   double bench_seconds = 0.5;
   auto* bench_cmd =
       app.add_subcommand("bench", "micro-benchmarks: nn (layers vs SGEMM), apply (shared RMSProp), env (steps/s)");
-  bench_cmd->add_option("what", bench_what, "nn | apply | env | all")
-      ->check(CLI::IsMember({"nn", "apply", "env", "all"}));
+  std::string bench_checkpoint, bench_out;
+  bench_cmd->add_option("what", bench_what, "nn | apply | env | all | checkpoint")
+      ->check(CLI::IsMember({"nn", "apply", "env", "all", "checkpoint"}));
   bench_cmd->add_option("--seconds", bench_seconds, "minimum seconds per case");
+  bench_cmd->add_option("--checkpoint", bench_checkpoint,
+                        "checkpoint: the checkpoint file whose sections are rewritten with each codec");
+  bench_cmd->add_option("--out", bench_out, "checkpoint: folder for the rewritten files (default: beside it)");
 
   try {
     app.parse(argc, argv);
@@ -365,6 +394,10 @@ int Main(int argc, char** argv) {
       if (bench_what == "apply" || bench_what == "all") optim::RunApplyBenchmark(std::cout, bench_seconds);
       if (bench_what == "env" || bench_what == "all") env::RunEnvBenchmark(std::cout, bench_seconds);
       if (bench_what == "nn" || bench_what == "all") nn::RunNnBenchmark(std::cout, bench_seconds);
+      if (bench_what == "checkpoint") {
+        if (bench_checkpoint.empty()) throw InputError("bench checkpoint: --checkpoint FILE is required");
+        io::RunCheckpointCompressionBenchmark(std::cout, bench_checkpoint, bench_out);
+      }
       return 0;
     }
   } catch (const InputError& e) {

@@ -432,6 +432,12 @@ std::vector<Field> CheckpointFields() {
              "and waiting for 16 of them would pause training for tens of ms; `off` otherwise "
              "(MLP iterations take microseconds; ACER and DQN workers would serialise their "
              "replay at every iteration start)."),
+      Choice("compression", S::At<&CheckpointConfig::compression>, {"auto", "none", "zstd", "zlib"},
+             "How sections are stored. `auto`: the worker sections, which hold the ACER and DQN "
+             "replays (pixel frames shrink several-fold), with zstd, the parameters raw; `zstd` or "
+             "`zlib`: every section with that codec; `none`: all raw. A section that does not get "
+             "smaller stays raw. Compression runs after the workers are released: it lengthens "
+             "the write, not the pause (figures in docs/BENCHMARKS.md)."),
   };
 }
 

@@ -1,29 +1,14 @@
 #include "asyncrl/util/crc32.h"
 
-#include <array>
+#include <zlib.h>
 
 namespace asyncrl {
-namespace {
 
-constexpr std::array<uint32_t, 256> MakeTable() {
-  std::array<uint32_t, 256> table{};
-  for (uint32_t i = 0; i < 256; ++i) {
-    uint32_t c = i;
-    for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-    table[i] = c;
-  }
-  return table;
-}
-
-constexpr std::array<uint32_t, 256> kTable = MakeTable();
-
-}  // namespace
-
+// zlib's crc32 is this CRC (same polynomial, reflection, initial value and final xor), with
+// a faster table-driven kernel; tests/util/crc32_test.cc checks it against the bitwise
+// definition and a checkpoint written before the switch
 uint32_t Crc32(const void* data, size_t size, uint32_t crc) {
-  const auto* p = static_cast<const uint8_t*>(data);
-  crc = ~crc;
-  for (size_t i = 0; i < size; ++i) crc = kTable[(crc ^ p[i]) & 0xFF] ^ (crc >> 8);
-  return ~crc;
+  return static_cast<uint32_t>(crc32_z(crc, static_cast<const Bytef*>(data), size));
 }
 
 }  // namespace asyncrl

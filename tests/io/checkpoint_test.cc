@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "asyncrl/io/run_dir.h"
+#include "asyncrl/util/crc32.h"
 #include "asyncrl/util/error.h"
 #include "asyncrl/util/rng.h"
 
@@ -35,6 +36,56 @@ Checkpoint Sample(int64_t steps = 1234) {
   c.sections.emplace_back("worker/1", std::vector<uint8_t>{});
   return c;
 }
+
+// A sample whose worker section holds frame-like bytes that compress (a replay's).
+Checkpoint WithReplay(int64_t steps = 1234) {
+  Checkpoint c = Sample(steps);
+  std::vector<uint8_t> frames(20000);
+  for (size_t i = 0; i < frames.size(); ++i) frames[i] = static_cast<uint8_t>((i / 50) % 7 * 30 + (i % 13 == 0));
+  c.sections.emplace_back("worker/2", std::move(frames));
+  return c;
+}
+
+// Where each section's head starts in a format-2 file (the offset of its name length).
+std::vector<size_t> SectionHeads(const std::vector<uint8_t>& b) {
+  const auto u64 = [&](size_t at) {
+    uint64_t v = 0;
+    for (int i = 0; i < 8; ++i) v |= static_cast<uint64_t>(b[at + i]) << (8 * i);
+    return v;
+  };
+  std::vector<size_t> heads;
+  size_t at = 16;
+  while (at + 8 <= b.size()) {
+    heads.push_back(at);
+    const uint64_t name = u64(at);
+    if (at + 8 + name + 1 + 16 + 4 > b.size()) break;
+    const size_t stored_at = at + 8 + name + 1;
+    at = stored_at + 16 + 4 + u64(stored_at);
+  }
+  return heads;
+}
+
+// Rewrites every section's CRC over the bytes that follow its head, where the lengths fit:
+// damage then reaches the decompressors instead of stopping at the CRC.
+void RefreshCrcs(std::vector<uint8_t>& b) {
+  for (size_t head : SectionHeads(b)) {
+    uint64_t name = 0, stored = 0;
+    for (int i = 0; i < 8; ++i) name |= static_cast<uint64_t>(b[head + i]) << (8 * i);
+    if (name > 256 || head + 8 + name + 21 > b.size()) return;
+    const size_t stored_at = head + 8 + name + 1;
+    for (int i = 0; i < 8; ++i) stored |= static_cast<uint64_t>(b[stored_at + i]) << (8 * i);
+    const size_t crc_at = stored_at + 16;
+    if (stored > b.size() - crc_at - 4) return;
+    const uint32_t crc = Crc32(b.data() + crc_at + 4, stored);
+    for (int i = 0; i < 4; ++i) b[crc_at + i] = static_cast<uint8_t>(crc >> (8 * i));
+  }
+}
+
+void PutU64(std::vector<uint8_t>& b, size_t at, uint64_t v) {
+  for (int i = 0; i < 8; ++i) b[at + i] = static_cast<uint8_t>(v >> (8 * i));
+}
+
+std::vector<uint8_t> Bytes(const std::string& s) { return {s.begin(), s.end()}; }
 
 std::string ErrorOf(std::span<const uint8_t> bytes) {
   try {
@@ -70,10 +121,10 @@ TEST(Checkpoint, EveryKindOfDamageIsNamed) {
   magic[0] = 'X';
   EXPECT_NE(ErrorOf(magic).find("wrong magic"), std::string::npos);
   std::vector<uint8_t> newer = good;
-  newer[8] = 2;  // the format version follows the 8-byte magic
-  EXPECT_NE(ErrorOf(newer).find("newer asyncrl (format 2"), std::string::npos) << ErrorOf(newer);
+  newer[8] = kCheckpointFormat + 1;  // the format version follows the 8-byte magic
+  EXPECT_NE(ErrorOf(newer).find("newer asyncrl (format 3"), std::string::npos) << ErrorOf(newer);
   std::vector<uint8_t> flipped = good;
-  flipped[flipped.size() - 70] ^= 0x20;  // inside the params payload
+  flipped[flipped.size() - 100] ^= 0x20;  // inside the params payload
   EXPECT_NE(ErrorOf(flipped).find("fails its CRC-32"), std::string::npos) << ErrorOf(flipped);
   std::vector<uint8_t> longer = good;
   longer.push_back(0);
@@ -95,27 +146,134 @@ TEST(CheckpointFuzz, RandomMutationsNeverCrash) {
   const uint64_t seed = 20261213;
   SCOPED_TRACE(::testing::Message() << "seed " << seed << ", " << iterations << " iterations");
   Rng rng(seed);
-  const std::vector<uint8_t> good = EncodeCheckpoint(Sample());
-  int rejected = 0;
+  // raw, and with the worker sections compressed by each codec
+  CheckpointWriteOptions zlib;
+  zlib.compression = "zlib";
+  const std::vector<std::vector<uint8_t>> goods = {EncodeCheckpoint(Sample()), EncodeCheckpoint(WithReplay()),
+                                                   EncodeCheckpoint(WithReplay(), zlib)};
+  int rejected = 0, past_crc = 0;
   for (int it = 0; it < iterations; ++it) {
+    const std::vector<uint8_t>& good = goods[it % goods.size()];
     std::vector<uint8_t> b = good;
     const int edits = 1 + static_cast<int>(rng.Below(4));
     for (int e = 0; e < edits; ++e) {
       switch (rng.Below(4)) {
-        case 0: b[rng.Below(b.size())] ^= static_cast<uint8_t>(1u << rng.Below(8)); break;
-        case 1: b[rng.Below(b.size())] = static_cast<uint8_t>(rng.Below(256)); break;
-        case 2: b.resize(rng.Below(b.size() + 1)); break;
-        default: b.insert(b.begin() + static_cast<long>(rng.Below(b.size() + 1)), static_cast<uint8_t>(rng.Below(256)));
+        case 0:
+          b[rng.Below(b.size())] ^= static_cast<uint8_t>(1u << rng.Below(8));
+          break;
+        case 1:
+          b[rng.Below(b.size())] = static_cast<uint8_t>(rng.Below(256));
+          break;
+        case 2:
+          b.resize(rng.Below(b.size() + 1));
+          break;
+        default:
+          b.insert(b.begin() + static_cast<long>(rng.Below(b.size() + 1)), static_cast<uint8_t>(rng.Below(256)));
       }
       if (b.empty()) break;
     }
+    // half the time the CRCs are made to match again: the lengths, codecs and compressed
+    // streams behind them must stand on their own
+    const bool refreshed = it % 2 == 1;
+    if (refreshed) RefreshCrcs(b);
     try {
       DecodeCheckpoint(b, "fuzz");
-    } catch (const InputError&) {
+    } catch (const InputError& e) {
       ++rejected;
+      if (refreshed && std::string(e.what()).find("CRC") == std::string::npos) ++past_crc;
     }
   }
-  EXPECT_GT(rejected, iterations * 9 / 10);  // almost every mutation is caught (CRCs)
+  EXPECT_GT(rejected, iterations * 8 / 10);  // almost every mutation is caught
+  EXPECT_GT(past_crc, iterations / 10);      // and many of them past a matching CRC
+}
+
+TEST(Checkpoint, AFormat1FileLoadsAndReencodesToTheSameBytes) {
+  // tests/io/data/ckpt-v1-dqn.bin: a DQN CartPole checkpoint (2 workers with replays)
+  // written by the format-1 build, before CRC-32 came from zlib. Its every CRC must still
+  // verify, and written again as format 1 it must be the same bytes.
+  const std::string path = std::string(ASYNCRL_SOURCE_DIR) + "/tests/io/data/ckpt-v1-dqn.bin";
+  const std::vector<uint8_t> golden = Bytes(ReadFile(path));
+  const Checkpoint c = DecodeCheckpoint(golden, path);
+  EXPECT_EQ(c.format, 1u);
+  EXPECT_EQ(c.header.algo, "dqn");
+  EXPECT_EQ(c.header.global_steps, 1501);
+  EXPECT_EQ(c.header.provenance, Provenance{});  // not recorded
+  ASSERT_TRUE(c.Has("worker/1"));
+  CheckpointWriteOptions v1;
+  v1.format = 1;
+  EXPECT_EQ(EncodeCheckpoint(c, v1), golden);
+  // and written as format 2 it reads back the same
+  const Checkpoint again = DecodeCheckpoint(EncodeCheckpoint(c), "v2");
+  EXPECT_EQ(again.format, kCheckpointFormat);
+  EXPECT_EQ(again.sections, c.sections);
+}
+
+TEST(Checkpoint, TheHeaderRecordsTheProvenance) {
+  Checkpoint c = Sample();
+  EXPECT_EQ(c.header.provenance, ThisBuild());  // a new checkpoint is this build's
+  c.header.provenance.git_commit = "0123456789abcdef0123456789abcdef01234567";
+  c.header.provenance.git_dirty = true;
+  c.header.provenance.cpu_model = "Some CPU @ 2.0GHz";
+  c.header.provenance.nproc = 48;
+  const Checkpoint d = DecodeCheckpoint(EncodeCheckpoint(c), "x");
+  EXPECT_EQ(d.header.provenance, c.header.provenance);
+}
+
+TEST(Checkpoint, CompressionStoresWorkerSectionsSmallerAndReadsThemBackExactly) {
+  const Checkpoint c = WithReplay();
+  const size_t raw_size = EncodeCheckpoint(c, CheckpointWriteOptions{.compression = "none"}).size();
+  for (const std::string compression : {"auto", "zstd", "zlib", "none"}) {
+    CheckpointWriteOptions o;
+    o.compression = compression;
+    const std::vector<uint8_t> bytes = EncodeCheckpoint(c, o);
+    const Checkpoint d = DecodeCheckpoint(bytes, compression);
+    ASSERT_EQ(d.sections, c.sections) << compression;
+    ASSERT_EQ(d.storage.size(), c.sections.size());
+    const Codec replay = d.storage[3].codec;  // worker/2
+    EXPECT_EQ(replay, compression == "none" ? Codec::kRaw : compression == "zlib" ? Codec::kZlib : Codec::kZstd);
+    EXPECT_EQ(d.storage[1].codec, Codec::kRaw) << "worker/0 (3 bytes) does not shrink: stored raw";
+    // params (all 0x11 here) stay raw under auto, compressed when a codec is named
+    EXPECT_EQ(d.storage[0].codec == Codec::kRaw, compression == "auto" || compression == "none") << compression;
+    if (compression != "none") {
+      EXPECT_LT(bytes.size() * 2, raw_size) << compression;
+    }
+  }
+  EXPECT_THROW(EncodeCheckpoint(c, CheckpointWriteOptions{.compression = "lz4"}), InputError);
+}
+
+TEST(Checkpoint, CompressedSectionLengthsAreCheckedBeforeAllocating) {
+  for (const std::string compression : {"zstd", "zlib"}) {
+    CheckpointWriteOptions o;
+    o.compression = compression;
+    const std::vector<uint8_t> good = EncodeCheckpoint(WithReplay(), o);
+    const std::vector<size_t> heads = SectionHeads(good);
+    ASSERT_EQ(heads.size(), 5u);
+    const size_t replay = heads[4];          // worker/2
+    const size_t codec_at = replay + 8 + 8;  // "worker/2" is 8 bytes
+    ASSERT_EQ(good[codec_at], compression == "zstd" ? 1 : 2);
+    const size_t raw_at = codec_at + 1 + 8;
+    const auto error_with_raw = [&](uint64_t raw) {
+      std::vector<uint8_t> b = good;
+      PutU64(b, raw_at, raw);
+      return ErrorOf(b);
+    };
+    // 2^62 bytes claimed: refused from the lengths alone (under ASan a try to allocate it aborts)
+    EXPECT_NE(error_with_raw(uint64_t{1} << 62).find("claims"), std::string::npos) << error_with_raw(uint64_t{1} << 62);
+    EXPECT_NE(error_with_raw(20001).find("section 'worker/2'"), std::string::npos) << error_with_raw(20001);
+    EXPECT_NE(error_with_raw(19999).find("section 'worker/2'"), std::string::npos) << error_with_raw(19999);
+    std::vector<uint8_t> unknown = good;
+    unknown[codec_at] = 9;
+    EXPECT_NE(ErrorOf(unknown).find("unknown codec 9"), std::string::npos) << ErrorOf(unknown);
+    // a raw section that claims another raw length
+    std::vector<uint8_t> raw = good;
+    raw[codec_at] = 0;
+    EXPECT_NE(ErrorOf(raw).find("raw section 'worker/2'"), std::string::npos) << ErrorOf(raw);
+    // damage inside the compressed bytes with a CRC to match: the codec's own check
+    std::vector<uint8_t> inside = good;
+    inside[inside.size() - 10] ^= 0x08;
+    RefreshCrcs(inside);
+    EXPECT_NE(ErrorOf(inside).find("section 'worker/2'"), std::string::npos) << ErrorOf(inside);
+  }
 }
 
 TEST(CheckpointFiles, TheFileWrittenInPiecesIsTheEncodedCheckpoint) {
@@ -123,13 +281,19 @@ TEST(CheckpointFiles, TheFileWrittenInPiecesIsTheEncodedCheckpoint) {
   // exactly EncodeCheckpoint's, which the reader and the format document describe
   const fs::path dir = fs::temp_directory_path() / ("asyncrl-ckpt-pieces-" + std::to_string(::getpid()));
   fs::remove_all(dir);
-  const Checkpoint c = Sample(1234);
-  const std::string path = WriteCheckpointFile(dir.string(), c, 3);
-  const std::string on_disk = ReadFile(path);
-  const std::vector<uint8_t> encoded = EncodeCheckpoint(c);
-  ASSERT_EQ(on_disk.size(), encoded.size());
-  EXPECT_TRUE(std::equal(encoded.begin(), encoded.end(), reinterpret_cast<const uint8_t*>(on_disk.data())));
-  EXPECT_EQ(ReadCheckpointFile(path).header.global_steps, 1234);
+  for (const std::string compression : {"auto", "zlib", "none"}) {
+    const Checkpoint c = WithReplay(1234);
+    CheckpointWriteOptions o;
+    o.compression = compression;
+    const std::string path = WriteCheckpointFile(dir.string(), c, 3, o);
+    const std::string on_disk = ReadFile(path);
+    const std::vector<uint8_t> encoded = EncodeCheckpoint(c, o);
+    ASSERT_EQ(on_disk.size(), encoded.size()) << compression;
+    EXPECT_TRUE(std::equal(encoded.begin(), encoded.end(), reinterpret_cast<const uint8_t*>(on_disk.data())));
+    const Checkpoint back = ReadCheckpointFile(path);
+    EXPECT_EQ(back.header.global_steps, 1234);
+    EXPECT_EQ(back.sections, c.sections);
+  }
   fs::remove_all(dir);
 }
 

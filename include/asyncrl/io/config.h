@@ -117,6 +117,7 @@ struct CheckpointConfig {
   int keep = 3;
   bool include_replay = true;
   std::string pause_within_iteration = "auto";  // auto | on | off
+  std::string compression = "auto";             // auto | none | zstd | zlib (io::CheckpointWriteOptions)
 };
 
 // Evaluation during training (runtime/periodic_eval.h): an evaluator thread of its own
