@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "asyncrl/io/checkpoint.h"
 #include "asyncrl/io/config.h"
 #include "asyncrl/runtime/trainer.h"
 #include "runtime/runtime_test_util.h"
@@ -97,7 +98,13 @@ TEST(AcerResume, WithoutReplayTheCheckpointIsSmallAndResumes) {
   c.checkpoint.include_replay = false;
   const TrainResult ro = Train(c, Quiet(without));
   EXPECT_EQ(rw.params_sha256, ro.params_sha256);  // the flag changes only what is saved
-  const auto size_with = fs::file_size(rw.last_checkpoint), size_without = fs::file_size(ro.last_checkpoint);
+  // the sections' bytes, decompressed (checkpoint.compression stores the replay smaller)
+  const auto raw_size = [](const std::string& path) {
+    size_t n = 0;
+    for (const auto& section : io::ReadCheckpointFile(path).sections) n += section.second.size();
+    return n;
+  };
+  const size_t size_with = raw_size(rw.last_checkpoint), size_without = raw_size(ro.last_checkpoint);
   // 2000 steps of CartPole replay: at least 2000 * (16 + 4 + 4 + 8) bytes more
   EXPECT_GT(size_with, size_without + 2000 * 32);
   ResumeOptions r = QuietResume(without);

@@ -149,7 +149,12 @@ TEST(DqnResume, CheckpointWithoutReplayIsSmallAndResumesWithAnEmptyReplay) {
   c.checkpoint.include_replay = false;
   const TrainResult b = Train(c, Quiet(without));
   EXPECT_EQ(a.params_sha256, b.params_sha256);  // the flag changes checkpoints only
-  const auto size = [](const std::string& p) { return static_cast<int64_t>(fs::file_size(p)); };
+  // the sections' bytes, decompressed (checkpoint.compression stores the replay smaller)
+  const auto size = [](const std::string& p) {
+    int64_t n = 0;
+    for (const auto& section : io::ReadCheckpointFile(p).sections) n += static_cast<int64_t>(section.second.size());
+    return n;
+  };
   // 2000 entries of 4 floats + action, reward, flags, priority: > 50 KB more with the replay
   EXPECT_GT(size(a.last_checkpoint), size(b.last_checkpoint) + 50000);
   const TrainResult r = Resume(QuietResume(without, 4000));
