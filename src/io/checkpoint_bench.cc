@@ -1,5 +1,6 @@
 #include "asyncrl/io/checkpoint_bench.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>

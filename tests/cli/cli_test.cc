@@ -11,6 +11,8 @@
 #include <sstream>
 #include <string>
 
+#include "asyncrl/util/build_info.h"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -176,6 +178,28 @@ fs::path OnlyCheckpoint(const fs::path& run) {
     if (e.path().extension() == ".bin") only = e.path();
   }
   return only;
+}
+
+// `asyncrl inspect` prints the provenance the checkpoint recorded: this build, this machine
+TEST(Cli, InspectPrintsTheBuildAndMachineThatWroteTheCheckpoint) {
+  const fs::path run = FinishedRun("inspect-provenance");
+  const Outcome o = RunCli("inspect " + run.string());
+  ASSERT_EQ(o.code, 0) << o.err;
+  const asyncrl::Provenance& p = asyncrl::ThisBuild();
+  for (const std::string& line :
+       {std::string("format: 2"), "version: " + p.version, "git_commit: " + p.git_commit,
+        std::string("git_dirty: ") + (p.git_dirty ? "true" : "false"), "compiler: " + p.compiler,
+        "compiler_flags: " + p.compiler_flags, "cpu_model: " + p.cpu_model, "nproc: " + std::to_string(p.nproc)}) {
+    EXPECT_NE(o.out.find(line + "\n"), std::string::npos) << line << "\n" << o.out;
+  }
+  // the same build and CPU: no note, unless the tree was dirty (nothing then says the
+  // uncommitted changes of the two builds were the same)
+  if (p.git_dirty) {
+    EXPECT_NE(o.out.find("note: another build or CPU than the checkpoint's: commit "), std::string::npos) << o.out;
+  } else {
+    EXPECT_EQ(o.out.find("note:"), std::string::npos) << o.out;
+  }
+  EXPECT_NE(o.out.find("worker/0"), std::string::npos) << o.out;  // how each section is stored
 }
 
 std::string Listing(const fs::path& run) {
