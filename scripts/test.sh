@@ -16,10 +16,11 @@ cmake --build build-tsan -j "$jobs" --target test_optim test_runtime
 (cd build-tsan && TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
   ctest --output-on-failure -R Concurrency)
 
-# AddressSanitizer: the checkpoint reader against randomly mutated files (10,000 mutations)
+# AddressSanitizer: the checkpoint reader against randomly mutated files (10,000 mutations),
+# and the decompressors against damaged streams and lying lengths
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DASYNCRL_SANITIZE=address \
   -DASYNCRL_BUILD_BENCH=OFF >/dev/null
-cmake --build build-asan -j "$jobs" --target test_io
+cmake --build build-asan -j "$jobs" --target test_io test_util
 (cd build-asan && ASYNCRL_FUZZ_ITERATIONS=${ASYNCRL_FUZZ_ITERATIONS:-10000} ASAN_OPTIONS=detect_leaks=1 \
-  ctest --output-on-failure -R 'Checkpoint')
+  ctest --output-on-failure -R 'Checkpoint|Compress')
 echo "test.sh: all tests passed"
