@@ -15,6 +15,8 @@ packages=(
   libyaml-cpp-dev      # configs
   nlohmann-json3-dev   # summary.json, eval.json
   libcli11-dev         # command line
+  zlib1g-dev           # CRC-32, zlib-compressed checkpoint sections
+  libzstd-dev          # zstd-compressed checkpoint sections
   libgtest-dev         # tests
   libgmock-dev
   libbenchmark-dev     # bench/

@@ -144,7 +144,9 @@ void Checkpointer::Write(io::Checkpoint& c) {
   // the logs reach the disk before the checkpoint that counts their rows
   logger_.Sync();
   static_assert(std::endian::native == std::endian::little, "checkpoints store little-endian floats");
-  totals_.last = io::WriteCheckpointFile(dir_, c, plan_.config.checkpoint.keep);
+  io::CheckpointWriteOptions options;
+  options.compression = plan_.config.checkpoint.compression;
+  totals_.last = io::WriteCheckpointFile(dir_, c, plan_.config.checkpoint.keep, options);
   ++totals_.written;
   std::error_code ec;
   const auto file = fs::file_size(totals_.last, ec);

@@ -5,6 +5,7 @@
 
 #include "asyncrl/algo/phase.h"
 #include "asyncrl/io/run_dir.h"
+#include "asyncrl/util/build_info.h"
 
 namespace asyncrl::runtime {
 
@@ -48,6 +49,15 @@ std::string SummaryJson(const io::Config& config, const std::string& model_signa
       .Add("stop_reason", result.stop_reason)
       .Add("params_sha256", result.params_sha256);
   if (!result.error.empty()) summary.Add("error", result.error);
+  // the build and machine that trained this session (report.md shows them)
+  const Provenance& build = ThisBuild();
+  summary.Add("version", build.version)
+      .Add("git_commit", build.git_commit)
+      .Add("git_dirty", build.git_dirty)
+      .Add("compiler", build.compiler)
+      .Add("compiler_flags", build.compiler_flags)
+      .Add("cpu_model", build.cpu_model)
+      .Add("nproc", build.nproc);
   return summary.ToString();
 }
 

@@ -14,6 +14,7 @@
 #include "asyncrl/nn/model.h"
 #include "asyncrl/runtime/factory.h"
 #include "asyncrl/runtime/session.h"
+#include "asyncrl/util/build_info.h"
 #include "asyncrl/util/error.h"
 
 namespace asyncrl::runtime {
@@ -89,6 +90,10 @@ TrainResult Resume(const ResumeOptions& options) {
   const io::Checkpoint ckpt = io::LoadNewestCheckpoint((dir / "checkpoints").string(), &path, &skipped);
   std::vector<std::string> notes;
   for (const auto& s : skipped) notes.push_back("skipping damaged " + s);
+  // allowed, but exactness is only promised on the same build and CPU
+  if (const std::string change = DescribeProvenanceChange(ckpt.header.provenance, ThisBuild()); !change.empty()) {
+    notes.push_back(change);
+  }
   const std::string what = "checkpoint " + path;
   if (std::find(Algorithms().begin(), Algorithms().end(), ckpt.header.algo) == Algorithms().end()) {
     throw InputError(what + ": algo '" + ckpt.header.algo + "' is not supported by this build");

@@ -121,6 +121,7 @@ struct CheckpointConfig {
   bool include_replay = true;
   bool check_free_space = true;  // skip a periodic checkpoint that cannot fit
   std::string pause_within_iteration = "auto";  // auto | on | off
+  std::string compression = "auto";             // auto | none | zstd | zlib (io::CheckpointWriteOptions)
 };
 
 // Evaluation during training (runtime/periodic_eval.h): an evaluator thread of its own
