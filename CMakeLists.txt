@@ -46,6 +46,9 @@ if(ASYNCRL_SANITIZE)
   target_compile_definitions(asyncrl_flags INTERFACE ASYNCRL_SANITIZE_${ASYNCRL_SANITIZE}=1)
 endif()
 
+# asyncrl/version.h: the version plugins are checked against (include/asyncrl/env/plugin.h)
+configure_file(cmake/version.h.in ${PROJECT_BINARY_DIR}/include/asyncrl/version.h @ONLY)
+
 # the library: everything but main. Each area (src/<area>/) is an object library, so a
 # test binary of one area builds and links only that area and the areas below it.
 set(ASYNCRL_AREAS util nn optim env replay algo io runtime cli)
@@ -58,9 +61,10 @@ foreach(area ${ASYNCRL_AREAS})
     continue()
   endif()
   add_library(asyncrl_obj_${area} OBJECT ${area_sources})
-  target_include_directories(asyncrl_obj_${area} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
+  target_include_directories(asyncrl_obj_${area} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+    $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>)
   target_link_libraries(asyncrl_obj_${area} PUBLIC Eigen3::Eigen ${OpenCV_LIBS} Threads::Threads yaml-cpp box2d::box2d
-    CLI11::CLI11 asyncrl_flags)
+    CLI11::CLI11 ${CMAKE_DL_LIBS} asyncrl_flags)
   target_compile_definitions(asyncrl_obj_${area} PRIVATE ASYNCRL_VERSION="${PROJECT_VERSION}")
   set_target_properties(asyncrl_obj_${area} PROPERTIES POSITION_INDEPENDENT_CODE ON)
   list(APPEND ASYNCRL_AREA_OBJECTS $<TARGET_OBJECTS:asyncrl_obj_${area}>)
@@ -70,8 +74,10 @@ add_library(asyncrl STATIC ${ASYNCRL_AREA_OBJECTS})
 add_library(asyncrl::asyncrl ALIAS asyncrl)
 target_include_directories(asyncrl PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(asyncrl PUBLIC Eigen3::Eigen ${OpenCV_LIBS} Threads::Threads yaml-cpp box2d::box2d)
+# CLI11 is private to src/cli (no public header uses it): consumers do not need it
+target_link_libraries(asyncrl PUBLIC Eigen3::Eigen ${OpenCV_LIBS} Threads::Threads yaml-cpp box2d::box2d ${CMAKE_DL_LIBS})
 target_compile_definitions(asyncrl PUBLIC EIGEN_DONT_PARALLELIZE)
 if(ASYNCRL_SANITIZE)
   target_link_options(asyncrl INTERFACE $<BUILD_INTERFACE:-fsanitize=${ASYNCRL_SANITIZE}>)
@@ -85,15 +91,49 @@ set(ASYNCRL_DEPS_optim util optim)
 set(ASYNCRL_DEPS_io util io)
 set(ASYNCRL_DEPS_replay util nn replay)
 
+# asyncrl::plugin: what an env plugin (a MODULE library, include/asyncrl/env/plugin.h)
+# builds with: the headers and what they include, no asyncrl library. The plugin's
+# asyncrl symbols resolve against the executable that loads it.
+add_library(asyncrl_plugin INTERFACE)
+set_target_properties(asyncrl_plugin PROPERTIES EXPORT_NAME plugin)
+add_library(asyncrl::plugin ALIAS asyncrl_plugin)
+target_include_directories(asyncrl_plugin INTERFACE
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(asyncrl_plugin INTERFACE Eigen3::Eigen ${OpenCV_LIBS})
+target_compile_definitions(asyncrl_plugin INTERFACE EIGEN_DONT_PARALLELIZE)
+target_compile_features(asyncrl_plugin INTERFACE cxx_std_20)
+
 add_executable(asyncrl_cli src/cli/main.cc)
 set_target_properties(asyncrl_cli PROPERTIES OUTPUT_NAME asyncrl)
-target_link_libraries(asyncrl_cli PRIVATE asyncrl asyncrl_flags)
+# the whole library, its symbols exported: plugins link against the executable
+set_target_properties(asyncrl_cli PROPERTIES ENABLE_EXPORTS ON)
+target_link_libraries(asyncrl_cli PRIVATE "$<LINK_LIBRARY:WHOLE_ARCHIVE,asyncrl>" asyncrl_flags)
 
 # tests: one binary per area folder (tests/<area>/*_test.cc), each test case registered with CTest
 if(ASYNCRL_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   include(GoogleTest)
+  # env plugins the CLI tests load: tests/env/plugins/<name>.cc -> test_plugins/<name>.so,
+  # and the worked example's Pendulum-v1 -> test_plugins/pendulum.so
+  set(ASYNCRL_TEST_PLUGINS)
+  file(GLOB plugin_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/env/plugins/*.cc)
+  foreach(src ${plugin_sources})
+    get_filename_component(name ${src} NAME_WE)
+    add_library(test_plugin_${name} MODULE ${src})
+    list(APPEND ASYNCRL_TEST_PLUGINS test_plugin_${name})
+  endforeach()
+  add_library(test_plugin_pendulum MODULE examples/custom_env/pendulum.cc examples/custom_env/plugin.cc)
+  list(APPEND ASYNCRL_TEST_PLUGINS test_plugin_pendulum)
+  foreach(plugin ${ASYNCRL_TEST_PLUGINS})
+    string(REPLACE "test_plugin_" "" name ${plugin})
+    target_link_libraries(${plugin} PRIVATE asyncrl_plugin asyncrl_flags)
+    set_target_properties(${plugin} PROPERTIES PREFIX "" OUTPUT_NAME ${name}
+      LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/test_plugins)
+  endforeach()
+
   file(GLOB ASYNCRL_TEST_AREAS LIST_DIRECTORIES true ${PROJECT_SOURCE_DIR}/tests/*)
   foreach(area_dir ${ASYNCRL_TEST_AREAS})
     if(NOT IS_DIRECTORY ${area_dir})
@@ -124,6 +164,10 @@ if(ASYNCRL_BUILD_TESTS)
     if(NOT DEFINED ASYNCRL_DEPS_${area})
       add_dependencies(test_${area} asyncrl_cli)
     endif()
+    if(area STREQUAL "cli")
+      add_dependencies(test_cli ${ASYNCRL_TEST_PLUGINS})
+      target_compile_definitions(test_cli PRIVATE ASYNCRL_TEST_PLUGIN_DIR="${PROJECT_BINARY_DIR}/test_plugins")
+    endif()
     gtest_discover_tests(test_${area} DISCOVERY_TIMEOUT 60
       PROPERTIES LABELS ${area})
   endforeach()
@@ -140,16 +184,22 @@ if(ASYNCRL_BUILD_BENCH)
 endif()
 
 # install: library, headers, CMake package config (find_package(asyncrl) -> asyncrl::asyncrl)
-install(TARGETS asyncrl asyncrl_cli EXPORT asyncrlTargets
+install(TARGETS asyncrl asyncrl_plugin asyncrl_cli EXPORT asyncrlTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY include/asyncrl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES ${PROJECT_BINARY_DIR}/include/asyncrl/version.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/asyncrl)
+# share/asyncrl: the shipped configs, and the plotting scripts an installed `asyncrl report`
+# and `asyncrl scale` find beside bin/ (src/runtime/python.cc FindScript)
+install(DIRECTORY configs DESTINATION ${CMAKE_INSTALL_DATADIR}/asyncrl)
+install(PROGRAMS scripts/plot_run.py scripts/plot_scale.py DESTINATION ${CMAKE_INSTALL_DATADIR}/asyncrl)
+install(FILES LICENSE CHANGELOG.md README.md DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/asyncrl)
 install(EXPORT asyncrlTargets NAMESPACE asyncrl:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/asyncrl)
 configure_package_config_file(cmake/asyncrlConfig.cmake.in
   ${PROJECT_BINARY_DIR}/asyncrlConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/asyncrl)
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/asyncrlConfigVersion.cmake
-  COMPATIBILITY SameMajorVersion)
+  COMPATIBILITY SameMinorVersion)  # 0.x: only the same minor version is compatible
 install(FILES ${PROJECT_BINARY_DIR}/asyncrlConfig.cmake ${PROJECT_BINARY_DIR}/asyncrlConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/asyncrl)

@@ -12,6 +12,9 @@
 #include <vector>
 
 #include "asyncrl/env/bench.h"
+#include "asyncrl/env/check.h"
+#include "asyncrl/env/plugin.h"
+#include "asyncrl/env/registry.h"
 #include "asyncrl/io/checkpoint.h"
 #include "asyncrl/io/config.h"
 #include "asyncrl/io/run_dir.h"
@@ -37,6 +40,7 @@ struct TrainArgs {
   std::optional<double> target_return;
   std::string run_dir;
   std::vector<std::string> sets;
+  std::vector<std::string> plugins;
   bool plain = false;
   bool quiet = false;
 };
@@ -70,6 +74,91 @@ std::string DescribeRunDir(const std::string& dir) {
 
 int Finish(const runtime::TrainResult& r, const std::string& run_dir, const std::string& resume_dir);
 
+// Plugin paths made absolute against the working directory (an existing file also
+// canonical), so that a run's config.yaml names the same files from anywhere.
+std::vector<std::string> AbsolutePluginPaths(const std::vector<std::string>& paths) {
+  std::vector<std::string> out;
+  for (const std::string& p : paths) {
+    std::error_code ec;
+    const std::filesystem::path canonical = std::filesystem::canonical(p, ec);
+    out.push_back(ec ? std::filesystem::absolute(p).lexically_normal().string() : canonical.string());
+  }
+  return out;
+}
+
+// env::LoadPlugins, its errors prefixed with where the paths came from
+void LoadPluginsFor(const std::string& where, const std::vector<std::string>& paths) {
+  try {
+    env::LoadPlugins(paths);
+  } catch (const InputError& e) {
+    throw InputError(where + ": " + e.what());
+  }
+}
+
+// `asyncrl resume` loads the plugins its run trained with before the run's config is
+// checked (runtime::Resume looks env.id up); a run without a readable config.yaml is left
+// to Resume to report.
+void LoadRunPlugins(const std::string& run_dir) {
+  const std::filesystem::path config = std::filesystem::path(run_dir) / "config.yaml";
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(config, ec)) return;
+  LoadPluginsFor(config.string() + ": env.plugins", io::LoadConfigFile(config.string()).env.plugins);
+}
+
+std::string FormatSpace(const env::Space& s) {
+  if (s.discrete()) return s.ToString();
+  // Box(3) [-1, 1] when every element has the same bounds, else Box(3)
+  for (std::size_t i = 1; i < s.low.size(); ++i) {
+    if (s.low[i] != s.low[0] || s.high[i] != s.high[0]) return s.ToString();
+  }
+  if (s.low.empty()) return s.ToString();
+  return s.ToString() + " [" + io::FormatDouble(s.low[0]) + ", " + io::FormatDouble(s.high[0]) + "]";
+}
+
+// `asyncrl envs`: every registered id, its spaces, limit, threshold and origin
+int RunEnvs(const std::vector<std::string>& plugins) {
+  LoadPluginsFor("--plugin", AbsolutePluginPaths(plugins));
+  std::printf("%-28s %-22s %-22s %6s %9s  %s\n", "id", "observation", "action", "limit", "threshold", "from");
+  for (const env::Registration& r : env::Registrations()) {
+    std::string obs = "?", act = "?";
+    try {
+      const std::unique_ptr<env::Env> e = r.make();
+      obs = FormatSpace(e->observation_space());
+      act = FormatSpace(e->action_space());
+    } catch (const std::exception& e) {
+      obs = std::string("(factory threw: ") + e.what() + ")";
+    }
+    const std::string limit = r.spec.max_episode_steps > 0 ? std::to_string(r.spec.max_episode_steps) : "none";
+    const std::string threshold = r.spec.has_reward_threshold ? io::FormatDouble(r.spec.reward_threshold) : "none";
+    std::printf("%-28s %-22s %-22s %6s %9s  %s\n", r.spec.id.c_str(), obs.c_str(), act.c_str(), limit.c_str(),
+                threshold.c_str(), r.origin.c_str());
+  }
+  return 0;
+}
+
+struct CheckEnvArgs {
+  std::string id;
+  std::vector<std::string> plugins;
+  env::CheckOptions options;
+};
+
+// `asyncrl check-env`: the conformance checks, one line each; 0 all passed, 1 one failed
+int RunCheckEnv(const CheckEnvArgs& args) {
+  LoadPluginsFor("--plugin", AbsolutePluginPaths(args.plugins));
+  const std::vector<env::CheckResult> results = env::CheckEnv(args.id, args.options);
+  int failed = 0;
+  for (const env::CheckResult& r : results) {
+    std::printf("%s  %-26s %s\n", r.passed ? "pass" : "FAIL", r.name.c_str(), r.what.c_str());
+    if (!r.passed) {
+      std::printf("      %s\n", r.detail.c_str());
+      ++failed;
+    }
+  }
+  std::printf("%s: %zu of %zu checks passed (seed %llu, %d steps)\n", args.id.c_str(), results.size() - failed,
+              results.size(), static_cast<unsigned long long>(args.options.seed), args.options.steps);
+  return failed == 0 ? 0 : 1;
+}
+
 int RunTrain(const TrainArgs& args) {
   std::vector<std::string> overrides = args.sets;
   // the command-line flags override their keys, after any --set
@@ -82,7 +171,11 @@ int RunTrain(const TrainArgs& args) {
     overrides.push_back("runtime.stop_on_target=true");
   }
   if (!args.run_dir.empty()) overrides.push_back("runtime.run_dir=" + args.run_dir);
-  const io::Config config = io::LoadConfigFile(args.config, overrides);
+  io::Config config = io::LoadConfigFile(args.config, overrides);
+  // --plugin appends to env.plugins; config.yaml records absolute paths for resume and eval
+  for (const std::string& p : args.plugins) config.env.plugins.push_back(p);
+  config.env.plugins = AbsolutePluginPaths(config.env.plugins);
+  LoadPluginsFor("env.plugins", config.env.plugins);
 
   runtime::TrainOptions options;
   options.config_path = args.config;
@@ -236,6 +329,9 @@ int Main(int argc, char** argv) {
                         "runtime.stop_on_target=true)");
   train_cmd->add_option("--run-dir", train.run_dir, "run directory (default runs/<config>-<time>)");
   train_cmd->add_option("--set", train.sets, "override any key: --set a3c.t_max=20 (repeatable)");
+  train_cmd->add_option("--plugin", train.plugins,
+                        "load an env plugin (a shared library, docs/ENVS.md) before the env is looked up; "
+                        "appended to env.plugins (repeatable)");
   train_cmd->add_flag("--plain", train.plain, "plain progress lines instead of the live status line");
   train_cmd->add_flag("--quiet", train.quiet, "no progress output");
 
@@ -304,6 +400,20 @@ int Main(int argc, char** argv) {
   scale_cmd->add_option("--out", scale.out_dir, "output folder (default out/scale/<config>-<time>; must be new or empty)");
   scale_cmd->add_option("--set", scale.overrides, "override any config key for every run (repeatable)");
 
+  std::vector<std::string> envs_plugins;
+  auto* envs_cmd = app.add_subcommand("envs", "list the registered envs: spaces, step limit, reward threshold, origin");
+  envs_cmd->add_option("--plugin", envs_plugins, "load an env plugin first (repeatable)");
+
+  CheckEnvArgs check;
+  auto* check_cmd = app.add_subcommand(
+      "check-env", "run the conformance checks on a registered env (determinism, bounds, done flags, time limit, "
+                   "save/restore, render); exit 1 when one fails");
+  check_cmd->add_option("id", check.id, "env id, e.g. CartPole-v1 or mylab/Gridworld-v0")->required();
+  check_cmd->add_option("--plugin", check.plugins, "load an env plugin first (repeatable)");
+  check_cmd->add_option("--steps", check.options.steps, "random-play steps of the longer checks (>= 100)")
+      ->capture_default_str();
+  check_cmd->add_option("--seed", check.options.seed, "seed of the envs and the random actions")->capture_default_str();
+
   std::string inspect_target;
   auto* inspect_cmd = app.add_subcommand("inspect", "verify a checkpoint (or a run's newest) and print its header");
   inspect_cmd->add_option("target", inspect_target, "checkpoint file or run directory")->required();
@@ -334,10 +444,13 @@ int Main(int argc, char** argv) {
     if (*resume_cmd) {
       if (resume_quiet) resume.console = runtime::TrainOptions::Console::kQuiet;
       else if (resume_plain) resume.console = runtime::TrainOptions::Console::kPlain;
+      LoadRunPlugins(resume.run_dir);
       std::fprintf(stderr, "asyncrl resume: %s\n", resume.run_dir.c_str());
       return Finish(runtime::Resume(resume), resume.run_dir, resume.run_dir);
     }
     if (*inspect_cmd) return RunInspect(inspect_target);
+    if (*envs_cmd) return RunEnvs(envs_plugins);
+    if (*check_cmd) return RunCheckEnv(check);
     if (*eval_cmd) return RunEval(eval);
     if (*report_cmd) {
       const runtime::ReportResult r = runtime::WriteReport(report_dir, report);

@@ -338,9 +338,20 @@ StepResult LunarLander::Episode::Advance(const LunarLanderOptions& o, LoggedActi
   return r;
 }
 
+// The angle (observation element 4) is not wrapped, as in Gymnasium: a lander that spins
+// past a full turn leaves its nominal [-2 pi, 2 pi] (about 1 % of random-play episodes).
+constexpr int kUnwrappedAngle = 4;
+
 const EnvSpec& LunarLander::Spec() {
   static const EnvSpec spec{
-      .id = "LunarLander-v3", .max_episode_steps = 1000, .reward_threshold = 200.0, .has_reward_threshold = true};
+      .id = "LunarLander-v3",
+      .max_episode_steps = 1000,
+      .reward_threshold = 200.0,
+      .has_reward_threshold = true,
+      .render_fps = 50.0,
+      .has_noop = true,
+      .noop_index = 0,  // do nothing
+      .nominal_bound_elements = {kUnwrappedAngle}};
   return spec;
 }
 
@@ -348,7 +359,12 @@ const EnvSpec& LunarLander::ContinuousSpec() {
   static const EnvSpec spec{.id = "LunarLanderContinuous-v3",
                             .max_episode_steps = 1000,
                             .reward_threshold = 200.0,
-                            .has_reward_threshold = true};
+                            .has_reward_threshold = true,
+                            .render_fps = 50.0,
+                            .has_noop = true,
+                            // main engine off (<= 0), side engines off (|x| <= 0.5)
+                            .noop_values = {0.0f, 0.0f},
+                            .nominal_bound_elements = {kUnwrappedAngle}};
   return spec;
 }
 

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <mutex>
 #include <opencv2/imgproc.hpp>
 
 #include "asyncrl/env/state_io.h"
@@ -581,23 +583,19 @@ double RawReward(const Env& env, const StepResult& result) {
 // --- the builder --------------------------------------------------------------------
 
 std::optional<Action> NoopActionOf(const std::string& id) {
-  static constexpr float kZero2[2] = {0.0f, 0.0f};
-  static constexpr float kZero3[3] = {0.0f, 0.0f, 0.0f};
+  // the registry keeps each spec for the life of the process: noop_values stays valid
+  static std::mutex mutex;
+  static std::map<std::string, std::vector<float>> values;  // guarded by mutex
+  const EnvSpec spec = SpecOf(id);
+  if (!spec.has_noop) return std::nullopt;
   Action a;
-  if (id == "Acrobot-v1" || id == "MountainCar-v0") {
-    a.index = 1;  // zero torque; no push
-    return a;
+  a.index = spec.noop_index;
+  if (!spec.noop_values.empty()) {
+    std::lock_guard lock(mutex);
+    auto it = values.try_emplace(id, spec.noop_values).first;
+    a.values = it->second;
   }
-  if (id == "LunarLander-v3" || id == "CarRacingDiscrete-v3") return a;  // 0: do nothing
-  if (id == "LunarLanderContinuous-v3") {
-    a.values = kZero2;  // main engine off (<= 0), side engines off (|x| <= 0.5)
-    return a;
-  }
-  if (id == "CarRacing-v3") {
-    a.values = kZero3;  // no steering, gas or brake
-    return a;
-  }
-  return std::nullopt;
+  return a;
 }
 
 std::unique_ptr<Env> MakePixelEnv(const std::string& id, const PixelOptions& o) {

@@ -47,7 +47,8 @@ Range RightOpen(double lo, double hi) { return {lo, hi, false, true}; }  // [lo,
 Range Finite() { return {}; }
 
 // where a field lives inside Config; the variant alternative is the field's type
-using Ref = std::variant<int*, int64_t*, uint64_t*, float*, double*, bool*, std::string*, std::vector<int>*>;
+using Ref = std::variant<int*, int64_t*, uint64_t*, float*, double*, bool*, std::string*, std::vector<int>*,
+                         std::vector<std::string>*>;
 using RefFn = Ref (*)(Config&);
 
 template <auto kSection>
@@ -134,6 +135,10 @@ std::vector<Field> EnvFields() {
       Text("id", S::At<&EnvConfig::id>,
            "Environment id, e.g. `CartPole-v1`. Checked against the environment registry "
            "when the run starts."),
+      Text("plugins", S::At<&EnvConfig::plugins>,
+           "Env plugins (shared libraries, docs/ENVS.md) loaded before `id` is looked up, e.g. "
+           "`[build/libpendulum.so]`; `--plugin P` on the command line appends to it. The "
+           "resolved config.yaml records absolute paths, which `resume` and `eval` load."),
       Number("max_episode_steps", S::At<&EnvConfig::max_episode_steps>, AtLeast(0),
              "Step limit per episode; an episode that reaches it is truncated (the return "
              "bootstraps from V(s')), not terminated. 0: the registry's limit for the id "
@@ -764,6 +769,20 @@ void Assign(const Field& f, Config& config, const YAML::Node& node, const std::s
                    if (!ok) Fail(origin, f.path, "expected a list of integers, got " + Describe(node));
                    *p = std::move(values);
                  },
+                 [&](std::vector<std::string>* p) {
+                   std::vector<std::string> values;
+                   if (node.IsNull()) {
+                     p->clear();
+                     return;
+                   }
+                   bool ok = node.IsSequence();
+                   for (std::size_t i = 0; ok && i < node.size(); ++i) {
+                     ok = node[i].IsScalar() && !node[i].Scalar().empty();
+                     if (ok) values.push_back(node[i].Scalar());
+                   }
+                   if (!ok) Fail(origin, f.path, "expected a list of strings, got " + Describe(node));
+                   *p = std::move(values);
+                 },
              },
              f.ref(config));
 }
@@ -900,6 +919,7 @@ void ValidateWith(const Config& config, const Origins& origins, const std::strin
                          check_number((*p)[i], f.path + "[" + std::to_string(i) + "]");
                        }
                      },
+                     [&](const std::vector<std::string>*) {},
                  },
                  ConstRef(f, config));
     }
@@ -1026,6 +1046,11 @@ std::string YamlValue(const Field& f, const Config& config) {
             for (const int v : *p) items.push_back(std::to_string(v));
             return "[" + Join(items, ", ") + "]";
           },
+          [](const std::vector<std::string>* p) {
+            std::vector<std::string> items;
+            for (const std::string& v : *p) items.push_back(YamlString(v));
+            return "[" + Join(items, ", ") + "]";
+          },
       },
       ConstRef(f, config));
 }
@@ -1040,6 +1065,7 @@ std::string TypeName(const Field& f) {
                         [](const bool*) { return "bool"; },
                         [](const std::string*) { return "string"; },
                         [](const std::vector<int>*) { return "list of integers"; },
+                        [](const std::vector<std::string>*) { return "list of strings"; },
                     },
                     ConstRef(f, Config{}));
 }
@@ -1062,6 +1088,7 @@ std::string AllowedText(const Field& f, bool code) {
             return Join(items, ", ");
           },
           [&](const std::vector<int>*) { return "each in " + RangeText(f.range); },
+          [&](const std::vector<std::string>*) { return std::string("paths"); },
       },
       ConstRef(f, Config{}));
 }

@@ -10,6 +10,7 @@
 #include <optional>
 
 #include "asyncrl/env/pixels.h"
+#include "asyncrl/env/plugin.h"
 #include "asyncrl/io/run_dir.h"
 #include "asyncrl/io/video.h"
 #include "asyncrl/runtime/factory.h"
@@ -95,12 +96,7 @@ uint64_t EvalEpisodeSeed(uint64_t seed, int episode) {
 }
 
 double DefaultFps(const io::Config& config) {
-  const std::string& id = config.env.id;
-  double fps = 30.0;
-  if (id.rfind("CartPole", 0) == 0 || id.rfind("LunarLander", 0) == 0 || id.rfind("CarRacing", 0) == 0)
-    fps = 50.0;
-  else if (id.rfind("Acrobot", 0) == 0)
-    fps = 15.0;
+  double fps = env::SpecOf(config.env.id).render_fps;
   if (config.env.pixels && config.env.action_repeat > 1) fps /= config.env.action_repeat;
   return fps;
 }
@@ -149,6 +145,12 @@ Policy LoadPolicy(const std::string& target) {
   }
   const std::string what = "checkpoint " + policy.checkpoint_path;
   policy.config = io::ParseConfig(c.header.config_yaml, what + " (config)");
+  // the envs of the plugins the run trained with, before anything looks its id up
+  try {
+    env::LoadPlugins(policy.config.env.plugins);
+  } catch (const InputError& e) {
+    throw InputError(what + " (config) env.plugins: " + e.what());
+  }
   policy.params = ReadParams(c, what);
   policy.header = c.header;
   return policy;

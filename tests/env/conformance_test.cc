@@ -1,11 +1,15 @@
 // The checks every registered env must pass (STYLE.md habit 9), run against each id of
 // RegisteredIds(): an env added to the registry is covered without touching this file.
+// The checks themselves are env::CheckEnv (src/env/check.cc), the code `asyncrl
+// check-env` runs; this file asserts them and that they can fail.
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <cmath>
-#include <opencv2/core.hpp>
+#include <atomic>
+#include <cstdio>
+#include <cstdlib>
 
+#include "asyncrl/env/check.h"
 #include "asyncrl/env/registry.h"
 #include "asyncrl/util/error.h"
 #include "env/env_test_util.h"
@@ -13,263 +17,13 @@
 namespace asyncrl::env {
 namespace {
 
-using testing::ObsBuffer;
-using testing::Rollout;
-using testing::RunRandom;
-using testing::TestSeed;
+class Conformance : public ::testing::TestWithParam<std::string> {};
 
-class Conformance : public ::testing::TestWithParam<std::string> {
- protected:
-  std::unique_ptr<Env> MakeEnv(int max_steps = 0) const { return Make(GetParam(), max_steps); }
-  // A constant valid action: index 0 for Discrete, zeros for Box (an empty Action is not
-  // an element of a Box space).
-  Action Constant(const Env& env) {
-    zeros_.assign(static_cast<std::size_t>(env.action_space().Size()), 0.0f);
-    Action a;
-    if (!env.action_space().discrete()) a.values = zeros_;
-    return a;
-  }
-
- private:
-  std::vector<float> zeros_;
-};
-
-TEST_P(Conformance, SpecMatchesRegistry) {
-  const std::unique_ptr<Env> env = MakeEnv();
-  const EnvSpec spec = SpecOf(GetParam());
-  EXPECT_EQ(env->spec().id, GetParam());
-  EXPECT_EQ(env->spec().max_episode_steps, spec.max_episode_steps);
-  EXPECT_EQ(env->spec().reward_threshold, spec.reward_threshold);
-  EXPECT_GT(env->observation_space().Size(), 0);
-  EXPECT_GT(env->action_space().Size(), 0);
-}
-
-TEST_P(Conformance, SameSeedAndActionsGiveIdenticalTrajectories) {
-  const uint64_t seed = TestSeed(2024);
-  const std::unique_ptr<Env> a = MakeEnv(), b = MakeEnv();
-  std::vector<float> oa = ObsBuffer(*a), ob = ObsBuffer(*b);
-  a->Reset(seed, oa);
-  b->Reset(seed, ob);
-  EXPECT_EQ(oa, ob);
-  Rng ra(seed), rb(seed);
-  const Rollout ta = RunRandom(*a, ra, 1500), tb = RunRandom(*b, rb, 1500);
-  EXPECT_GT(ta.resets, 0);
-  EXPECT_TRUE(ta == tb);
-
-  // reseeding replays the first observation
-  std::vector<float> again = ObsBuffer(*a);
-  a->Reset(seed, again);
-  EXPECT_EQ(again, oa);
-}
-
-TEST_P(Conformance, AnotherSeedDiffers) {
-  const uint64_t seed = TestSeed(1);
-  const std::unique_ptr<Env> env = MakeEnv();
-  std::vector<float> o1 = ObsBuffer(*env), o2 = ObsBuffer(*env);
-  env->Reset(seed, o1);
-  env->Reset(seed + 1, o2);
-  EXPECT_NE(o1, o2);
-  // and an unseeded Reset continues the stream rather than repeating it
-  std::vector<float> o3 = ObsBuffer(*env);
-  env->Reset(std::nullopt, o3);
-  EXPECT_NE(o2, o3);
-}
-
-// Observation elements whose declared bounds are Gymnasium's nominal ones, which the
-// physics can leave. LunarLander's angle (element 4) is not wrapped, so a lander that spins
-// past a full turn leaves [-2 pi, 2 pi] (about 1 % of random-play episodes), exactly as in
-// Gymnasium; those elements are only checked to be finite.
-std::vector<int> NominalBoundElements(const std::string& id) {
-  if (id == "LunarLander-v3" || id == "LunarLanderContinuous-v3") return {4};
-  return {};
-}
-
-TEST_P(Conformance, ObservationsStayInBounds) {
-  const uint64_t seed = TestSeed(77);
-  const std::unique_ptr<Env> env = MakeEnv();
-  const Space& space = env->observation_space();
-  const std::vector<int> nominal = NominalBoundElements(GetParam());
-  auto inside = [&](std::vector<float> o) {
-    for (int i : nominal) {
-      if (std::isfinite(o[static_cast<std::size_t>(i)])) o[static_cast<std::size_t>(i)] = space.low[i];
-    }
-    return space.Contains(o);
-  };
-  std::vector<float> obs = ObsBuffer(*env);
-  env->Reset(seed, obs);
-  ASSERT_TRUE(space.Contains(obs));
-  Rng rng(seed);
-  const Rollout r = RunRandom(*env, rng, 3000);
-  for (std::size_t t = 0; t < r.steps.size(); ++t) {
-    const std::vector<float>& o = r.steps[t].obs;
-    ASSERT_TRUE(std::all_of(o.begin(), o.end(), [](float v) { return std::isfinite(v); })) << "step " << t;
-    ASSERT_TRUE(inside(o)) << "step " << t;
-    if (!r.reset_obs[t].empty()) {
-      ASSERT_TRUE(space.Contains(r.reset_obs[t])) << "reset after step " << t;
-    }
-  }
-}
-
-TEST_P(Conformance, TruncationComesOnlyFromTheTimeLimit) {
-  const uint64_t seed = TestSeed(5);
-  for (int limit : {0, 7}) {
-    SCOPED_TRACE(::testing::Message() << "limit override " << limit);
-    const std::unique_ptr<Env> env = MakeEnv(limit);
-    const int max_steps = env->spec().max_episode_steps;
-    std::vector<float> obs = ObsBuffer(*env);
-    env->Reset(seed, obs);
-    Rng rng(seed);
-    std::vector<float> values;
-    int elapsed = 0, truncations = 0;
-    for (int t = 0; t < 3000; ++t) {
-      const StepResult r = env->Step(testing::RandomAction(env->action_space(), rng, values), obs);
-      ++elapsed;
-      ASSERT_EQ(r.truncated, elapsed == max_steps) << "step " << elapsed << " of an episode";
-      if (r.done()) {
-        truncations += r.truncated;
-        EXPECT_THROW(env->Step(testing::RandomAction(env->action_space(), rng, values), obs), InternalError);
-        env->Reset(std::nullopt, obs);
-        elapsed = 0;
-      }
-    }
-    if (limit == 7) {
-      EXPECT_GT(truncations, 0);
-    }
-  }
-  // the env itself never truncates
-  const std::unique_ptr<Env> raw = MakeUnwrapped(GetParam());
-  std::vector<float> obs = ObsBuffer(*raw);
-  raw->Reset(seed, obs);
-  Rng rng(seed);
-  const Rollout r = RunRandom(*raw, rng, 3000);
-  for (const auto& s : r.steps) ASSERT_FALSE(s.truncated);
-}
-
-TEST_P(Conformance, StepBeforeResetAndAfterEndThrow) {
-  const std::unique_ptr<Env> env = MakeEnv(3);
-  std::vector<float> obs = ObsBuffer(*env);
-  const Action a = Constant(*env);
-  EXPECT_THROW(env->Step(a, obs), InternalError);
-  env->Reset(1, obs);
-  StepResult r;
-  while (!r.done()) r = env->Step(a, obs);
-  EXPECT_THROW(env->Step(a, obs), InternalError);
-  // Reset after the end starts a valid new episode
-  env->Reset(std::nullopt, obs);
-  EXPECT_TRUE(env->observation_space().Contains(obs));
-  EXPECT_NO_THROW(env->Step(a, obs));
-  // and a Reset mid-episode is allowed
-  env->Reset(std::nullopt, obs);
-  EXPECT_NO_THROW(env->Step(a, obs));
-}
-
-TEST_P(Conformance, InvalidActionThrowsNamingIt) {
-  const std::unique_ptr<Env> env = MakeEnv();
-  if (!env->action_space().discrete()) GTEST_SKIP() << "Box action spaces are checked by their env's tests";
-  std::vector<float> obs = ObsBuffer(*env);
-  env->Reset(1, obs);
-  const int n = env->action_space().n;
-  for (int bad : {-1, n, n + 100}) {
-    try {
-      env->Step(testing::Act(bad), obs);
-      ADD_FAILURE() << "no InputError for action " << bad;
-    } catch (const InputError& e) {
-      const std::string msg = e.what();
-      EXPECT_NE(msg.find("action " + std::to_string(bad)), std::string::npos) << msg;
-      EXPECT_NE(msg.find(env->action_space().ToString()), std::string::npos) << msg;
-    }
-  }
-  EXPECT_NO_THROW(env->Step(testing::Act(n - 1), obs));
-}
-
-TEST_P(Conformance, SaveRestoreContinuesIdentically) {
-  const uint64_t seed = TestSeed(99);
-  const std::unique_ptr<Env> a = MakeEnv();
-  std::vector<float> obs = ObsBuffer(*a);
-  a->Reset(seed, obs);
-  Rng rng(seed);
-  RunRandom(*a, rng, 37);
-  const std::vector<uint8_t> bytes = a->SaveState();
-  const Rng::State action_state = rng.state();
-
-  const Rollout expected = RunRandom(*a, rng, 1200);
-  ASSERT_GT(expected.resets, 0) << "the continuation must pass through an unseeded Reset";
-
-  // into a fresh env
-  const std::unique_ptr<Env> b = MakeEnv();
-  b->RestoreState(bytes);
-  Rng rb;
-  rb.set_state(action_state);
-  EXPECT_TRUE(RunRandom(*b, rb, 1200) == expected);
-
-  // and back into the same env (rewind)
-  a->RestoreState(bytes);
-  Rng ra;
-  ra.set_state(action_state);
-  EXPECT_TRUE(RunRandom(*a, ra, 1200) == expected);
-
-  // the bytes of a restored env are the bytes it was restored from
-  b->RestoreState(bytes);
-  EXPECT_EQ(b->SaveState(), bytes);
-}
-
-TEST_P(Conformance, RestoreRejectsForeignBytesAndChangesNothing) {
-  const uint64_t seed = TestSeed(31);
-  const std::unique_ptr<Env> env = MakeEnv(), twin = MakeEnv();
-  std::vector<float> obs = ObsBuffer(*env);
-  env->Reset(seed, obs);
-  twin->Reset(seed, obs);
-  const std::vector<uint8_t> good = env->SaveState();
-
-  std::vector<std::vector<uint8_t>> bad;
-  bad.emplace_back();                              // empty
-  bad.emplace_back(good.begin(), good.end() - 1);  // cut short
-  bad.push_back(good);
-  bad.back().push_back(0);                            // trailing byte
-  bad.emplace_back(good.begin(), good.begin() + 12);  // header only
-  Rng noise(seed);
-  for (int i = 0; i < 20; ++i) {  // garbage of the right size
-    std::vector<uint8_t> g(good.size());
-    for (auto& byte : g) byte = static_cast<uint8_t>(noise.NextU64());
-    bad.push_back(g);
-  }
-  for (std::size_t i = 0; i < good.size(); ++i) {  // each single-byte corruption of the header
-    if (i >= 40) break;
-    std::vector<uint8_t> g = good;
-    g[i] ^= 0x5a;
-    bad.push_back(g);
-  }
-  bad.push_back(MakeUnwrapped(GetParam())->SaveState());  // the unwrapped env's state
-  bad.push_back(MakeEnv(3)->SaveState());                 // another time limit
-  for (const std::string& other : RegisteredIds()) {      // other envs
-    if (other != GetParam()) bad.push_back(Make(other)->SaveState());
-  }
-  for (std::size_t i = 0; i < bad.size(); ++i) {
-    EXPECT_THROW(env->RestoreState(bad[i]), InputError) << "bad state " << i;
-  }
-  // the failed restores left the env as it was
-  EXPECT_EQ(env->SaveState(), good);
-  Rng r1(seed), r2(seed);
-  EXPECT_TRUE(RunRandom(*env, r1, 300) == RunRandom(*twin, r2, 300));
-}
-
-TEST_P(Conformance, RenderIsRgbAndFollowsTheState) {
-  const std::unique_ptr<Env> env = MakeEnv();
-  std::vector<float> obs = ObsBuffer(*env);
-  env->Reset(TestSeed(8), obs);
-  const cv::Mat first = env->Render();
-  ASSERT_EQ(first.rows, 400);
-  ASSERT_EQ(first.cols, 600);
-  ASSERT_EQ(first.type(), CV_8UC3);
-  EXPECT_EQ(cv::norm(first, env->Render(), cv::NORM_L1), 0.0) << "rendering is deterministic";
-  // a constant action for 40 steps moves every classic-control and Box2D system visibly
-  const Action a = Constant(*env);
-  for (int t = 0; t < 40; ++t) {
-    if (env->Step(a, obs).done()) break;
-  }
-  const cv::Mat later = env->Render();
-  ASSERT_EQ(later.size(), first.size());
-  EXPECT_GT(cv::norm(first, later, cv::NORM_L1), 0.0);
+TEST_P(Conformance, PassesEveryCheck) {
+  const CheckOptions options{.steps = 3000, .seed = testing::TestSeed(2024)};
+  const std::vector<CheckResult> results = CheckEnv(GetParam(), options);
+  ASSERT_EQ(results.size(), CheckNames().size());
+  for (const CheckResult& r : results) EXPECT_TRUE(r.passed) << r.name << ": " << r.detail;
 }
 
 std::string IdName(const ::testing::TestParamInfo<std::string>& info) {
@@ -280,6 +34,64 @@ std::string IdName(const ::testing::TestParamInfo<std::string>& info) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AllRegistered, Conformance, ::testing::ValuesIn(RegisteredIds()), IdName);
+
+// A counter env that breaks determinism: a seeded Reset starts from the seed, but an
+// unseeded Reset takes its start from a process-wide counter, not from the env's own
+// stream, so two envs with the same seed part ways at their first episode end.
+class NondeterministicReset final : public Env {
+ public:
+  const EnvSpec& spec() const override { return spec_; }
+  const Space& observation_space() const override { return obs_; }
+  const Space& action_space() const override { return act_; }
+  void Reset(std::optional<uint64_t> seed, std::span<float> obs) override {
+    x_ = seed ? static_cast<float>(*seed % 5) : static_cast<float>(counter_++ % 5);
+    t_ = 0;
+    obs[0] = x_;
+  }
+  StepResult Step(const Action&, std::span<float> obs) override {
+    obs[0] = x_ + static_cast<float>(++t_);
+    return {.reward = 1.0, .terminated = t_ == 10};
+  }
+  cv::Mat Render() const override { return cv::Mat(400, 600, CV_8UC3, cv::Scalar(t_, 0, 0)); }
+  std::vector<uint8_t> SaveState() const override { return {}; }
+  void RestoreState(std::span<const uint8_t>) override {}
+
+ private:
+  static inline std::atomic<int> counter_{0};
+  EnvSpec spec_{.id = "test/NondeterministicReset-v0", .max_episode_steps = 50};
+  Space obs_ = Space::Box({1}, {-100.0f}, {100.0f});
+  Space act_ = Space::Discrete(2);
+  float x_ = 0.0f;
+  int t_ = 0;
+};
+
+// In a child process (a death test): the env registered there stays out of this process's
+// registry, which other tests iterate.
+TEST(CheckEnv, FailsANondeterministicResetNamingTheStep) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  const auto run = [] {
+    Register({.id = "test/NondeterministicReset-v0", .max_episode_steps = 50},
+             [] { return std::make_unique<NondeterministicReset>(); });
+    const std::vector<CheckResult> results = CheckEnv("test/NondeterministicReset-v0", {.steps = 200, .seed = 3});
+    int code = 0;
+    for (const CheckResult& r : results) {
+      std::fprintf(stderr, "%s %s: %s\n", r.passed ? "pass" : "FAIL", r.name.c_str(), r.detail.c_str());
+      // the failure is named where it is, not smeared over every check
+      if (r.name == "same_seed_same_trajectory" && r.passed) code = 1;
+      if (r.name == "spec" && !r.passed) code = 1;
+    }
+    std::exit(code);
+  };
+  // the first episode ends at step 10 and the next one starts from the shared counter
+  EXPECT_EXIT(run(), ::testing::ExitedWithCode(0),
+              "FAIL same_seed_same_trajectory: two envs with the same seed and actions differ at step 10 \\(after "
+              "its reset\\): observation element 0");
+}
+
+TEST(CheckEnv, UnknownIdAndTooFewStepsAreInputErrors) {
+  EXPECT_THROW(CheckEnv("NoSuchEnv-v0"), InputError);
+  EXPECT_THROW(CheckEnv("CartPole-v1", {.steps = 10}), InputError);
+}
 
 }  // namespace
 }  // namespace asyncrl::env

@@ -49,11 +49,29 @@ struct StepResult {
   bool done() const { return terminated || truncated; }
 };
 
+// What is known of an env without building it: its id, limits and the facts wrappers and
+// tools need (registered with it, see registry.h). Fields are appended, never reordered:
+// the built-ins and plugins set them by designated initialisers.
 struct EnvSpec {
-  std::string id;
+  std::string id;             // e.g. "CartPole-v1"; plugins may namespace it: "mylab/Gridworld-v0"
   int max_episode_steps = 0;  // 0 = no time limit
   double reward_threshold = 0.0;
   bool has_reward_threshold = false;
+  // Real-time frames per second of Render (Gymnasium's metadata["render_fps"]): the default
+  // rate of `asyncrl eval --video`.
+  double render_fps = 30.0;
+  // The action that does nothing, used by NoopReset (env.noop_max) and eval --noop-max;
+  // has_noop false: the env has none and those options leave it alone. Discrete: the
+  // index; Box: the values (action_space().Size() floats).
+  bool has_noop = false;
+  int noop_index = 0;
+  std::vector<float> noop_values = {};
+  // The size of Render() (rows x cols of a CV_8UC3 image), checked by asyncrl check-env.
+  int render_height = 400;
+  int render_width = 600;
+  // Observation elements whose declared bounds are nominal ones the dynamics may leave
+  // (LunarLander's unwrapped angle): check-env checks them only for being finite.
+  std::vector<int> nominal_bound_elements = {};
 };
 
 class Env {

@@ -328,8 +328,9 @@ class ClipReward final : public Env {
 // env is a ClipReward, else result.reward. What episode returns are summed from.
 double RawReward(const Env& env, const StepResult& result);
 
-// The no-op action of a registered env, or nullopt where it has none (CartPole-v1 always
-// pushes). Box no-ops view static storage.
+// The no-op action of a registered env (its spec's has_noop, noop_index, noop_values), or
+// nullopt where it has none (CartPole-v1 always pushes). Box no-ops view storage that lives
+// as long as the process. InputError for an unknown id.
 std::optional<Action> NoopActionOf(const std::string& id);
 
 // Every field has the Atari default and a value that turns its stage off.

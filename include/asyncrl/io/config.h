@@ -12,6 +12,7 @@ namespace asyncrl::io {
 
 struct EnvConfig {
   std::string id = "CartPole-v1";
+  std::vector<std::string> plugins;  // env plugins loaded before id is looked up (absolute in config.yaml)
   int max_episode_steps = 0;  // 0: the registry's limit for the id
   // learning from pixels: the rendered screen, grayscale, resized, skipped and stacked
   bool pixels = false;
