@@ -79,6 +79,12 @@ target_include_directories(asyncrl PUBLIC
 # CLI11 is private to src/cli (no public header uses it): consumers do not need it
 target_link_libraries(asyncrl PUBLIC Eigen3::Eigen ${OpenCV_LIBS} Threads::Threads yaml-cpp box2d::box2d ${CMAKE_DL_LIBS})
 target_compile_definitions(asyncrl PUBLIC EIGEN_DONT_PARALLELIZE)
+# what a consumer compiling the public headers needs: C++20, and the -march the library was
+# built with (Eigen's alignment, hence the layout of its types, depends on it)
+target_compile_features(asyncrl PUBLIC cxx_std_20)
+if(ASYNCRL_NATIVE)
+  target_compile_options(asyncrl INTERFACE -march=native)
+endif()
 if(ASYNCRL_SANITIZE)
   target_link_options(asyncrl INTERFACE $<BUILD_INTERFACE:-fsanitize=${ASYNCRL_SANITIZE}>)
 endif()
@@ -104,6 +110,9 @@ target_include_directories(asyncrl_plugin INTERFACE
 target_link_libraries(asyncrl_plugin INTERFACE Eigen3::Eigen ${OpenCV_LIBS})
 target_compile_definitions(asyncrl_plugin INTERFACE EIGEN_DONT_PARALLELIZE)
 target_compile_features(asyncrl_plugin INTERFACE cxx_std_20)
+if(ASYNCRL_NATIVE)
+  target_compile_options(asyncrl_plugin INTERFACE -march=native)
+endif()
 
 add_executable(asyncrl_cli src/cli/main.cc)
 set_target_properties(asyncrl_cli PROPERTIES OUTPUT_NAME asyncrl)

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs what is missing, builds build/ and runs the whole test suite, then the
+# Installs what is missing, builds build/ and runs the whole test suite, builds the worked
+# example against an installed prefix (scripts/test_example.sh), then the
 # concurrency tests again in a ThreadSanitizer build (build-tsan/) and the checkpoint
 # reader and its fuzz test in an AddressSanitizer build (build-asan/).
 set -euo pipefail
@@ -7,6 +8,10 @@ cd "$(dirname "$0")/.."
 ./scripts/install_deps.sh
 ./scripts/build.sh
 (cd build && ctest --output-on-failure -j "$(nproc 2>/dev/null || echo 2)")
+
+# the installed package: examples/custom_env built against a temporary prefix, its plugin
+# through check-env and a 5-second training run
+./scripts/test_example.sh build
 
 # ThreadSanitizer: the concurrency tests (suites named *Concurrency*: lock-free server, workers, trainer)
 jobs=$(nproc 2>/dev/null || echo 2)

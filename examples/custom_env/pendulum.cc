@@ -57,8 +57,8 @@ void Pendulum::Reset(std::optional<uint64_t> seed, std::span<float> obs) {
 asyncrl::env::StepResult Pendulum::Step(const asyncrl::env::Action& action, std::span<float> obs) {
   if (needs_reset_) throw asyncrl::InternalError("Pendulum-v1: Step before Reset");
   if (action.values.size() != 1 || !std::isfinite(action.values[0])) {
-    throw asyncrl::InputError(asyncrl::Format("Pendulum-v1: an action is one finite torque, got ",
-                                              action.values.size(), " values"));
+    throw asyncrl::InputError(
+        asyncrl::Format("Pendulum-v1: an action is one finite torque, got ", action.values.size(), " values"));
   }
   const double u = std::clamp(static_cast<double>(action.values[0]), -kMaxTorque, kMaxTorque);
   const double th = Normalize(theta_);

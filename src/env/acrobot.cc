@@ -71,14 +71,13 @@ void WriteObs(const Acrobot::State& s, std::span<float> obs) {
 }  // namespace
 
 const EnvSpec& Acrobot::Spec() {
-  static const EnvSpec spec{
-      .id = "Acrobot-v1",
-      .max_episode_steps = 500,
-      .reward_threshold = -100.0,
-      .has_reward_threshold = true,
-      .render_fps = 15.0,
-      .has_noop = true,
-      .noop_index = 1};  // zero torque
+  static const EnvSpec spec{.id = "Acrobot-v1",
+                            .max_episode_steps = 500,
+                            .reward_threshold = -100.0,
+                            .has_reward_threshold = true,
+                            .render_fps = 15.0,
+                            .has_noop = true,
+                            .noop_index = 1};  // zero torque
   return spec;
 }
 

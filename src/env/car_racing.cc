@@ -610,26 +610,24 @@ void FrameToChw(const cv::Mat& frame, std::span<float> obs) {
 }  // namespace
 
 const EnvSpec& CarRacing::Spec() {
-  static const EnvSpec spec{
-      .id = "CarRacing-v3",
-      .max_episode_steps = 1000,
-      .reward_threshold = 900.0,
-      .has_reward_threshold = true,
-      .render_fps = 50.0,
-      .has_noop = true,
-      .noop_values = {0.0f, 0.0f, 0.0f}};  // no steering, gas or brake
+  static const EnvSpec spec{.id = "CarRacing-v3",
+                            .max_episode_steps = 1000,
+                            .reward_threshold = 900.0,
+                            .has_reward_threshold = true,
+                            .render_fps = 50.0,
+                            .has_noop = true,
+                            .noop_values = {0.0f, 0.0f, 0.0f}};  // no steering, gas or brake
   return spec;
 }
 
 const EnvSpec& CarRacing::DiscreteSpec() {
-  static const EnvSpec spec{
-      .id = "CarRacingDiscrete-v3",
-      .max_episode_steps = 1000,
-      .reward_threshold = 900.0,
-      .has_reward_threshold = true,
-      .render_fps = 50.0,
-      .has_noop = true,
-      .noop_index = 0};  // do nothing
+  static const EnvSpec spec{.id = "CarRacingDiscrete-v3",
+                            .max_episode_steps = 1000,
+                            .reward_threshold = 900.0,
+                            .has_reward_threshold = true,
+                            .render_fps = 50.0,
+                            .has_noop = true,
+                            .noop_index = 0};  // do nothing
   return spec;
 }
 

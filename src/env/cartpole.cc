@@ -31,12 +31,11 @@ void WriteObs(const CartPole::State& s, std::span<float> obs) {
 }  // namespace
 
 const EnvSpec& CartPole::Spec() {
-  static const EnvSpec spec{
-      .id = "CartPole-v1",
-      .max_episode_steps = 500,
-      .reward_threshold = 475.0,
-      .has_reward_threshold = true,
-      .render_fps = 50.0};  // no no-op: both actions push
+  static const EnvSpec spec{.id = "CartPole-v1",
+                            .max_episode_steps = 500,
+                            .reward_threshold = 475.0,
+                            .has_reward_threshold = true,
+                            .render_fps = 50.0};  // no no-op: both actions push
   return spec;
 }
 

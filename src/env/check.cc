@@ -297,11 +297,13 @@ void CheckSaveRestore(const Context& c) {
   b->RestoreState(bytes);
   Rng rb;
   rb.set_state(action_state);
-  ExpectSameRollout(RunRandom(*b, rb, c.options.steps / 2), expected, "a fresh env restored 37 steps in and the original");
+  ExpectSameRollout(RunRandom(*b, rb, c.options.steps / 2), expected,
+                    "a fresh env restored 37 steps in and the original");
   a->RestoreState(bytes);
   Rng ra;
   ra.set_state(action_state);
-  ExpectSameRollout(RunRandom(*a, ra, c.options.steps / 2), expected, "the env rewound by RestoreState and its first run");
+  ExpectSameRollout(RunRandom(*a, ra, c.options.steps / 2), expected,
+                    "the env rewound by RestoreState and its first run");
   b->RestoreState(bytes);
   if (b->SaveState() != bytes) Fail("SaveState after RestoreState(bytes) differs from bytes");
 }
@@ -343,7 +345,8 @@ void CheckRestoreRejects(const Context& c) {
   }
   if (env->SaveState() != good) Fail("a rejected RestoreState changed the env's state");
   Rng r1(c.options.seed), r2(c.options.seed);
-  ExpectSameRollout(RunRandom(*env, r1, 300), RunRandom(*twin, r2, 300), "the env after rejected restores and its twin");
+  ExpectSameRollout(RunRandom(*env, r1, 300), RunRandom(*twin, r2, 300),
+                    "the env after rejected restores and its twin");
 }
 
 void CheckRender(const Context& c) {
@@ -380,8 +383,7 @@ constexpr Check kChecks[] = {
     {"observations_in_space", "observations are finite, of the declared size and in the space; rewards finite",
      &CheckObservations},
     {"done_flags", "the env never sets truncated itself (only its time limit does)", &CheckDoneFlags},
-    {"time_limit", "the time limit truncates on its step; Step before Reset and after the end throws",
-     &CheckTimeLimit},
+    {"time_limit", "the time limit truncates on its step; Step before Reset and after the end throws", &CheckTimeLimit},
     {"invalid_action", "a Discrete action outside [0, n) throws InputError", &CheckInvalidAction},
     {"save_restore", "SaveState/RestoreState mid-episode continues identically", &CheckSaveRestore},
     {"restore_rejects", "RestoreState rejects foreign or damaged bytes and changes nothing", &CheckRestoreRejects},

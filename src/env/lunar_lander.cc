@@ -343,15 +343,14 @@ StepResult LunarLander::Episode::Advance(const LunarLanderOptions& o, LoggedActi
 constexpr int kUnwrappedAngle = 4;
 
 const EnvSpec& LunarLander::Spec() {
-  static const EnvSpec spec{
-      .id = "LunarLander-v3",
-      .max_episode_steps = 1000,
-      .reward_threshold = 200.0,
-      .has_reward_threshold = true,
-      .render_fps = 50.0,
-      .has_noop = true,
-      .noop_index = 0,  // do nothing
-      .nominal_bound_elements = {kUnwrappedAngle}};
+  static const EnvSpec spec{.id = "LunarLander-v3",
+                            .max_episode_steps = 1000,
+                            .reward_threshold = 200.0,
+                            .has_reward_threshold = true,
+                            .render_fps = 50.0,
+                            .has_noop = true,
+                            .noop_index = 0,  // do nothing
+                            .nominal_bound_elements = {kUnwrappedAngle}};
   return spec;
 }
 

@@ -37,14 +37,13 @@ void WriteObs(const MountainCar::State& s, std::span<float> obs) {
 }  // namespace
 
 const EnvSpec& MountainCar::Spec() {
-  static const EnvSpec spec{
-      .id = "MountainCar-v0",
-      .max_episode_steps = 200,
-      .reward_threshold = -110.0,
-      .has_reward_threshold = true,
-      .render_fps = 30.0,
-      .has_noop = true,
-      .noop_index = 1};  // no push
+  static const EnvSpec spec{.id = "MountainCar-v0",
+                            .max_episode_steps = 200,
+                            .reward_threshold = -110.0,
+                            .has_reward_threshold = true,
+                            .render_fps = 30.0,
+                            .has_noop = true,
+                            .noop_index = 1};  // no push
   return spec;
 }
 

@@ -66,12 +66,11 @@ std::string AbiMismatch(const PluginAbi& plugin, const PluginAbi& host) {
   const auto size = [](const char* what, uint32_t p, uint32_t h) {
     return p == h ? std::string() : Format("sizeof(", what, ") ", p, " vs ", h);
   };
-  for (const std::string& s :
-       {size("std::string", plugin.sizeof_string, host.sizeof_string),
-        size("std::vector", plugin.sizeof_vector, host.sizeof_vector),
-        size("std::function", plugin.sizeof_function, host.sizeof_function),
-        size("EnvSpec", plugin.sizeof_env_spec, host.sizeof_env_spec),
-        size("Space", plugin.sizeof_space, host.sizeof_space)}) {
+  for (const std::string& s : {size("std::string", plugin.sizeof_string, host.sizeof_string),
+                               size("std::vector", plugin.sizeof_vector, host.sizeof_vector),
+                               size("std::function", plugin.sizeof_function, host.sizeof_function),
+                               size("EnvSpec", plugin.sizeof_env_spec, host.sizeof_env_spec),
+                               size("Space", plugin.sizeof_space, host.sizeof_space)}) {
     if (!s.empty()) return s;
   }
   return "";

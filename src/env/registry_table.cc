@@ -18,8 +18,8 @@ namespace {
 constexpr std::size_t kMaxIdLength = 128;
 
 struct Table {
-  std::shared_mutex mutex;               // guards entries
-  std::vector<Registration> entries;     // in registration order
+  std::shared_mutex mutex;            // guards entries
+  std::vector<Registration> entries;  // in registration order
 };
 
 Table& TheTable() {
@@ -154,8 +154,8 @@ std::unique_ptr<Env> MakeUnwrapped(const std::string& id) {
 std::unique_ptr<Env> Make(const std::string& id, int max_episode_steps_override) {
   const EnvSpec spec = SpecOf(id);
   if (max_episode_steps_override < 0) {
-    throw InputError(Format("max_episode_steps for ", id, " must be >= 0 (0: the default of ",
-                            spec.max_episode_steps, "), got ", max_episode_steps_override));
+    throw InputError(Format("max_episode_steps for ", id, " must be >= 0 (0: the default of ", spec.max_episode_steps,
+                            "), got ", max_episode_steps_override));
   }
   const int steps = max_episode_steps_override > 0 ? max_episode_steps_override : spec.max_episode_steps;
   std::unique_ptr<Env> env = MakeUnwrapped(id);

@@ -44,7 +44,8 @@ class NondeterministicReset final : public Env {
   const Space& observation_space() const override { return obs_; }
   const Space& action_space() const override { return act_; }
   void Reset(std::optional<uint64_t> seed, std::span<float> obs) override {
-    x_ = seed ? static_cast<float>(*seed % 5) : static_cast<float>(counter_++ % 5);
+    x_ = seed ? static_cast<float>(*seed % 5)
+              : static_cast<float>(counter_++ % 7);  // 7: no period shared with the 20 resets of a run
     t_ = 0;
     obs[0] = x_;
   }

@@ -9,13 +9,13 @@
 namespace asyncrl::env {
 
 struct CheckOptions {
-  int steps = 3000;     // random-play steps of the longer checks (>= 100)
+  int steps = 3000;      // random-play steps of the longer checks (>= 100)
   uint64_t seed = 2024;  // the seed of the envs and of the random actions
 };
 
 struct CheckResult {
-  std::string name;    // e.g. "same_seed_same_trajectory"
-  std::string what;    // the property checked, one line
+  std::string name;  // e.g. "same_seed_same_trajectory"
+  std::string what;  // the property checked, one line
   bool passed = false;
   std::string detail = {};  // on failure: the step, the element and the values that failed
 };

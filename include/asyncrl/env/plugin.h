@@ -100,12 +100,9 @@ std::vector<std::string> LoadedPlugins();
 
 }  // namespace asyncrl::env
 
-#define ASYNCRL_PLUGIN(register_function)                                                          \
-  extern "C" __attribute__((visibility("default"))) const ::asyncrl::env::PluginAbi*             \
-  asyncrl_plugin_abi_v1() {                                                                        \
-    static const ::asyncrl::env::PluginAbi abi = ::asyncrl::env::CompiledAbi();                   \
-    return &abi;                                                                                   \
-  }                                                                                                \
-  extern "C" __attribute__((visibility("default"))) void asyncrl_plugin_register_v1() {           \
-    register_function();                                                                           \
-  }
+#define ASYNCRL_PLUGIN(register_function)                                                                      \
+  extern "C" __attribute__((visibility("default"))) const ::asyncrl::env::PluginAbi* asyncrl_plugin_abi_v1() { \
+    static const ::asyncrl::env::PluginAbi abi = ::asyncrl::env::CompiledAbi();                                \
+    return &abi;                                                                                               \
+  }                                                                                                            \
+  extern "C" __attribute__((visibility("default"))) void asyncrl_plugin_register_v1() { register_function(); }

@@ -17,8 +17,13 @@ namespace test_plugins {
 class ChainEnv final : public asyncrl::env::Env {
  public:
   static asyncrl::env::EnvSpec MakeSpec(const std::string& id) {
-    return {.id = id, .max_episode_steps = 40, .reward_threshold = 0.5, .has_reward_threshold = true,
-            .render_fps = 10.0, .render_height = 20, .render_width = 200};
+    return {.id = id,
+            .max_episode_steps = 40,
+            .reward_threshold = 0.5,
+            .has_reward_threshold = true,
+            .render_fps = 10.0,
+            .render_height = 20,
+            .render_width = 200};
   }
   explicit ChainEnv(std::string id, bool broken = false) : spec_(MakeSpec(id)), broken_(broken) {}
 
