@@ -464,6 +464,9 @@ int Main(int argc, char** argv) {
     }
     if (*scale_cmd) {
       scale.threads = runtime::ParseThreadList(scale_threads);
+      // a config on a plugin's env: its plugins, before the runs look the id up
+      LoadPluginsFor("env.plugins",
+                     AbsolutePluginPaths(io::LoadConfigFile(scale.config_path, scale.overrides).env.plugins));
       const runtime::ScaleResult r = runtime::RunScale(scale, std::cerr);
       std::printf("wrote %s/scale.csv, %s/scale.md%s\n", r.out_dir.c_str(), r.out_dir.c_str(),
                   r.plotted ? (", " + r.out_dir + "/scale.png").c_str() : "");

@@ -117,7 +117,7 @@ INSTANTIATE_TEST_SUITE_P(
 TEST(Cli, HelpListsEverySubcommand) {
   const Outcome o = RunCli("--help");
   EXPECT_EQ(o.code, 0);
-  for (const char* sub : {"train", "resume", "eval", "report", "scale", "bench"}) {
+  for (const char* sub : {"train", "resume", "eval", "report", "scale", "bench", "envs", "check-env"}) {
     EXPECT_NE(o.out.find(sub), std::string::npos) << sub << " missing from:\n" << o.out;
   }
 }

@@ -2,6 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <cstdlib>
+#include <atomic>
+#include <thread>
+
+#include "asyncrl/env/cartpole.h"
+#include "asyncrl/env/pixels.h"
+
 #include "asyncrl/env/time_limit.h"
 #include "asyncrl/util/error.h"
 
@@ -67,6 +75,94 @@ TEST(Registry, UnknownIdNamesTheNearestAndAll) {
                  "LunarLanderContinuous-v3, CarRacing-v3, CarRacingDiscrete-v3");
   }
   EXPECT_THROW(MakeUnwrapped("acrobot"), InputError);
+}
+
+// What was switched on the id string lives in the spec: the no-op, the render rate and size.
+TEST(Registry, SpecsCarryTheNoopTheRenderRateAndTheNominalBounds) {
+  EXPECT_FALSE(SpecOf("CartPole-v1").has_noop);
+  EXPECT_EQ(SpecOf("CartPole-v1").render_fps, 50.0);
+  EXPECT_EQ(SpecOf("Acrobot-v1").render_fps, 15.0);
+  EXPECT_EQ(SpecOf("MountainCar-v0").render_fps, 30.0);
+  for (const char* id : {"Acrobot-v1", "MountainCar-v0"}) {
+    EXPECT_TRUE(SpecOf(id).has_noop) << id;
+    EXPECT_EQ(NoopActionOf(id)->index, 1) << id;
+  }
+  EXPECT_EQ(NoopActionOf("LunarLander-v3")->index, 0);
+  EXPECT_EQ(std::vector<float>(NoopActionOf("LunarLanderContinuous-v3")->values.begin(),
+                               NoopActionOf("LunarLanderContinuous-v3")->values.end()),
+            (std::vector<float>{0.0f, 0.0f}));
+  EXPECT_EQ(NoopActionOf("CarRacing-v3")->values.size(), 3u);
+  EXPECT_FALSE(NoopActionOf("CartPole-v1").has_value());
+  EXPECT_EQ(SpecOf("LunarLander-v3").nominal_bound_elements, std::vector<int>{4});
+  for (const Registration& r : Registrations()) {
+    EXPECT_EQ(r.origin, kBuiltinOrigin) << r.spec.id;
+    EXPECT_EQ(r.spec.render_height, 400) << r.spec.id;
+    EXPECT_EQ(r.spec.render_width, 600) << r.spec.id;
+  }
+}
+
+TEST(Registry, RegisteringAnIdTwiceOrABadSpecIsAnInputErrorNamingIt) {
+  const auto make = [] { return std::make_unique<CartPole>(); };
+  try {
+    Register(CartPole::Spec(), make);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_STREQ(e.what(), "env id 'CartPole-v1' is already registered (built-in)");
+  }
+  const auto fails = [&](EnvSpec spec, const std::string& expected, EnvFactory factory = nullptr) {
+    try {
+      Register(std::move(spec), factory ? factory : EnvFactory(make));
+      ADD_FAILURE() << "no InputError for " << expected;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
+    }
+  };
+  fails({.id = ""}, "empty id");
+  fails({.id = "my env"}, "'my env': it holds a space");
+  fails({.id = std::string(129, 'x')}, "longer than 128");
+  fails({.id = "x/Neg-v0", .max_episode_steps = -1}, "'x/Neg-v0': max_episode_steps must be >= 0, got -1");
+  fails({.id = "x/Fps-v0", .render_fps = 0.0}, "render_fps must be finite and > 0");
+  fails({.id = "x/Size-v0", .render_height = 0}, "the render size must be positive");
+  EnvSpec no_factory{.id = "x/NoFactory-v0"};
+  try {
+    Register(no_factory, EnvFactory());
+    ADD_FAILURE() << "no InputError for an empty factory";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("the factory is empty"), std::string::npos) << e.what();
+  }
+  // none of them was registered
+  EXPECT_EQ(RegisteredIds().size(), 7u);
+}
+
+// In a child process (a death test), so that the ids stay out of this process's registry:
+// threads registering at once each get their id in, every lookup sees a whole table, and
+// of two registering the same id exactly one wins.
+TEST(Registry, ConcurrentRegistrationIsSafe) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  const auto run = [] {
+    constexpr int kThreads = 8, kEach = 50;
+    std::atomic<int> duplicates{0};
+    std::vector<std::thread> threads;
+    for (int t = 0; t < kThreads; ++t) {
+      threads.emplace_back([t, &duplicates] {
+        for (int i = 0; i < kEach; ++i) {
+          Register({.id = Format("t", t, "/Env-", i)},
+                   [] { return std::make_unique<CartPole>(); });
+          SpecOf("CartPole-v1");
+          try {
+            Register({.id = Format("shared/Env-", i)}, [] { return std::make_unique<CartPole>(); });
+          } catch (const InputError&) {
+            ++duplicates;
+          }
+        }
+      });
+    }
+    for (std::thread& th : threads) th.join();
+    const std::size_t n = RegisteredIds().size();
+    std::fprintf(stderr, "ids %zu duplicates %d\n", n, duplicates.load());
+    std::exit(n == 7u + kThreads * kEach + kEach && duplicates == (kThreads - 1) * kEach ? 0 : 1);
+  };
+  EXPECT_EXIT(run(), ::testing::ExitedWithCode(0), "ids 457 duplicates 350");
 }
 
 }  // namespace
