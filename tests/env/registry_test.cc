@@ -2,14 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cstdio>
 #include <cstdlib>
-#include <atomic>
 #include <thread>
 
 #include "asyncrl/env/cartpole.h"
 #include "asyncrl/env/pixels.h"
-
 #include "asyncrl/env/time_limit.h"
 #include "asyncrl/util/error.h"
 
@@ -146,8 +145,7 @@ TEST(Registry, ConcurrentRegistrationIsSafe) {
     for (int t = 0; t < kThreads; ++t) {
       threads.emplace_back([t, &duplicates] {
         for (int i = 0; i < kEach; ++i) {
-          Register({.id = Format("t", t, "/Env-", i)},
-                   [] { return std::make_unique<CartPole>(); });
+          Register({.id = Format("t", t, "/Env-", i)}, [] { return std::make_unique<CartPole>(); });
           SpecOf("CartPole-v1");
           try {
             Register({.id = Format("shared/Env-", i)}, [] { return std::make_unique<CartPole>(); });
