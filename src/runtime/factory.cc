@@ -3,6 +3,7 @@
 #include "asyncrl/algo/a3c.h"
 #include "asyncrl/algo/acer.h"
 #include "asyncrl/algo/dqn.h"
+#include "asyncrl/env/guard.h"
 #include "asyncrl/env/pixels.h"
 #include "asyncrl/util/error.h"
 #include "asyncrl/util/rng.h"
@@ -79,6 +80,13 @@ algo::AcerOptions MakeAcerOptions(const io::Config& config) {
   o.uint8_frames = config.env.pixels;
   o.include_replay = config.checkpoint.include_replay;
   return o;
+}
+
+// A worker's env inside the guard that turns an env's failure at run time (a throwing step
+// or reset, a non-finite observation or reward) into one line naming the env, the worker
+// and the step, which stops the run with stop_reason "error" (its newest checkpoint kept).
+std::unique_ptr<env::Env> WorkerEnv(const io::Config& config, int i) {
+  return std::make_unique<env::GuardedEnv>(MakeEnv(config), i);
 }
 
 [[noreturn]] void UnknownAlgo(const std::string& algo) {
@@ -165,13 +173,13 @@ std::unique_ptr<algo::Worker> MakeWorker(const io::Config& config, const nn::Mod
   const uint64_t env_seed = DeriveSeed(config.runtime.seed, kStreamEnv + i);
   const uint64_t worker_seed = DeriveSeed(config.runtime.seed, kStreamWorker + i);
   if (config.algo == "a3c") {
-    return std::make_unique<algo::A3CWorker>(MakeA3COptions(config), spec, MakeEnv(config), env_seed, worker_seed);
+    return std::make_unique<algo::A3CWorker>(MakeA3COptions(config), spec, WorkerEnv(config, i), env_seed, worker_seed);
   }
   if (config.algo == "acer") {
-    return std::make_unique<algo::AcerWorker>(MakeAcerOptions(config), spec, MakeEnv(config), env_seed, worker_seed);
+    return std::make_unique<algo::AcerWorker>(MakeAcerOptions(config), spec, WorkerEnv(config, i), env_seed, worker_seed);
   }
   if (IsDqnFamily(config.algo)) {
-    return std::make_unique<algo::DqnWorker>(MakeDqnOptions(config), spec, MakeEnv(config), env_seed, worker_seed);
+    return std::make_unique<algo::DqnWorker>(MakeDqnOptions(config), spec, WorkerEnv(config, i), env_seed, worker_seed);
   }
   UnknownAlgo(config.algo);
 }
