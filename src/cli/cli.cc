@@ -21,6 +21,7 @@
 #include "asyncrl/runtime/report.h"
 #include "asyncrl/runtime/scale.h"
 #include "asyncrl/runtime/trainer.h"
+#include "asyncrl/runtime/transfer.h"
 #include "asyncrl/util/error.h"
 
 namespace asyncrl::cli {
@@ -36,6 +37,7 @@ struct TrainArgs {
   std::optional<double> max_seconds;
   std::optional<double> target_return;
   std::string run_dir;
+  std::string init_from;
   std::vector<std::string> sets;
   bool plain = false;
   bool quiet = false;
@@ -82,6 +84,7 @@ int RunTrain(const TrainArgs& args) {
     overrides.push_back("runtime.stop_on_target=true");
   }
   if (!args.run_dir.empty()) overrides.push_back("runtime.run_dir=" + args.run_dir);
+  if (!args.init_from.empty()) overrides.push_back("model.init_from=" + args.init_from);
   const io::Config config = io::LoadConfigFile(args.config, overrides);
 
   runtime::TrainOptions options;
@@ -91,6 +94,7 @@ int RunTrain(const TrainArgs& args) {
   else if (args.plain) options.console = runtime::TrainOptions::Console::kPlain;
 
   runtime::CheckRunnable(config);
+  runtime::CheckTransfer(config);     // a bad source leaves no run directory either
   io::CreateRunDir(options.run_dir);  // before the banner: an unwritable folder is then the only line
   std::fprintf(stderr, "asyncrl train: %s on %s, %d %s, seed %llu -> %s\n", config.algo.c_str(),
                config.env.id.c_str(), config.runtime.threads, config.runtime.threads == 1 ? "thread" : "threads",
@@ -235,6 +239,9 @@ int Main(int argc, char** argv) {
                         "stop when the mean of the last 100 episodes reaches it (runtime.target_return, "
                         "runtime.stop_on_target=true)");
   train_cmd->add_option("--run-dir", train.run_dir, "run directory (default runs/<config>-<time>)");
+  train_cmd->add_option("--init-from", train.init_from,
+                        "start the network from a trained run's newest checkpoint or a checkpoint file, layers "
+                        "matched by name and shape (model.init_from; model.init_layers, model.freeze)");
   train_cmd->add_option("--set", train.sets, "override any key: --set a3c.t_max=20 (repeatable)");
   train_cmd->add_flag("--plain", train.plain, "plain progress lines instead of the live status line");
   train_cmd->add_flag("--quiet", train.quiet, "no progress output");

@@ -40,6 +40,7 @@ struct Range {
 };
 
 Range Closed(double lo, double hi) { return {lo, hi, false, false}; }
+Range Open(double lo, double hi) { return {lo, hi, true, true}; }
 Range AtLeast(double lo) { return {lo, kInf, false, true}; }
 Range Above(double lo) { return {lo, kInf, true, true}; }
 Range LeftOpen(double lo, double hi) { return {lo, hi, true, false}; }   // (lo, hi]
@@ -47,7 +48,8 @@ Range RightOpen(double lo, double hi) { return {lo, hi, false, true}; }  // [lo,
 Range Finite() { return {}; }
 
 // where a field lives inside Config; the variant alternative is the field's type
-using Ref = std::variant<int*, int64_t*, uint64_t*, float*, double*, bool*, std::string*, std::vector<int>*>;
+using Ref = std::variant<int*, int64_t*, uint64_t*, float*, double*, bool*, std::string*, std::vector<int>*,
+                         std::vector<std::string>*>;
 using RefFn = Ref (*)(Config&);
 
 template <auto kSection>
@@ -94,6 +96,11 @@ Field Text(std::string key, RefFn ref, std::string description) {
 }
 
 Field Flag(std::string key, RefFn ref, std::string description) {
+  return Text(std::move(key), ref, std::move(description));
+}
+
+// a list of names; a single name may be written without brackets ("all" = [all])
+Field Names(std::string key, RefFn ref, std::string description) {
   return Text(std::move(key), ref, std::move(description));
 }
 
@@ -158,6 +165,19 @@ std::vector<Field> EnvFields() {
              "Pixels: up to this many no-op steps after reset, for envs with a no-op action (30)."),
       Number("sticky_actions", S::At<&EnvConfig::sticky_actions>, RightOpen(0, 1),
              "Pixels: probability of repeating the previous action (Machado et al. 2018 use 0.25)."),
+      Number("gravity", S::At<&EnvConfig::gravity>, Open(-12, 0),
+             "LunarLander-v3 and LunarLanderContinuous-v3 only: gravity in m/s^2, as "
+             "Gymnasium's `gym.make(\"LunarLander-v3\", gravity=...)`, which requires (-12, 0)."),
+      Flag("enable_wind", S::At<&EnvConfig::enable_wind>,
+           "LunarLander only: a lateral wind (tanh of a sum of sines, peak `wind_power`) and a "
+           "rotational turbulence (peak `turbulence_power`) act while neither leg touches the "
+           "ground, as Gymnasium's `enable_wind`."),
+      Number("wind_power", S::At<&EnvConfig::wind_power>, Closed(0, 20),
+             "LunarLander with `enable_wind`: peak lateral wind force (Gymnasium: 15, recommended "
+             "range [0, 20], the range allowed here)."),
+      Number("turbulence_power", S::At<&EnvConfig::turbulence_power>, Closed(0, 2),
+             "LunarLander with `enable_wind`: peak rotational turbulence (Gymnasium: 1.5, "
+             "recommended range [0, 2], the range allowed here)."),
   };
 }
 
@@ -193,6 +213,23 @@ std::vector<Field> ModelFields() {
       Number("log_std_init", S::At<&ModelConfig::log_std_init>, Closed(-20, 2),
              "Continuous actions: initial log standard deviation of the Gaussian policy, a "
              "learned state-independent parameter per action dimension (0: sigma = 1)."),
+      Text("init_from", S::At<&ModelConfig::init_from>,
+           "Transfer: a fresh run starts its network from a trained one, a run directory (its "
+           "newest valid checkpoint) or a checkpoint file (`asyncrl train --init-from`). Only "
+           "the parameters are taken, matched layer by layer by name and shape; optimizer "
+           "statistics, counters and replay start fresh. The resolved config.yaml records the "
+           "checkpoint file read, summary.json the source run. Empty: off. A resumed run "
+           "continues from its own checkpoint and does not read it again."),
+      Names("init_layers", S::At<&ModelConfig::init_layers>,
+            "Transfer: the layers to load from `init_from`: `all`, `torso` (every torso layer), "
+            "or a list of layer names (`torso.0`, `torso.1`, ... the torso's layers with "
+            "parameters in order, `lstm`, `head`), which may mix in `torso`. Every layer is "
+            "reported as loaded, kept fresh or shape mismatch; a layer named in the list must "
+            "exist in both networks with the same shape, and something must load."),
+      Names("freeze", S::At<&ModelConfig::freeze>,
+            "Transfer: loaded layers (names as in `init_layers`, or `torso`) whose gradients "
+            "are zeroed before clipping, so their parameters stay bit-identical; each must be "
+            "loaded from `init_from`. Empty: none."),
   };
 }
 
@@ -764,6 +801,17 @@ void Assign(const Field& f, Config& config, const YAML::Node& node, const std::s
                    if (!ok) Fail(origin, f.path, "expected a list of integers, got " + Describe(node));
                    *p = std::move(values);
                  },
+                 [&](std::vector<std::string>* p) {
+                   std::vector<std::string> names;
+                   bool ok = node.IsSequence() || node.IsScalar() || node.IsNull();
+                   if (node.IsScalar()) names.push_back(node.Scalar());
+                   for (std::size_t i = 0; ok && node.IsSequence() && i < node.size(); ++i) {
+                     ok = node[i].IsScalar() && !node[i].Scalar().empty();
+                     if (ok) names.push_back(node[i].Scalar());
+                   }
+                   if (!ok) Fail(origin, f.path, "expected a name or a list of names, got " + Describe(node));
+                   *p = std::move(names);
+                 },
              },
              f.ref(config));
 }
@@ -900,6 +948,11 @@ void ValidateWith(const Config& config, const Origins& origins, const std::strin
                          check_number((*p)[i], f.path + "[" + std::to_string(i) + "]");
                        }
                      },
+                     [&](const std::vector<std::string>* p) {
+                       for (std::size_t i = 0; i < p->size(); ++i) {
+                         if ((*p)[i].empty()) Fail(origin(f.path), f.path + "[" + std::to_string(i) + "]", "is empty");
+                       }
+                     },
                  },
                  ConstRef(f, config));
     }
@@ -916,6 +969,31 @@ void ValidateWith(const Config& config, const Origins& origins, const std::strin
   if (std::isfinite(config.a3c.entropy_final) && config.optim.lr_anneal_steps == 0 && config.runtime.max_steps == 0) {
     Fail(origin("a3c.entropy_final"), "a3c.entropy_final",
          "annealing needs a horizon: set optim.lr_anneal_steps or runtime.max_steps (both are 0)");
+  }
+  // the LunarLander variants: keys of that env alone (Gymnasium's make rejects them elsewhere)
+  const EnvConfig lander;
+  const bool variant = config.env.gravity != lander.gravity || config.env.enable_wind != lander.enable_wind ||
+                       config.env.wind_power != lander.wind_power ||
+                       config.env.turbulence_power != lander.turbulence_power;
+  if (variant && config.env.id != "LunarLander-v3" && config.env.id != "LunarLanderContinuous-v3") {
+    const char* key = config.env.gravity != lander.gravity           ? "env.gravity"
+                      : config.env.enable_wind != lander.enable_wind ? "env.enable_wind"
+                      : config.env.wind_power != lander.wind_power   ? "env.wind_power"
+                                                                     : "env.turbulence_power";
+    Fail(origin(key), key,
+         "applies to LunarLander-v3 and LunarLanderContinuous-v3 only (env.id is " + config.env.id + ")");
+  }
+  if (variant && config.env.pixels) {
+    Fail(origin("env.pixels"), "env.pixels",
+         "the LunarLander variant keys (env.gravity, env.enable_wind, ...) "
+         "are for the state-vector env; set env.pixels to false");
+  }
+  if (!config.model.init_from.empty() && config.model.init_layers.empty()) {
+    Fail(origin("model.init_layers"), "model.init_layers", "must name something to load from model.init_from");
+  }
+  if (config.model.init_from.empty() && !config.model.freeze.empty()) {
+    Fail(origin("model.freeze"), "model.freeze",
+         "freezes loaded layers, but model.init_from is empty (nothing is loaded)");
   }
   const bool dqn = config.algo == "dqn";
   if (dqn && config.dqn.target == "sarsa") {
@@ -1026,6 +1104,11 @@ std::string YamlValue(const Field& f, const Config& config) {
             for (const int v : *p) items.push_back(std::to_string(v));
             return "[" + Join(items, ", ") + "]";
           },
+          [](const std::vector<std::string>* p) {
+            std::vector<std::string> items;
+            for (const std::string& v : *p) items.push_back(YamlString(v));
+            return "[" + Join(items, ", ") + "]";
+          },
       },
       ConstRef(f, config));
 }
@@ -1040,6 +1123,7 @@ std::string TypeName(const Field& f) {
                         [](const bool*) { return "bool"; },
                         [](const std::string*) { return "string"; },
                         [](const std::vector<int>*) { return "list of integers"; },
+                        [](const std::vector<std::string>*) { return "name or list of names"; },
                     },
                     ConstRef(f, Config{}));
 }
@@ -1062,6 +1146,7 @@ std::string AllowedText(const Field& f, bool code) {
             return Join(items, ", ");
           },
           [&](const std::vector<int>*) { return "each in " + RangeText(f.range); },
+          [&](const std::vector<std::string>*) { return std::string("see the description"); },
       },
       ConstRef(f, Config{}));
 }

@@ -3,7 +3,9 @@
 #include "asyncrl/algo/a3c.h"
 #include "asyncrl/algo/acer.h"
 #include "asyncrl/algo/dqn.h"
+#include "asyncrl/env/lunar_lander.h"
 #include "asyncrl/env/pixels.h"
+#include "asyncrl/env/time_limit.h"
 #include "asyncrl/util/error.h"
 #include "asyncrl/util/rng.h"
 
@@ -15,6 +17,25 @@ nn::InitKind ParseInit(const std::string& name) {
   if (name == "xavier") return nn::InitKind::kXavier;
   if (name == "he") return nn::InitKind::kHe;
   throw InputError("model.init: '" + name + "' is not one of orthogonal, xavier, he");
+}
+
+// LunarLander with env.gravity / env.enable_wind / env.wind_power / env.turbulence_power
+// other than Gymnasium's defaults, under the registry's time limit; null for every other
+// config (io::Validate allows those keys on the two LunarLander ids only)
+std::unique_ptr<env::Env> MakeLanderVariant(const io::EnvConfig& e) {
+  const io::EnvConfig defaults;
+  const bool variant = e.gravity != defaults.gravity || e.enable_wind != defaults.enable_wind ||
+                       e.wind_power != defaults.wind_power || e.turbulence_power != defaults.turbulence_power;
+  if (!variant || (e.id != "LunarLander-v3" && e.id != "LunarLanderContinuous-v3")) return nullptr;
+  env::LunarLanderOptions o;
+  o.continuous = e.id == "LunarLanderContinuous-v3";
+  o.gravity = e.gravity;
+  o.enable_wind = e.enable_wind;
+  o.wind_power = e.wind_power;
+  o.turbulence_power = e.turbulence_power;
+  std::unique_ptr<env::Env> env = std::make_unique<env::LunarLander>(o);
+  const int steps = e.max_episode_steps > 0 ? e.max_episode_steps : env::SpecOf(e.id).max_episode_steps;
+  return std::make_unique<env::TimeLimit>(std::move(env), steps);
 }
 
 algo::A3COptions MakeA3COptions(const io::Config& config) {
@@ -95,7 +116,8 @@ const std::vector<std::string>& Algorithms() {
 
 std::unique_ptr<env::Env> MakeEnv(const io::Config& config) {
   if (!config.env.pixels) {
-    std::unique_ptr<env::Env> env = env::Make(config.env.id, config.env.max_episode_steps);
+    std::unique_ptr<env::Env> env = MakeLanderVariant(config.env);
+    if (!env) env = env::Make(config.env.id, config.env.max_episode_steps);
     if (config.env.reward_scale != 1.0) {
       env = std::make_unique<env::ClipReward>(std::move(env), /*sign=*/false, config.env.reward_scale);
     }

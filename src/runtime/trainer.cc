@@ -35,6 +35,7 @@
 #include "asyncrl/util/affinity.h"
 #include "asyncrl/runtime/factory.h"
 #include "asyncrl/runtime/periodic_eval.h"
+#include "asyncrl/runtime/transfer.h"
 #include "asyncrl/util/byte_io.h"
 #include "asyncrl/util/error.h"
 #include "asyncrl/util/rng.h"
@@ -171,6 +172,7 @@ class Shared {
   optim::ParamServer server;         // racy by design inside, atomic counters
   const optim::LrSchedule schedule;  // immutable
   std::atomic<int64_t> nonfinite_updates{0};  // atomic
+  std::vector<ParamRange> frozen;             // model.freeze; set before the workers start, then read-only
 
   // wall seconds of the whole run, earlier sessions included
   double Elapsed() const { return wall_offset_ + std::chrono::duration<double>(Clock::now() - start_).count(); }
@@ -405,6 +407,7 @@ class alignas(64) Slot : public algo::WorkerContext {
 
   bool Submit(float* grad, int64_t env_steps, const algo::LossStats& stats) {
     const size_t n = shared_.server.size();
+    ZeroFrozen(grad, shared_.frozen);
     const float norm = optim::ClipByGlobalNorm(grad, n, clip_norm_);
     const bool finite = std::isfinite(norm) && std::isfinite(stats.policy_loss) && std::isfinite(stats.value_loss);
     if (!finite) {
@@ -671,9 +674,11 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
     wall_offset = h.wall_s;
   } else {
     model0.Init(DeriveSeed(config.runtime.seed, kStreamInit));
+    InitFromSource(config, model0, &notes);
   }
 
   Shared shared(config, model0.num_params(), wall_offset, threads);
+  shared.frozen = FrozenRanges(config, model0);
   const optim::AuxOptions aux = AuxFor(config);
   shared.server.EnableAux(aux);
   if (resume != nullptr) {
@@ -1033,6 +1038,7 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
       .Add("last_checkpoint", result.last_checkpoint)
       .Add("stop_reason", result.stop_reason)
       .Add("params_sha256", result.params_sha256);
+  AddTransferSummary(summary, config);
   if (!result.error.empty()) summary.Add("error", result.error);
   io::WriteFileAtomic((dir / "summary.json").string(), summary.ToString());
   return result;
@@ -1046,6 +1052,7 @@ io::Config Resolve(const io::Config& config) {
   // the horizon of the lr schedule and of entropy annealing is fixed when the run starts
   const bool annealed = c.optim.lr_schedule == "linear" || std::isfinite(c.a3c.entropy_final);
   if (annealed && c.optim.lr_anneal_steps == 0) c.optim.lr_anneal_steps = c.runtime.max_steps;
+  c.model.init_from = ResolveInitFrom(c.model.init_from);
   if (c.algo == "dqn" && c.dqn.prioritized && c.dqn.priority_beta_steps == 0) {
     c.dqn.priority_beta_steps = c.runtime.max_steps;
   }

@@ -104,14 +104,24 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"not_a_map", "- 1\n- 2\n", "", "expected a map of sections"},
         BadCase{"hidden_type", "model:\n  hidden: wide\n", "", "model.hidden"},
         BadCase{"zero_threads", "", "--threads 0", "runtime.threads"},
-        BadCase{"unknown_env", "env:\n  id: CartPol-v1\n", "", "env.id: unknown env id 'CartPol-v1' (did you mean CartPole-v1?)"},
+        BadCase{"unknown_env", "env:\n  id: CartPol-v1\n", "",
+                "env.id: unknown env id 'CartPol-v1' (did you mean CartPole-v1?)"},
         BadCase{"cnn_on_vector", "model:\n  torso: nature_cnn\n", "", "nature_cnn"},
         BadCase{"set_without_value", "", "--set a3c.t_max", "a3c.t_max"},
         BadCase{"set_unknown_key", "", "--set optim.learning_rate=0.1", "optim.learning_rate"},
         BadCase{"eval_episodes_zero", "", "--set eval.episodes=0", "eval.episodes: 0 is out of range [1, 100000]"},
         BadCase{"eval_every_negative", "eval:\n  every_steps: -1000\n", "", "eval.every_steps: -1000 is out of range"},
         BadCase{"eval_every_fraction", "", "--set eval.every_steps=0.5", "eval.every_steps: expected an integer"},
-        BadCase{"unwritable_run_dir", "", "--run-dir /proc/asyncrl-cannot-write", "/proc/asyncrl-cannot-write"}),
+        BadCase{"unwritable_run_dir", "", "--run-dir /proc/asyncrl-cannot-write", "/proc/asyncrl-cannot-write"},
+        BadCase{"lander_gravity", "env:\n  id: LunarLander-v3\n  gravity: -12.5\n", "",
+                "env.gravity: -12.5 is out of range (-12, 0)"},
+        BadCase{"lander_wind_power", "env:\n  id: LunarLander-v3\n  enable_wind: true\n", "--set env.wind_power=30",
+                "env.wind_power: 30 is out of range [0, 20]"},
+        BadCase{"wind_on_cartpole", "", "--set env.enable_wind=true",
+                "env.enable_wind: applies to LunarLander-v3 and LunarLanderContinuous-v3 only"},
+        BadCase{"init_from_missing", "", "--init-from /nonexistent/asyncrl-run",
+                "model.init_from: '/nonexistent/asyncrl-run' does not exist"},
+        BadCase{"freeze_without_init_from", "", "--set model.freeze=[torso.0]", "model.freeze"}),
     [](const auto& info) { return info.param.name; });
 
 TEST(Cli, HelpListsEverySubcommand) {
@@ -261,6 +271,65 @@ TEST(Cli, InterruptWritesACheckpointAndTheResumedRunSolves) {
 namespace {
 
 // `asyncrl eval` and `asyncrl report` as a user meets them.
+// --init-from against trained runs: the bad cases are one line, exit code 2, no run directory
+struct TransferCase {
+  std::string name;
+  std::string source_env;  // of the source run (hidden [16])
+  std::string args;
+  std::string expected;  // in the one stderr line
+};
+
+class TransferBadInput : public ::testing::TestWithParam<TransferCase> {};
+
+TEST_P(TransferBadInput, OneLineExitCodeTwoNoRunDirectory) {
+  const TransferCase& c = GetParam();
+  const fs::path source = FinishedRun("transfer-src-" + c.name, c.source_env);
+  const fs::path config = WriteConfig("transfer-" + c.name + ".yaml",
+                                      "env:\n  id: CartPole-v1\nmodel:\n  hidden: [16]\nruntime:\n  threads: 1\n"
+                                      "  max_steps: 100\n");
+  const fs::path run = Scratch() / ("transfer-run-" + c.name);
+  const Outcome o = RunCli("train " + config.string() + " --quiet --run-dir " + run.string() + " --init-from " +
+                           source.string() + " " + c.args);
+  EXPECT_EQ(o.code, 2) << o.err;
+  EXPECT_NE(o.err.find(c.expected), std::string::npos) << "stderr was: " << o.err;
+  EXPECT_EQ(std::count(o.err.begin(), o.err.end(), '\n'), 1) << o.err;
+  EXPECT_FALSE(fs::exists(run)) << run;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cli, TransferBadInput,
+    ::testing::Values(
+        // Acrobot's 6 observations and 3 actions: neither layer has CartPole's shape
+        TransferCase{"nothing_matches", "Acrobot-v1", "",
+                     "model.init_layers: [all] matches no layer of the source network"},
+        TransferCase{"named_shape_differs", "Acrobot-v1", "--set model.init_layers=[head]",
+                     "model.init_layers: head is policy_value(2) 16->3 (51 params) here but policy_value(3) 16->4 (68 "
+                     "params) in the source"},
+        TransferCase{"unknown_layer", "CartPole-v1", "--set model.init_layers=[torso.3]",
+                     "model.init_layers: 'torso.3' is no layer of this network"},
+        TransferCase{"frozen_not_loaded", "CartPole-v1", "--set model.init_layers=torso --set model.freeze=[head]",
+                     "model.freeze: head is frozen but not loaded from model.init_from"}),
+    [](const auto& info) { return info.param.name; });
+
+TEST(Cli, TrainInitFromPrintsOneLinePerLayerAndRecordsTheSource) {
+  const fs::path source = FinishedRun("transfer-good-src");
+  const fs::path config = WriteConfig("transfer-good.yaml",
+                                      "env:\n  id: CartPole-v1\nmodel:\n  hidden: [16]\n"
+                                      "runtime:\n  threads: 1\n  max_steps: 200\n");
+  const fs::path run = Scratch() / "transfer-good-run";
+  const Outcome o = RunCli("train " + config.string() + " --quiet --run-dir " + run.string() + " --init-from " +
+                           source.string() + " --set model.init_layers=torso");
+  ASSERT_EQ(o.code, 0) << o.err;
+  EXPECT_NE(o.err.find("asyncrl: init from transfer-good-src ("), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find("asyncrl: init torso.0  linear 4->16 (80 params): loaded\n"), std::string::npos) << o.err;
+  EXPECT_NE(
+      o.err.find("asyncrl: init head  policy_value(2) 16->3 (51 params): kept fresh (not in model.init_layers)\n"),
+      std::string::npos)
+      << o.err;
+  EXPECT_NE(Slurp(run / "config.yaml").find("  init_from: " + (source / "checkpoints").string()), std::string::npos);
+  EXPECT_NE(Slurp(run / "summary.json").find("\"init_from_run\": \"transfer-good-src\""), std::string::npos);
+}
+
 TEST(Cli, EvalPrintsEpisodesAndStatisticsAndWritesEvalJsonAndAVideo) {
   const fs::path run = FinishedRun("eval-good");
   const fs::path video = Scratch() / "eval-good.avi";

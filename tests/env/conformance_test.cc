@@ -4,9 +4,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <opencv2/core.hpp>
+#include <string>
+#include <string_view>
 
+#include "asyncrl/env/lunar_lander.h"
 #include "asyncrl/env/registry.h"
+#include "asyncrl/env/time_limit.h"
 #include "asyncrl/util/error.h"
 #include "env/env_test_util.h"
 
@@ -18,9 +23,28 @@ using testing::Rollout;
 using testing::RunRandom;
 using testing::TestSeed;
 
+// A parameter is a registered id, or "<id>+wind" for a LunarLander id: that env with
+// Gymnasium's wind and turbulence at their default powers (env.enable_wind), which must
+// pass the same checks.
+constexpr std::string_view kWind = "+wind";
+bool IsWindy(const std::string& param) { return param.ends_with(kWind); }
+std::string IdOf(const std::string& param) {
+  return IsWindy(param) ? param.substr(0, param.size() - kWind.size()) : param;
+}
+std::unique_ptr<Env> MakeUnwrappedFor(const std::string& param) {
+  if (!IsWindy(param)) return MakeUnwrapped(param);
+  return std::make_unique<LunarLander>(
+      LunarLanderOptions{.continuous = IdOf(param) == "LunarLanderContinuous-v3", .enable_wind = true});
+}
+std::unique_ptr<Env> MakeFor(const std::string& param, int max_steps) {
+  if (!IsWindy(param)) return Make(param, max_steps);
+  return std::make_unique<TimeLimit>(MakeUnwrappedFor(param),
+                                     max_steps > 0 ? max_steps : SpecOf(IdOf(param)).max_episode_steps);
+}
+
 class Conformance : public ::testing::TestWithParam<std::string> {
  protected:
-  std::unique_ptr<Env> MakeEnv(int max_steps = 0) const { return Make(GetParam(), max_steps); }
+  std::unique_ptr<Env> MakeEnv(int max_steps = 0) const { return MakeFor(GetParam(), max_steps); }
   // A constant valid action: index 0 for Discrete, zeros for Box (an empty Action is not
   // an element of a Box space).
   Action Constant(const Env& env) {
@@ -36,8 +60,8 @@ class Conformance : public ::testing::TestWithParam<std::string> {
 
 TEST_P(Conformance, SpecMatchesRegistry) {
   const std::unique_ptr<Env> env = MakeEnv();
-  const EnvSpec spec = SpecOf(GetParam());
-  EXPECT_EQ(env->spec().id, GetParam());
+  const EnvSpec spec = SpecOf(IdOf(GetParam()));
+  EXPECT_EQ(env->spec().id, IdOf(GetParam()));
   EXPECT_EQ(env->spec().max_episode_steps, spec.max_episode_steps);
   EXPECT_EQ(env->spec().reward_threshold, spec.reward_threshold);
   EXPECT_GT(env->observation_space().Size(), 0);
@@ -88,7 +112,7 @@ TEST_P(Conformance, ObservationsStayInBounds) {
   const uint64_t seed = TestSeed(77);
   const std::unique_ptr<Env> env = MakeEnv();
   const Space& space = env->observation_space();
-  const std::vector<int> nominal = NominalBoundElements(GetParam());
+  const std::vector<int> nominal = NominalBoundElements(IdOf(GetParam()));
   auto inside = [&](std::vector<float> o) {
     for (int i : nominal) {
       if (std::isfinite(o[static_cast<std::size_t>(i)])) o[static_cast<std::size_t>(i)] = space.low[i];
@@ -137,7 +161,7 @@ TEST_P(Conformance, TruncationComesOnlyFromTheTimeLimit) {
     }
   }
   // the env itself never truncates
-  const std::unique_ptr<Env> raw = MakeUnwrapped(GetParam());
+  const std::unique_ptr<Env> raw = MakeUnwrappedFor(GetParam());
   std::vector<float> obs = ObsBuffer(*raw);
   raw->Reset(seed, obs);
   Rng rng(seed);
@@ -239,9 +263,9 @@ TEST_P(Conformance, RestoreRejectsForeignBytesAndChangesNothing) {
     g[i] ^= 0x5a;
     bad.push_back(g);
   }
-  bad.push_back(MakeUnwrapped(GetParam())->SaveState());  // the unwrapped env's state
-  bad.push_back(MakeEnv(3)->SaveState());                 // another time limit
-  for (const std::string& other : RegisteredIds()) {      // other envs
+  bad.push_back(MakeUnwrappedFor(GetParam())->SaveState());  // the unwrapped env's state
+  bad.push_back(MakeEnv(3)->SaveState());                    // another time limit
+  for (const std::string& other : RegisteredIds()) {         // other envs, the calm one for a windy one
     if (other != GetParam()) bad.push_back(Make(other)->SaveState());
   }
   for (std::size_t i = 0; i < bad.size(); ++i) {
@@ -280,6 +304,8 @@ std::string IdName(const ::testing::TestParamInfo<std::string>& info) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AllRegistered, Conformance, ::testing::ValuesIn(RegisteredIds()), IdName);
+INSTANTIATE_TEST_SUITE_P(Windy, Conformance, ::testing::Values("LunarLander-v3+wind", "LunarLanderContinuous-v3+wind"),
+                         IdName);
 
 }  // namespace
 }  // namespace asyncrl::env

@@ -469,8 +469,7 @@ TEST(LunarLander, RenderShowsSkyGroundFlagsAndLander) {
 // The alignment check with Gymnasium: the heuristic controller's mean return over seeded
 // episodes against the 1000-episode means envpool records for Gymnasium (236.90 +- 105.8
 // discrete, 283.87 +- 18.9 continuous), within envpool's tolerances (20 and 10).
-double HeuristicMeanReturn(const std::string& id, int episodes) {
-  std::unique_ptr<Env> env = Make(id);
+double HeuristicMeanReturn(std::unique_ptr<Env> env, int episodes) {
   const bool continuous = !env->action_space().discrete();
   std::vector<float> obs(8);
   double sum = 0;
@@ -484,6 +483,7 @@ double HeuristicMeanReturn(const std::string& id, int episodes) {
   }
   return sum / episodes;
 }
+double HeuristicMeanReturn(const std::string& id, int episodes) { return HeuristicMeanReturn(Make(id), episodes); }
 
 constexpr int kHeuristicEpisodes = 400;  // seeds 0..399
 
@@ -499,6 +499,24 @@ TEST(LunarLanderAlignment, HeuristicMeanReturnContinuous) {
   std::cout << "[ measure  ] LunarLanderContinuous-v3 heuristic mean return " << mean << " over " << kHeuristicEpisodes
             << " episodes\n";
   EXPECT_NEAR(mean, 283.9, 10.0);
+}
+
+// The windy variant (Gymnasium's enable_wind, default powers 15 and 1.5) on the same seeds:
+// Gymnasium publishes no heuristic figure for it, so the check is what the physics implies,
+// that the calm-tuned controller loses return to the wind in both action spaces. The means
+// are printed for docs/ENVS.md.
+TEST(LunarLanderAlignment, HeuristicLosesReturnToTheWind) {
+  for (const bool continuous : {false, true}) {
+    const std::string id = continuous ? "LunarLanderContinuous-v3" : "LunarLander-v3";
+    const double calm = HeuristicMeanReturn(id, kHeuristicEpisodes);
+    const double windy = HeuristicMeanReturn(
+        std::make_unique<TimeLimit>(
+            std::make_unique<LunarLander>(LunarLanderOptions{.continuous = continuous, .enable_wind = true}), 1000),
+        kHeuristicEpisodes);
+    std::cout << "[ measure  ] " << id << " heuristic mean return " << calm << " calm, " << windy << " with wind, over "
+              << kHeuristicEpisodes << " episodes\n";
+    EXPECT_LT(windy, calm - 5.0) << id;
+  }
 }
 
 }  // namespace

@@ -46,6 +46,13 @@ Config Modified() {
   c.model.init = "he";
   c.model.policy_gain = 0.1f + 0.2f;
   c.model.value_gain = std::nextafter(1.0f, 2.0f);
+  c.model.init_from = "runs/source/checkpoints/ckpt-100.bin";
+  c.model.init_layers = {"torso.0", "head"};
+  c.model.freeze = {"torso.0"};
+  c.env.gravity = -5.5;
+  c.env.enable_wind = true;
+  c.env.wind_power = 3.25;
+  c.env.turbulence_power = 0.75;
   c.a3c.t_max = 20;
   c.a3c.gamma = 0.1 + 0.2;
   c.a3c.entropy_beta = 1e-300;
@@ -433,6 +440,48 @@ TEST(ConfigErrors, OutOfRangeOpenBounds) {
   EXPECT_EQ(ParseError("optim: {lr: 0}"), "configs/x.yaml: optim.lr: 0 is out of range (0, 1]");
   EXPECT_EQ(ParseError("optim: {rms_decay: 1}"), "configs/x.yaml: optim.rms_decay: 1 is out of range [0, 1)");
   EXPECT_EQ(ParseError("runtime: {log_every_s: 0}"), "configs/x.yaml: runtime.log_every_s: 0 is out of range (0, inf)");
+}
+
+TEST(ConfigParse, TransferKeysTakeANameOrAListOfNames) {
+  const Config c =
+      ParseConfig("model:\n  init_from: runs/a\n  init_layers: torso\n  freeze: [torso.0, torso.1]\n", "x");
+  EXPECT_EQ(c.model.init_from, "runs/a");
+  EXPECT_EQ(c.model.init_layers, std::vector<std::string>{"torso"});
+  EXPECT_EQ(c.model.freeze, (std::vector<std::string>{"torso.0", "torso.1"}));
+  EXPECT_EQ(Config{}.model.init_layers, std::vector<std::string>{"all"});
+  const Config o = ParseConfig("", "x", {"model.init_from=r", "model.init_layers=[torso.0, head]"});
+  EXPECT_EQ(o.model.init_layers, (std::vector<std::string>{"torso.0", "head"}));
+  EXPECT_NE(ToYaml(o).find("  init_layers: [torso.0, head]\n"), std::string::npos) << ToYaml(o);
+}
+
+TEST(ConfigErrors, TransferKeys) {
+  EXPECT_EQ(ParseError("model: {init_layers: {a: 1}}"),
+            "configs/x.yaml: model.init_layers: expected a name or a list of names, got {a: 1}");
+  EXPECT_EQ(ParseError("model: {freeze: [torso.0]}"),
+            "configs/x.yaml: model.freeze: freezes loaded layers, but model.init_from is empty (nothing is loaded)");
+  EXPECT_EQ(ParseError("model: {init_from: runs/a, init_layers: []}"),
+            "configs/x.yaml: model.init_layers: must name something to load from model.init_from");
+}
+
+// Gymnasium's LunarLander-v3 arguments: gravity in (-12, 0) (its assertion), the powers in
+// its recommended ranges, and only on the two LunarLander ids
+TEST(ConfigErrors, LunarLanderVariantKeys) {
+  const std::string lander = "env: {id: LunarLander-v3, ";
+  EXPECT_EQ(ParseConfig(lander + "gravity: -5, enable_wind: true}", "x").env.gravity, -5.0);
+  EXPECT_EQ(ParseError(lander + "gravity: -12}"), "configs/x.yaml: env.gravity: -12 is out of range (-12, 0)");
+  EXPECT_EQ(ParseError(lander + "gravity: 0}"), "configs/x.yaml: env.gravity: 0 is out of range (-12, 0)");
+  EXPECT_EQ(ParseError(lander + "wind_power: 25}"), "configs/x.yaml: env.wind_power: 25 is out of range [0, 20]");
+  EXPECT_EQ(ParseError(lander + "turbulence_power: -1}"),
+            "configs/x.yaml: env.turbulence_power: -1 is out of range [0, 2]");
+  EXPECT_EQ(ParseError(lander + "enable_wind: maybe}"),
+            "configs/x.yaml: env.enable_wind: expected true or false, got 'maybe'");
+  EXPECT_EQ(ParseError("env: {enable_wind: true}"),
+            "configs/x.yaml: env.enable_wind: applies to LunarLander-v3 and LunarLanderContinuous-v3 only (env.id is "
+            "CartPole-v1)");
+  EXPECT_EQ(ParseError("", {"env.gravity=-3"}),
+            "--set env.gravity=-3: env.gravity: applies to LunarLander-v3 and LunarLanderContinuous-v3 only (env.id "
+            "is CartPole-v1)");
+  EXPECT_CONTAINS(ParseError(lander + "enable_wind: true, pixels: true}"), "env.pixels");
 }
 
 TEST(ConfigErrors, EvalKeys) {

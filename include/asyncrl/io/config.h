@@ -22,6 +22,11 @@ struct EnvConfig {
   double reward_scale = 1.0;  // training reward x this (after clipping); logged returns unscaled
   int noop_max = 30;
   double sticky_actions = 0.0;
+  // LunarLander-v3 / LunarLanderContinuous-v3 variants, as gym.make("LunarLander-v3", ...)
+  double gravity = -10.0;
+  bool enable_wind = false;
+  double wind_power = 15.0;
+  double turbulence_power = 1.5;
 };
 
 struct ModelConfig {
@@ -33,6 +38,10 @@ struct ModelConfig {
   float policy_gain = 0.01f;
   float value_gain = 1.0f;
   float log_std_init = 0.0f;  // Gaussian policies (continuous actions)
+  // transfer (runtime/transfer.h): a fresh run starts from another run's network
+  std::string init_from;                           // empty: off; a run directory or a checkpoint file
+  std::vector<std::string> init_layers = {"all"};  // all | torso | layer names (torso.0, lstm, head)
+  std::vector<std::string> freeze;                 // loaded layers whose gradients are not applied
 };
 
 struct A3CConfig {
