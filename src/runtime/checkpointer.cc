@@ -176,6 +176,10 @@ void Checkpointer::Periodic() {
   params_bytes_ = std::move(c.sections[0].second);
   rmsprop_bytes_ = std::move(c.sections[1].second);
   if (plan_.aux.enabled()) aux_bytes_ = std::move(c.sections[2].second);
+  const size_t first_worker = c.sections.size() - static_cast<size_t>(plan_.config.runtime.threads);
+  for (size_t i = first_worker; i < c.sections.size(); ++i) {
+    links_[i - first_worker]->ReturnSnapshotBuffer(std::move(c.sections[i].second));
+  }
   ScheduleNext();
 }
 

@@ -167,6 +167,113 @@ Evaluator::Evaluator(const io::Config& config) : config_(config) {
 
 Evaluator::~Evaluator() = default;
 
+namespace {
+
+// What summary lines and eval.json say the policy was.
+std::string DescribePolicy(const EvalOptions& options, nn::HeadKind head, int noop_max, bool has_noop,
+                           const std::string& env_id) {
+  const bool gaussian = head == nn::HeadKind::kGaussianValue;
+  std::string policy;
+  switch (options.mode) {
+    case EvalMode::kGreedy:
+      policy = gaussian ? "greedy: the mean of pi, clipped to the action box"
+                        : (IsQHead(head) ? "greedy: argmax of Q" : "greedy: argmax of pi");
+      break;
+    case EvalMode::kSample:
+      policy = gaussian ? "sampled from pi (Gaussian), clipped to the action box" : "sampled from pi";
+      break;
+    case EvalMode::kRandom:
+      policy = "uniformly random actions (no model)";
+      break;
+  }
+  if (options.epsilon > 0.0 && options.mode != EvalMode::kRandom) {
+    policy += Format(", a random action with probability ", options.epsilon);
+  }
+  policy += noop_max > 0 ? Format("; up to ", noop_max, " no-op starts") : std::string("; no no-op starts");
+  if (options.noop_max > 0 && !has_noop) policy += " (" + env_id + " has no no-op action)";
+  return policy;
+}
+
+// The action of one step: random (no model, or epsilon), greedy or sampled from the
+// network's output `out` (logits, Q-values, or a Gaussian's means and log-stds).
+class ActionChooser {
+ public:
+  ActionChooser(const EvalOptions& options, const env::Space& space, int num_actions, bool use_model)
+      : options_(options),
+        space_(space),
+        num_actions_(num_actions),
+        use_model_(use_model),
+        values_(space.discrete() ? 0 : static_cast<size_t>(num_actions)),
+        weights_(space.discrete() ? static_cast<size_t>(num_actions) : 0) {}
+
+  env::Action Choose(const nn::MatrixMap* out, Rng& rng) {
+    env::Action act;
+    const bool random = !use_model_ || (options_.epsilon > 0.0 && rng.Uniform() < options_.epsilon);
+    if (space_.discrete()) {
+      if (random) {
+        act.index = static_cast<int>(rng.Below(static_cast<uint64_t>(space_.n)));
+      } else if (options_.mode == EvalMode::kGreedy) {
+        const float* z = out->data();
+        act.index = static_cast<int>(std::max_element(z, z + num_actions_) - z);
+      } else {  // softmax sample of the logits
+        const double total = algo::SoftmaxWeights(out->data(), num_actions_, weights_.data());
+        act.index = algo::SampleCategorical(weights_.data(), num_actions_, rng.Uniform() * total);
+      }
+      return act;
+    }
+    for (int a = 0; a < num_actions_; ++a) {
+      float v;
+      if (random) {
+        v = static_cast<float>(rng.Uniform(space_.low[a], space_.high[a]));
+      } else {
+        const float mean = (*out)(a, 0);
+        v = options_.mode == EvalMode::kGreedy
+                ? mean
+                : mean + std::exp((*out)(num_actions_ + a, 0)) * static_cast<float>(rng.Normal());
+      }
+      values_[a] = std::clamp(v, space_.low[a], space_.high[a]);
+    }
+    act.values = values_;
+    return act;
+  }
+
+ private:
+  const EvalOptions& options_;
+  const env::Space& space_;
+  const int num_actions_;
+  const bool use_model_;
+  std::vector<float> values_;    // a continuous action
+  std::vector<double> weights_;  // softmax sampling
+};
+
+// The video of the first episodes, opened before the first is played (a bad path costs
+// nothing): the env is reset to episode 0's seed for the frame size.
+std::unique_ptr<io::VideoFile> OpenVideo(const EvalOptions& options, const io::Config& config, env::Env& env,
+                                         std::span<float> obs, cv::Mat& frame) {
+  if (options.video_path.empty()) return nullptr;
+  env.Reset(EvalEpisodeSeed(options.seed, 0), obs);
+  env.RenderInto(frame);
+  io::VideoOptions vo;
+  vo.fps = options.fps > 0.0 ? options.fps : DefaultFps(config);
+  if (!options.codec.empty()) {
+    vo.codecs = {options.codec};
+    vo.fallback_to_mjpg_avi = false;
+  }
+  return std::make_unique<io::VideoFile>(options.video_path, frame.size(), vo);
+}
+
+void AddVideo(io::VideoFile& video, EvalResult& result) {
+  video.Finish();
+  result.video_path = video.path();
+  result.video_codec = io::CodecName(video.fourcc());
+  result.video_frames = video.frames();
+  result.video_width = video.size().width;
+  result.video_height = video.size().height;
+  result.video_fps = video.fps();
+}
+
+}  // namespace
+
 EvalResult Evaluator::Run(std::span<const float> params, const EvalOptions& options,
                           const std::function<void(int, const EpisodeOutcome&)>& on_episode) {
   ValidateEvalOptions(options);
@@ -194,50 +301,14 @@ EvalResult Evaluator::Run(std::span<const float> params, const EvalOptions& opti
   }
 
   EvalResult result;
-  const bool continuous = !action_space_.discrete();
-  const bool gaussian = head == nn::HeadKind::kGaussianValue;
-  const int num_actions = model_->num_actions();
-  switch (options.mode) {
-    case EvalMode::kGreedy:
-      result.policy = gaussian ? "greedy: the mean of pi, clipped to the action box"
-                               : (IsQHead(head) ? "greedy: argmax of Q" : "greedy: argmax of pi");
-      break;
-    case EvalMode::kSample:
-      result.policy = gaussian ? "sampled from pi (Gaussian), clipped to the action box" : "sampled from pi";
-      break;
-    case EvalMode::kRandom:
-      result.policy = "uniformly random actions (no model)";
-      break;
-  }
-  if (options.epsilon > 0.0 && options.mode != EvalMode::kRandom) {
-    result.policy += Format(", a random action with probability ", options.epsilon);
-  }
-  result.policy += noop_max > 0 ? Format("; up to ", noop_max, " no-op starts") : std::string("; no no-op starts");
-  if (options.noop_max > 0 && !noop) result.policy += " (" + c.env.id + " has no no-op action)";
-
+  result.policy = DescribePolicy(options, head, noop_max, noop.has_value(), c.env.id);
   const int obs_size = env->observation_space().Size();
   nn::Matrix obs(obs_size, 1);
   const std::span<float> obs_span(obs.data(), static_cast<size_t>(obs_size));
-  std::vector<float> action_values(continuous ? static_cast<size_t>(num_actions) : 0);
-  std::vector<double> weights(continuous ? 0 : static_cast<size_t>(num_actions));  // softmax sampling
-  const std::vector<float>& low = action_space_.low;
-  const std::vector<float>& high = action_space_.high;
+  ActionChooser chooser(options, action_space_, model_->num_actions(), use_model);
   nn::RecurrentState state;
-
-  // the video opens before the first episode is played: a bad path costs nothing
-  std::unique_ptr<io::VideoFile> video;
   cv::Mat frame;
-  if (!options.video_path.empty()) {
-    env->Reset(EvalEpisodeSeed(options.seed, 0), obs_span);
-    env->RenderInto(frame);
-    io::VideoOptions vo;
-    vo.fps = options.fps > 0.0 ? options.fps : DefaultFps(c);
-    if (!options.codec.empty()) {
-      vo.codecs = {options.codec};
-      vo.fallback_to_mjpg_avi = false;
-    }
-    video = std::make_unique<io::VideoFile>(options.video_path, frame.size(), vo);
-  }
+  const std::unique_ptr<io::VideoFile> video = OpenVideo(options, c, *env, obs_span, frame);
   const int video_episodes = std::min(options.episodes, options.video_episodes);
 
   for (int i = 0; i < options.episodes; ++i) {
@@ -255,37 +326,8 @@ EvalResult Evaluator::Run(std::span<const float> params, const EvalOptions& opti
     };
     if (recording) record();
     while (true) {
-      env::Action act;
       const nn::MatrixMap* out = use_model ? &model_->Forward(obs, model_->recurrent() ? &state : nullptr) : nullptr;
-      const bool random = !use_model || (options.epsilon > 0.0 && rng.Uniform() < options.epsilon);
-      if (!continuous) {
-        if (random) {
-          act.index = static_cast<int>(rng.Below(static_cast<uint64_t>(action_space_.n)));
-        } else {
-          const float* z = out->data();
-          if (options.mode == EvalMode::kGreedy) {
-            act.index = static_cast<int>(std::max_element(z, z + num_actions) - z);
-          } else {  // softmax sample of the logits
-            const double total = algo::SoftmaxWeights(z, num_actions, weights.data());
-            act.index = algo::SampleCategorical(weights.data(), num_actions, rng.Uniform() * total);
-          }
-        }
-      } else {
-        for (int a = 0; a < num_actions; ++a) {
-          float v;
-          if (random) {
-            v = static_cast<float>(rng.Uniform(low[a], high[a]));
-          } else {
-            const float mean = (*out)(a, 0);
-            v = options.mode == EvalMode::kGreedy
-                    ? mean
-                    : mean + std::exp((*out)(num_actions + a, 0)) * static_cast<float>(rng.Normal());
-          }
-          action_values[a] = std::clamp(v, low[a], high[a]);
-        }
-        act.values = action_values;
-      }
-      const env::StepResult res = env->Step(act, obs_span);
+      const env::StepResult res = env->Step(chooser.Choose(out, rng), obs_span);
       ep.ret += env::RawReward(*env, res);
       ++ep.length;
       if (recording) record();
@@ -294,22 +336,12 @@ EvalResult Evaluator::Run(std::span<const float> params, const EvalOptions& opti
         break;
       }
     }
-    if (recording) {
-      // hold the final frame for half a second
-      for (int k = 1; k < static_cast<int>(video->fps() / 2); ++k) video->Write(frame);
-    }
+    // hold the final frame for half a second
+    for (int k = 1; recording && k < static_cast<int>(video->fps() / 2); ++k) video->Write(frame);
     result.episodes.push_back(ep);
     if (on_episode) on_episode(i, ep);
   }
-  if (video != nullptr) {
-    video->Finish();
-    result.video_path = video->path();
-    result.video_codec = io::CodecName(video->fourcc());
-    result.video_frames = video->frames();
-    result.video_width = video->size().width;
-    result.video_height = video->size().height;
-    result.video_fps = video->fps();
-  }
+  if (video != nullptr) AddVideo(*video, result);
   result.stats = Summarise(result.episodes);
   result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return result;

@@ -9,6 +9,7 @@
 
 #include "asyncrl/io/run_dir.h"
 #include "asyncrl/runtime/summary.h"
+#include "asyncrl/runtime/transfer.h"
 #include "asyncrl/util/byte_io.h"
 #include "asyncrl/util/error.h"
 #include "asyncrl/util/rng.h"
@@ -77,13 +78,16 @@ Session::Session(const RunPlan& plan, const TrainOptions& options, const io::Che
     RestoreState();
   } else {
     workers_[0]->model().Init(DeriveSeed(config_.runtime.seed, kStreamInit));
+    // model.init_from: the matched layers of a trained network, before the server (and
+    // ACER's average or DQN's target network) starts from these parameters
+    InitFromSource(config_, workers_[0]->model(), &notes_);
     io::CreateRunDir(options_.run_dir);
     state_.server.Initialise(workers_[0]->model().params());
   }
   io::WriteFileAtomic((dir_ / "config.yaml").string(), io::ToYaml(config_));
   OpenEvaluator();
   for (int i = 0; i < config_.runtime.threads; ++i) {
-    links_.push_back(std::make_unique<WorkerLink>(state_, i, config_, plan_.pause_within_iteration));
+    links_.push_back(std::make_unique<WorkerLink>(state_, i, config_, plan_.pause_within_iteration, plan_.frozen));
   }
   state_.StartClock();
   logger_ = std::make_unique<RunLogger>(config_, options_.run_dir, ConsoleMode(options_.console), resume_ != nullptr,

@@ -5,6 +5,7 @@
 
 #include "asyncrl/algo/phase.h"
 #include "asyncrl/io/run_dir.h"
+#include "asyncrl/runtime/transfer.h"
 #include "asyncrl/util/build_info.h"
 
 namespace asyncrl::runtime {
@@ -48,6 +49,7 @@ std::string SummaryJson(const io::Config& config, const std::string& model_signa
       .Add("last_checkpoint", result.last_checkpoint)
       .Add("stop_reason", result.stop_reason)
       .Add("params_sha256", result.params_sha256);
+  AddTransferSummary(summary, config);
   if (!result.error.empty()) summary.Add("error", result.error);
   // the build and machine that trained this session (report.md shows them)
   const Provenance& build = ThisBuild();

@@ -14,6 +14,7 @@
 #include "asyncrl/nn/model.h"
 #include "asyncrl/runtime/factory.h"
 #include "asyncrl/runtime/session.h"
+#include "asyncrl/runtime/transfer.h"
 #include "asyncrl/util/build_info.h"
 #include "asyncrl/util/error.h"
 
@@ -40,6 +41,8 @@ io::Config Resolve(const io::Config& config) {
   // the horizon of the lr schedule and of entropy annealing is fixed when the run starts
   const bool annealed = c.optim.lr_schedule == "linear" || std::isfinite(c.a3c.entropy_final);
   if (annealed && c.optim.lr_anneal_steps == 0) c.optim.lr_anneal_steps = c.runtime.max_steps;
+  // model.init_from: a run directory becomes its newest checkpoint, the file config.yaml names
+  c.model.init_from = ResolveInitFrom(c.model.init_from);
   if (c.algo == "dqn" && c.dqn.prioritized && c.dqn.priority_beta_steps == 0) {
     c.dqn.priority_beta_steps = c.runtime.max_steps;
   }

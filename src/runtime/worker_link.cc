@@ -72,8 +72,10 @@ double IntervalStats::StalenessQuantile(double q) const {
   return static_cast<double>(kMaxStaleness);
 }
 
-WorkerLink::WorkerLink(RunState& state, int id, const io::Config& config, bool pause_within_iteration)
+WorkerLink::WorkerLink(RunState& state, int id, const io::Config& config, bool pause_within_iteration,
+                       std::span<const ParamRange> frozen)
     : state_(state),
+      frozen_(frozen),
       id_(id),
       clip_norm_(static_cast<float>(config.optim.clip_norm)),
       max_nonfinite_(config.runtime.max_nonfinite),
@@ -115,13 +117,16 @@ void WorkerLink::RunIteration(algo::Worker& worker) {
 void WorkerLink::WaitAtPause(const std::vector<uint8_t>* state, const algo::Worker* worker) {
   const int64_t generation = state_.control.pause_generation();
   if (snapshot_generation_ != generation) {
+    std::lock_guard<std::mutex> lock(spare_mu_);
     if (state != nullptr) {
-      snapshot_.assign(state->begin(), state->end());
+      spare_.assign(state->begin(), state->end());
     } else {
-      ByteWriter w;
+      ByteWriter w(std::move(spare_));
       worker->SaveState(w);
-      snapshot_ = w.Take();
+      spare_ = w.Take();
     }
+    snapshot_ = std::move(spare_);
+    spare_ = {};
     snapshot_generation_ = generation;
   }
   const uint64_t t0 = algo::Ticks();
@@ -146,6 +151,11 @@ bool WorkerLink::TakeSnapshot(int64_t generation, std::vector<uint8_t>* out) {
   return true;
 }
 
+void WorkerLink::ReturnSnapshotBuffer(std::vector<uint8_t>&& buffer) {
+  std::lock_guard<std::mutex> lock(spare_mu_);
+  spare_ = std::move(buffer);
+}
+
 void WorkerLink::SyncParams(float* dst) {
   timer().Enter(algo::Phase::kSync);
   updates_at_sync_ = state_.server.updates();
@@ -168,6 +178,9 @@ bool WorkerLink::SubmitGradient(float* grad, int64_t env_steps, const algo::Loss
 
 bool WorkerLink::Submit(float* grad, int64_t env_steps, const algo::LossStats& stats) {
   const size_t n = state_.server.size();
+  // frozen layers get no gradient: they stay bit-identical, and the clip norm is of the
+  // layers that learn
+  if (!frozen_.empty()) ZeroFrozen(grad, frozen_);
   const float norm = optim::ClipByGlobalNorm(grad, n, clip_norm_);
   const bool finite = std::isfinite(norm) && std::isfinite(stats.policy_loss) && std::isfinite(stats.value_loss);
   if (!finite) {

@@ -10,6 +10,7 @@
 #include <cstdlib>
 
 #include "asyncrl/env/check.h"
+#include "asyncrl/env/lunar_lander.h"
 #include "asyncrl/env/registry.h"
 #include "asyncrl/util/error.h"
 #include "env/env_test_util.h"
@@ -87,6 +88,34 @@ TEST(CheckEnv, FailsANondeterministicResetNamingTheStep) {
   EXPECT_EXIT(run(), ::testing::ExitedWithCode(0),
               "FAIL same_seed_same_trajectory: two envs with the same seed and actions differ at step 10 \\(after "
               "its reset\\): observation element 0");
+}
+
+// The windy variants of both LunarLanders (env.enable_wind, Gymnasium's default wind and
+// turbulence powers) pass the same checks. Registered under test ids in a child process (a
+// death test), so that this process's registry, which other tests iterate, keeps only the
+// built-ins.
+TEST(Conformance, WindyLunarLandersPassEveryCheck) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  const auto run = [] {
+    int failed = 0;
+    for (const std::string id : {"LunarLander-v3", "LunarLanderContinuous-v3"}) {
+      EnvSpec spec = SpecOf(id);
+      spec.id = "test/" + id + "-windy";
+      const bool continuous = id == "LunarLanderContinuous-v3";
+      Register(spec, [continuous] {
+        return std::make_unique<LunarLander>(LunarLanderOptions{.continuous = continuous, .enable_wind = true});
+      });
+      for (const CheckResult& r : CheckEnv(spec.id, {.steps = 3000, .seed = testing::TestSeed(2024)})) {
+        if (!r.passed) {
+          std::fprintf(stderr, "%s FAIL %s: %s\n", spec.id.c_str(), r.name.c_str(), r.detail.c_str());
+          ++failed;
+        }
+      }
+    }
+    std::fprintf(stderr, "windy checks failed: %d\n", failed);
+    std::exit(failed == 0 ? 0 : 1);
+  };
+  EXPECT_EXIT(run(), ::testing::ExitedWithCode(0), "windy checks failed: 0");
 }
 
 TEST(CheckEnv, UnknownIdAndTooFewStepsAreInputErrors) {

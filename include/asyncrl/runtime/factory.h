@@ -14,6 +14,7 @@
 #include "asyncrl/io/config.h"
 #include "asyncrl/nn/model.h"
 #include "asyncrl/optim/param_server.h"
+#include "asyncrl/runtime/transfer.h"
 
 namespace asyncrl::runtime {
 
@@ -51,6 +52,8 @@ struct RunPlan {
   optim::AuxOptions aux;
   // checkpoint.pause_within_iteration resolved: auto is on for A3C with pixels or a CNN
   bool pause_within_iteration = false;
+  // model.freeze: the parameter ranges whose gradients are zeroed (runtime/transfer.h)
+  std::vector<ParamRange> frozen;
 };
 // Throws InputError for a config that cannot run (the env, the model against its spaces).
 RunPlan MakeRunPlan(const io::Config& resolved);

@@ -6,10 +6,12 @@
 #include <array>
 #include <cstdint>
 #include <mutex>
+#include <span>
 #include <vector>
 
 #include "asyncrl/algo/worker.h"
 #include "asyncrl/runtime/run_state.h"
+#include "asyncrl/runtime/transfer.h"
 
 namespace asyncrl::runtime {
 
@@ -40,7 +42,9 @@ struct IntervalStats {
 // alignas: each worker writes its link at every update; no two links share a cache line
 class alignas(64) WorkerLink : public algo::WorkerContext {
  public:
-  WorkerLink(RunState& state, int id, const io::Config& config, bool pause_within_iteration);
+  // frozen: parameter ranges whose gradient is zeroed before clipping (model.freeze)
+  WorkerLink(RunState& state, int id, const io::Config& config, bool pause_within_iteration,
+             std::span<const ParamRange> frozen = {});
 
   // One iteration of the worker loop; one in sample_every_ is timed by phase.
   void RunIteration(algo::Worker& worker);
@@ -52,6 +56,9 @@ class alignas(64) WorkerLink : public algo::WorkerContext {
   // The snapshot of this worker for the current pause, if it left one (taken: the link
   // forgets it); else empty and the caller serialises the stopped worker itself.
   bool TakeSnapshot(int64_t generation, std::vector<uint8_t>* out);
+  // Hands a snapshot's buffer back once the checkpoint is written: the next snapshot is
+  // serialised into memory already mapped, so checkpoints do not grow the process.
+  void ReturnSnapshotBuffer(std::vector<uint8_t>&& buffer);
 
   IntervalStats TakeStats();
 
@@ -72,6 +79,7 @@ class alignas(64) WorkerLink : public algo::WorkerContext {
   void AddWait(uint64_t ticks);
 
   RunState& state_;
+  const std::span<const ParamRange> frozen_;
   const int id_;
   const float clip_norm_;
   const int max_nonfinite_;
@@ -86,6 +94,10 @@ class alignas(64) WorkerLink : public algo::WorkerContext {
   // after PauseAll: ordered by that mutex.
   std::vector<uint8_t> snapshot_;
   int64_t snapshot_generation_ = -1;
+  // the buffer of the last checkpoint's snapshot, handed back by the main thread after the
+  // write and reused by the worker at the next pause
+  std::mutex spare_mu_;  // guards spare_
+  std::vector<uint8_t> spare_;
   std::mutex mu_;  // guards stats_ (worker adds, main thread takes)
   IntervalStats stats_;
 };
