@@ -458,8 +458,9 @@ std::vector<Field> RuntimeFields() {
       Flag("pin", S::At<&RuntimeConfig::pin>,
            "Pin worker i to CPU core i mod (cores available to the process)."),
       Choice("episode_log", S::At<&RuntimeConfig::episode_log>, {"auto", "all", "none"},
-             "Rows of episodes.csv. `auto`: every finished episode while they come at most "
-             "`episode_log_rate` per second, beyond that a uniform random sample at that rate "
+             "Rows of episodes.csv. `auto`: every finished episode of a session's first 10,000, "
+             "then every one while they come at most `episode_log_rate` per second and beyond "
+             "that a uniform random sample at that rate "
              "(its own RNG stream: training is unchanged); `all`: every episode (CartPole at "
              "millions of steps/s writes tens of GB a day); `none`: the header only. Whatever "
              "the mode, metrics.csv holds exact per-interval episode counts and return "

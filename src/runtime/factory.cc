@@ -50,12 +50,12 @@ algo::A3COptions MakeA3COptions(const io::Config& config) {
   return o;
 }
 
-bool IsDqnFamily(const std::string& algo) { return algo == "dqn" || algo == "async_q"; }
+bool IsDqnFamily(Algo algo) { return algo == Algo::kDqn || algo == Algo::kAsyncQ; }
 
 algo::DqnOptions MakeDqnOptions(const io::Config& config) {
   const io::DqnConfig& d = config.dqn;
   algo::DqnOptions o;
-  o.replay = config.algo == "dqn";
+  o.replay = AlgoOf(config.algo) == Algo::kDqn;
   o.target = d.target == "double" ? algo::DqnTarget::kDouble
              : d.target == "sarsa" ? algo::DqnTarget::kSarsa
                                    : algo::DqnTarget::kMax;
@@ -123,6 +123,14 @@ const std::vector<std::string>& Algorithms() {
   return kAlgorithms;
 }
 
+Algo AlgoOf(const std::string& name) {
+  if (name == "a3c") return Algo::kA3C;
+  if (name == "acer") return Algo::kAcer;
+  if (name == "dqn") return Algo::kDqn;
+  if (name == "async_q") return Algo::kAsyncQ;
+  UnknownAlgo(name);
+}
+
 std::unique_ptr<env::Env> MakeEnv(const io::Config& config) {
   if (!config.env.pixels) {
     std::unique_ptr<env::Env> env = MakeLanderVariant(config.env);
@@ -154,54 +162,64 @@ nn::ModelSpec MakeModelSpec(const io::Config& config, const env::Space& action_s
   spec.policy_gain = config.model.policy_gain;
   spec.value_gain = config.model.value_gain;
   spec.log_std_init = config.model.log_std_init;
-  if (config.algo == "a3c") {
-    spec.head = algo::HeadFor(action_space);
-  } else if (config.algo == "acer") {
-    if (!action_space.discrete()) {
-      throw InputError("algo: acer needs a discrete action space; this env's is " + action_space.ToString());
-    }
-    if (config.model.lstm > 0) throw InputError("model.lstm: acer needs 0 (its replay keeps no recurrent state)");
-    spec.head = nn::HeadKind::kPolicyQ;
-  } else if (IsDqnFamily(config.algo)) {
-    if (!action_space.discrete()) {
-      throw InputError("algo: " + config.algo + " needs discrete actions; the env's are " + action_space.ToString());
-    }
-    spec.head = config.dqn.dueling ? nn::HeadKind::kDuelingQ : nn::HeadKind::kQ;
-  } else {
-    UnknownAlgo(config.algo);
+  switch (AlgoOf(config.algo)) {
+    case Algo::kA3C:
+      spec.head = algo::HeadFor(action_space);
+      break;
+    case Algo::kAcer:
+      if (!action_space.discrete()) {
+        throw InputError("algo: acer needs a discrete action space; this env's is " + action_space.ToString());
+      }
+      if (config.model.lstm > 0) throw InputError("model.lstm: acer needs 0 (its replay keeps no recurrent state)");
+      spec.head = nn::HeadKind::kPolicyQ;
+      break;
+    case Algo::kDqn:
+    case Algo::kAsyncQ:
+      if (!action_space.discrete()) {
+        throw InputError("algo: " + config.algo + " needs discrete actions; the env's are " + action_space.ToString());
+      }
+      spec.head = config.dqn.dueling ? nn::HeadKind::kDuelingQ : nn::HeadKind::kQ;
+      break;
   }
   return spec;
 }
 
 optim::AuxOptions AuxFor(const io::Config& config) {
-  if (config.algo == "a3c") return {};
-  if (config.algo == "acer") {
-    // the average policy network of the trust region
-    if (!config.acer.trust_region) return {};
-    return {optim::AuxOptions::Kind::kAverage, config.acer.average_alpha, 0, "average"};
-  }
-  if (IsDqnFamily(config.algo)) {
-    // the target network: soft (Polyak) after every update, or a hard copy every
-    // target_update env steps
-    if (config.dqn.tau > 0.0) return {optim::AuxOptions::Kind::kAverage, 1.0 - config.dqn.tau, 0, "target"};
-    return {optim::AuxOptions::Kind::kPeriodicCopy, 0.0, config.dqn.target_update, "target"};
+  switch (AlgoOf(config.algo)) {
+    case Algo::kA3C:
+      return {};
+    case Algo::kAcer:
+      // the average policy network of the trust region
+      if (!config.acer.trust_region) return {};
+      return {optim::AuxOptions::Kind::kAverage, config.acer.average_alpha, 0, "average"};
+    case Algo::kDqn:
+    case Algo::kAsyncQ:
+      // the target network: soft (Polyak) after every update, or a hard copy every
+      // target_update env steps
+      if (config.dqn.tau > 0.0) return {optim::AuxOptions::Kind::kAverage, 1.0 - config.dqn.tau, 0, "target"};
+      return {optim::AuxOptions::Kind::kPeriodicCopy, 0.0, config.dqn.target_update, "target"};
   }
   UnknownAlgo(config.algo);
 }
 
-double EvalEpsilonFor(const io::Config& config) { return IsDqnFamily(config.algo) ? config.dqn.eval_epsilon : 0.0; }
+double EvalEpsilonFor(const io::Config& config) {
+  return IsDqnFamily(AlgoOf(config.algo)) ? config.dqn.eval_epsilon : 0.0;
+}
 
 std::unique_ptr<algo::Worker> MakeWorker(const io::Config& config, const nn::ModelSpec& spec, int i) {
   const uint64_t env_seed = DeriveSeed(config.runtime.seed, kStreamEnv + i);
   const uint64_t worker_seed = DeriveSeed(config.runtime.seed, kStreamWorker + i);
-  if (config.algo == "a3c") {
-    return std::make_unique<algo::A3CWorker>(MakeA3COptions(config), spec, WorkerEnv(config, i), env_seed, worker_seed);
-  }
-  if (config.algo == "acer") {
-    return std::make_unique<algo::AcerWorker>(MakeAcerOptions(config), spec, WorkerEnv(config, i), env_seed, worker_seed);
-  }
-  if (IsDqnFamily(config.algo)) {
-    return std::make_unique<algo::DqnWorker>(MakeDqnOptions(config), spec, WorkerEnv(config, i), env_seed, worker_seed);
+  switch (AlgoOf(config.algo)) {
+    case Algo::kA3C:
+      return std::make_unique<algo::A3CWorker>(MakeA3COptions(config), spec, WorkerEnv(config, i), env_seed,
+                                               worker_seed);
+    case Algo::kAcer:
+      return std::make_unique<algo::AcerWorker>(MakeAcerOptions(config), spec, WorkerEnv(config, i), env_seed,
+                                                worker_seed);
+    case Algo::kDqn:
+    case Algo::kAsyncQ:
+      return std::make_unique<algo::DqnWorker>(MakeDqnOptions(config), spec, WorkerEnv(config, i), env_seed,
+                                               worker_seed);
   }
   UnknownAlgo(config.algo);
 }
@@ -209,6 +227,7 @@ std::unique_ptr<algo::Worker> MakeWorker(const io::Config& config, const nn::Mod
 RunPlan MakeRunPlan(const io::Config& resolved) {
   RunPlan plan;
   plan.config = resolved;
+  plan.algo = AlgoOf(resolved.algo);
   const std::unique_ptr<env::Env> env = MakeEnv(resolved);
   const env::Space& actions = env->action_space();
   plan.model_spec = MakeModelSpec(resolved, actions);
@@ -224,7 +243,7 @@ RunPlan MakeRunPlan(const io::Config& resolved) {
   const std::string& within = resolved.checkpoint.pause_within_iteration;
   plan.pause_within_iteration =
       within == "on" ||
-      (within == "auto" && resolved.algo == "a3c" && (resolved.env.pixels || resolved.model.torso != "mlp"));
+      (within == "auto" && plan.algo == Algo::kA3C && (resolved.env.pixels || resolved.model.torso != "mlp"));
   return plan;
 }
 

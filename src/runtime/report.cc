@@ -1,6 +1,6 @@
 #include "asyncrl/runtime/report.h"
 
-#include <yaml-cpp/yaml.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <array>
@@ -22,24 +22,19 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// summary.json / eval.json: JSON is YAML's flow style, so yaml-cpp reads them (both are
-// small: eval.json's per-episode returns are at most eval.episodes numbers)
-YAML::Node ReadJson(const fs::path& path) {
-  std::error_code ec;
-  if (!fs::exists(path, ec)) return YAML::Node();
-  try {
-    return YAML::LoadFile(path.string());
-  } catch (const YAML::Exception& e) {
-    throw InputError("cannot parse '" + path.string() + "': " + e.what());
-  }
-}
+// summary.json / eval.json, read with nlohmann-json (both are small: eval.json's
+// per-episode returns are at most eval.episodes numbers); a missing file is null
+nlohmann::json ReadJson(const fs::path& path) { return io::ReadJsonFile(path.string(), /*missing_ok=*/true); }
 
+// the value of key, if the node is an object that has it with a value of T's kind
 template <typename T>
-std::optional<T> Get(const YAML::Node& node, const std::string& key) {
-  if (!node || !node.IsMap() || !node[key] || node[key].IsNull()) return std::nullopt;
+std::optional<T> Get(const nlohmann::json& node, const std::string& key) {
+  if (!node.is_object()) return std::nullopt;
+  const auto it = node.find(key);
+  if (it == node.end() || it->is_null()) return std::nullopt;
   try {
-    return node[key].as<T>();
-  } catch (const YAML::Exception&) {
+    return it->get<T>();
+  } catch (const nlohmann::json::exception&) {
     return std::nullopt;
   }
 }
@@ -198,7 +193,7 @@ EvalFigures StreamEval(const std::string& path) {
 struct Run {
   std::string dir;
   std::string name;  // the folder name
-  YAML::Node summary, eval;
+  nlohmann::json summary, eval;
   std::optional<MetricsFigures> metrics;
   std::optional<EvalFigures> eval_csv;     // evaluations during training
   std::optional<EpisodeFigures> episodes;  // streamed only when nothing better has the figures
@@ -216,7 +211,7 @@ struct Figures {
 };
 
 Figures FiguresOf(const Run& run) {
-  const YAML::Node& s = run.summary;
+  const nlohmann::json& s = run.summary;
   const MetricsFigures m = run.metrics.value_or(MetricsFigures{});
   Figures f;
   if (run.episodes) {
@@ -235,7 +230,7 @@ Figures FiguresOf(const Run& run) {
     f.episodes = std::isfinite(m.last_episodes) ? static_cast<int64_t>(m.last_episodes) : 0;
     f.source = m.exact_intervals ? "metrics.csv (exact over every episode, per log interval)" : "metrics.csv";
   }
-  if (s.IsMap()) {
+  if (s.is_object()) {
     f.final100 = Get<double>(s, "final_mean_return_100").value_or(f.final100);
     f.best100 = Get<double>(s, "best_mean_return_100").value_or(f.best100);
     f.wall = Get<double>(s, "wall_s").value_or(f.wall);
@@ -247,7 +242,7 @@ Figures FiguresOf(const Run& run) {
 }
 
 // whether summary.json lacks a figure the report shows, which then has to come from the logs
-bool SummaryIsMissingFigures(const YAML::Node& s) {
+bool SummaryIsMissingFigures(const nlohmann::json& s) {
   for (const char* key : {"final_mean_return_100", "best_mean_return_100", "global_steps", "wall_s", "episodes"}) {
     if (!Get<double>(s, key)) return true;
   }
@@ -282,7 +277,7 @@ Run LoadRun(const std::string& dir) {
   // episodes.csv is read through only for what neither summary.json nor metrics.csv's exact
   // columns hold (a run killed before its summary, from before the interval columns)
   const bool exact_metrics = run.metrics && run.metrics->exact_intervals;
-  if (has_episodes && !exact_metrics && (!run.summary.IsMap() || SummaryIsMissingFigures(run.summary))) {
+  if (has_episodes && !exact_metrics && (!run.summary.is_object() || SummaryIsMissingFigures(run.summary))) {
     run.episodes = StreamEpisodes(episodes);
   }
   if (fs::exists(d / "config.yaml", ec)) {
@@ -320,8 +315,8 @@ std::string Grouped(int64_t v) {
 }
 
 // The machine and build that trained, from summary.json's provenance keys.
-std::string TrainedOn(const YAML::Node& s) {
-  if (!s.IsMap()) return "unknown (no summary.json yet)";
+std::string TrainedOn(const nlohmann::json& s) {
+  if (!s.is_object()) return "unknown (no summary.json yet)";
   const auto cpu = Get<std::string>(s, "cpu_model");
   if (!cpu) return "unknown (run predates provenance)";
   std::string out = *cpu;
@@ -340,10 +335,10 @@ std::string TrainedOn(const YAML::Node& s) {
 }
 
 std::string Markdown(const Run& run, const std::string& curves_name, const std::string& plot_error) {
-  const YAML::Node& s = run.summary;
+  const nlohmann::json& s = run.summary;
   const Figures fig = FiguresOf(run);
   std::string md = "# Run report: " + run.name + "\n\n";
-  if (!s.IsMap()) {
+  if (!s.is_object()) {
     md += "No summary.json yet: the run is still going, or it was killed before the end (`asyncrl resume " + run.dir +
           "` continues it). The figures below come from its logs.\n\n";
   }
@@ -390,7 +385,7 @@ std::string Markdown(const Run& run, const std::string& curves_name, const std::
           Fixed(Get<double>(run.eval, "max_return").value_or(NAN), 1) + ", mean length " +
           Fixed(Get<double>(run.eval, "mean_length").value_or(NAN), 1) + "), " +
           Get<std::string>(run.eval, "policy").value_or("?") + ", eval seed " +
-          Format(Get<int64_t>(run.eval, "seed").value_or(0)) + ", checkpoint at " +
+          Format(Get<uint64_t>(run.eval, "seed").value_or(0)) + ", checkpoint at " +
           Grouped(Get<int64_t>(run.eval, "global_steps").value_or(0)) + " env steps (`" +
           Get<std::string>(run.eval, "checkpoint").value_or("?") + "`).\n";
     const std::string video = Get<std::string>(run.eval, "video").value_or("");
@@ -419,6 +414,8 @@ void WriteOrInputError(const std::string& path, const std::string& content) {
     io::WriteFileAtomic(path, content);
   } catch (const InputError&) {
     throw;
+  } catch (const IoError&) {
+    throw;  // a full disk is not bad input: exit 1, as for every file of a run
   } catch (const std::runtime_error& e) {
     throw InputError(e.what());
   }

@@ -43,7 +43,7 @@ io::Config Resolve(const io::Config& config) {
   if (annealed && c.optim.lr_anneal_steps == 0) c.optim.lr_anneal_steps = c.runtime.max_steps;
   // model.init_from: a run directory becomes its newest checkpoint, the file config.yaml names
   c.model.init_from = ResolveInitFrom(c.model.init_from);
-  if (c.algo == "dqn" && c.dqn.prioritized && c.dqn.priority_beta_steps == 0) {
+  if (AlgoOf(c.algo) == Algo::kDqn && c.dqn.prioritized && c.dqn.priority_beta_steps == 0) {
     c.dqn.priority_beta_steps = c.runtime.max_steps;
   }
   return c;

@@ -90,6 +90,28 @@ TEST(CheckEnv, FailsANondeterministicResetNamingTheStep) {
               "its reset\\): observation element 0");
 }
 
+// An env under another id (everything else forwarded): the windy landers below register
+// under test ids, and the checks require spec().id to be the id the env was made by.
+class Renamed final : public Env {
+ public:
+  Renamed(std::unique_ptr<Env> inner, std::string id) : inner_(std::move(inner)), spec_(inner_->spec()) {
+    spec_.id = std::move(id);
+  }
+  const EnvSpec& spec() const override { return spec_; }
+  const Space& observation_space() const override { return inner_->observation_space(); }
+  const Space& action_space() const override { return inner_->action_space(); }
+  void Reset(std::optional<uint64_t> seed, std::span<float> obs) override { inner_->Reset(seed, obs); }
+  StepResult Step(const Action& action, std::span<float> obs) override { return inner_->Step(action, obs); }
+  cv::Mat Render() const override { return inner_->Render(); }
+  void RenderInto(cv::Mat& out) const override { inner_->RenderInto(out); }
+  std::vector<uint8_t> SaveState() const override { return inner_->SaveState(); }
+  void RestoreState(std::span<const uint8_t> bytes) override { inner_->RestoreState(bytes); }
+
+ private:
+  std::unique_ptr<Env> inner_;
+  EnvSpec spec_;
+};
+
 // The windy variants of both LunarLanders (env.enable_wind, Gymnasium's default wind and
 // turbulence powers) pass the same checks. Registered under test ids in a child process (a
 // death test), so that this process's registry, which other tests iterate, keeps only the
@@ -102,8 +124,9 @@ TEST(Conformance, WindyLunarLandersPassEveryCheck) {
       EnvSpec spec = SpecOf(id);
       spec.id = "test/" + id + "-windy";
       const bool continuous = id == "LunarLanderContinuous-v3";
-      Register(spec, [continuous] {
-        return std::make_unique<LunarLander>(LunarLanderOptions{.continuous = continuous, .enable_wind = true});
+      Register(spec, [continuous, id = spec.id] {
+        return std::make_unique<Renamed>(
+            std::make_unique<LunarLander>(LunarLanderOptions{.continuous = continuous, .enable_wind = true}), id);
       });
       for (const CheckResult& r : CheckEnv(spec.id, {.steps = 3000, .seed = testing::TestSeed(2024)})) {
         if (!r.passed) {

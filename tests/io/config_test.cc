@@ -456,7 +456,7 @@ TEST(ConfigParse, TransferKeysTakeANameOrAListOfNames) {
 
 TEST(ConfigErrors, TransferKeys) {
   EXPECT_EQ(ParseError("model: {init_layers: {a: 1}}"),
-            "configs/x.yaml: model.init_layers: expected a name or a list of names, got {a: 1}");
+            "configs/x.yaml: model.init_layers: expected a string or a list of strings, got {a: 1}");
   EXPECT_EQ(ParseError("model: {freeze: [torso.0]}"),
             "configs/x.yaml: model.freeze: freezes loaded layers, but model.init_from is empty (nothing is loaded)");
   EXPECT_EQ(ParseError("model: {init_from: runs/a, init_layers: []}"),

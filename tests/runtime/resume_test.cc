@@ -113,7 +113,10 @@ TEST(Resume, RefusesChangedKeysButAcceptsRunLengthOnes) {
   EXPECT_GE(r.global_steps, 4000);
   EXPECT_EQ(r.threads, 3);
   ASSERT_FALSE(r.notes.empty());
-  EXPECT_NE(r.notes[0].find("workers 1..2 start fresh"), std::string::npos) << r.notes[0];
+  // (another note may say the build differs from the checkpoint's: a dirty tree always does)
+  const bool said = std::any_of(r.notes.begin(), r.notes.end(),
+                                [](const std::string& n) { return n.find("workers 1..2 start fresh") != std::string::npos; });
+  EXPECT_TRUE(said) << r.notes[0];
   fs::remove_all(dir);
 }
 

@@ -27,6 +27,9 @@ inline constexpr uint64_t kStreamEpisodeLog = 20000000;  // which episodes episo
 
 // The algorithms this build implements (config key `algo`).
 const std::vector<std::string>& Algorithms();
+enum class Algo { kA3C, kAcer, kDqn, kAsyncQ };
+// The algorithm a config's `algo` names; throws InputError listing Algorithms() otherwise.
+Algo AlgoOf(const std::string& name);
 
 // The env of a worker: the registered env, or its pixel version (env.pixels).
 std::unique_ptr<env::Env> MakeEnv(const io::Config& config);
@@ -46,6 +49,7 @@ double EvalEpsilonFor(const io::Config& config);
 // network (spec, signature, size), the auxiliary network, and where workers may pause.
 struct RunPlan {
   io::Config config;  // resolved (trainer.h Resolve)
+  Algo algo = Algo::kA3C;
   nn::ModelSpec model_spec;
   std::string model_signature;
   size_t num_params = 0;
