@@ -7,7 +7,7 @@
 #   - leaves `latest` naming a checkpoint that passes `asyncrl inspect` (every CRC), with
 #     no temporary and no checkpoint newer than it left behind;
 # then frees space (remounts the tmpfs at 400 MiB) and checks that
-#   - `asyncrl resume RUN --target-return 475` exits 0 with the run solved.
+#   - `asyncrl resume RUN` (30 s more) exits 0, and summary.json says solved and resumed.
 # Needs to mount a tmpfs (root, or CAP_SYS_ADMIN); where it cannot, it says so and exits 0
 # without testing anything (a line starting "disk_full_test: SKIP").
 # Prints a one-line verdict; exits 1 on any failure.
@@ -41,8 +41,10 @@ run=$mnt/run
 fail() { echo "disk_full_test: FAIL: $*"; echo "  (logs in $logs)"; exit 1; }
 
 # ---- train until a checkpoint no longer fits ----
+# past solving (stop_on_target off: the run records that it solved, at ~0.5 s, and goes on
+# filling the disk with checkpoints until max_seconds)
 "$bin" train configs/cartpole_acer.yaml --threads "$threads" --set checkpoint.every_seconds=1 \
-  --target-return 1e9 --max-seconds "$max_seconds" --run-dir "$run" --plain >"$logs/train.out" 2>"$logs/train.err"
+  --set runtime.stop_on_target=false --max-seconds "$max_seconds" --run-dir "$run" --plain >"$logs/train.out" 2>"$logs/train.err"
 code=$?
 [ "$code" -eq 1 ] || fail "train exited with $code, expected 1 (the disk should have filled within $max_seconds s)"
 lines=$(grep -c "No space left on device" "$logs/train.err")
@@ -66,7 +68,7 @@ done
 
 # ---- free space, resume to solved ----
 mount -o remount,size=400m "$mnt" || fail "cannot remount the tmpfs larger"
-"$bin" resume "$run" --target-return 475 --max-seconds 600 --plain >"$logs/resume.out" 2>"$logs/resume.err"
+"$bin" resume "$run" --max-seconds $((max_seconds + 30)) --plain >"$logs/resume.out" 2>"$logs/resume.err"
 code=$?
 [ "$code" -eq 0 ] || fail "resume exited with $code: $(tail -n 1 "$logs/resume.err")"
 grep -q '"solved": true' "$run/summary.json" || fail "the resumed run is not solved (summary.json)"

@@ -146,6 +146,9 @@ void Checkpointer::Write(io::Checkpoint& c) {
   static_assert(std::endian::native == std::endian::little, "checkpoints store little-endian floats");
   io::CheckpointWriteOptions options;
   options.compression = plan_.config.checkpoint.compression;
+  // on this thread: the workers keep the cores, and no compression threads come and go at
+  // every checkpoint (each new thread's malloc arena grew a 30-minute soak's RSS by ~10%)
+  options.threads = 1;
   totals_.last = io::WriteCheckpointFile(dir_, c, plan_.config.checkpoint.keep, options);
   ++totals_.written;
   std::error_code ec;
