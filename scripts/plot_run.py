@@ -43,6 +43,8 @@ import math
 import os
 import sys
 
+EXIT_WRITE_FAILED = 3  # curves.png could not be written (ENOSPC, EFBIG, EIO ...)
+
 EPISODES_HEADER = ["wall_s", "global_steps", "worker", "return", "length"]
 # exact statistics of every episode that finished in a log interval (metrics.csv)
 INTERVAL_COLUMNS = ["interval_episodes", "interval_return_mean", "interval_return_min", "interval_return_max",
@@ -569,8 +571,18 @@ def draw(np, runs, out_path, plt, only=None):
     fig.suptitle(title, fontsize=11)
     fig.tight_layout(rect=(0, 0, 1, 0.98))
     tmp = out_path + ".tmp.png"
-    fig.savefig(tmp, dpi=90)
-    os.replace(tmp, out_path)
+    try:
+        fig.savefig(tmp, dpi=90)
+        os.replace(tmp, out_path)
+    except OSError as e:
+        # a full disk or a file size limit: nothing left under either name, one line, exit 3
+        # (asyncrl turns it into the run's I/O error, exit 1)
+        try:
+            os.remove(tmp)
+        except OSError:
+            pass
+        print(f"cannot write '{out_path}': {os.strerror(e.errno) if e.errno else e}", file=sys.stderr)
+        sys.exit(EXIT_WRITE_FAILED)
     return panels, episodes_total
 
 

@@ -444,6 +444,8 @@ ReportResult WriteReport(const std::string& run_dir, const ReportOptions& option
   const ScriptResult plot = RunPythonScript(script, args);
   std::error_code ec;
   if (plot.exit_code == 2) throw InputError(LastLine(plot.output));  // e.g. an unwritable --out
+  // the PNG could not be written (plot_run.py's EXIT_WRITE_FAILED): the run's I/O error
+  if (plot.exit_code == 3) throw IoError(LastLine(plot.output), result.curves_path, EIO);
   result.plotted = plot.ok && fs::exists(result.curves_path, ec);
   if (!result.plotted) {
     std::string why = LastLine(plot.output);

@@ -256,6 +256,19 @@ TEST(DiskFault, EvalJsonThatCannotBeWrittenIsExitCodeOne) {
   EXPECT_FALSE(fs::exists(run / "eval.json"));
 }
 
+// curves.png is drawn by plot_run.py, outside the io layer's fault seam: a real EFBIG under
+// a file size limit that report.md would fit in but the PNG does not
+TEST(DiskFault, CurvesThatCannotBeWrittenAreExitCodeOneAndLeaveNoFile) {
+  const fs::path& run = TrainedRun();
+  fs::remove(run / "curves.png");
+  fs::remove(run / "report.md");
+  const Outcome o = RunCli("report " + run.string(), "", 16 * 1024);
+  EXPECT_EQ(o.code, 1) << o.err;
+  ExpectOneLine(o, (run / "curves.png").string(), "File too large");
+  EXPECT_FALSE(fs::exists(run / "curves.png"));
+  EXPECT_FALSE(fs::exists(run / "curves.png.tmp.png"));
+}
+
 TEST(DiskFault, AVideoThatCannotBeWrittenIsExitCodeOneAndLeavesNoFile) {
   const fs::path& run = TrainedRun();
   const fs::path dir = Scratch() / "video";
