@@ -37,6 +37,7 @@ report` uses; without matplotlib there either, one line and exit code 1.
 """
 import argparse
 import csv
+import errno
 import importlib.util
 import json
 import math
@@ -575,13 +576,15 @@ def draw(np, runs, out_path, plt, only=None):
         fig.savefig(tmp, dpi=90)
         os.replace(tmp, out_path)
     except OSError as e:
-        # a full disk or a file size limit: nothing left under either name, one line, exit 3
-        # (asyncrl turns it into the run's I/O error, exit 1)
         try:
             os.remove(tmp)
         except OSError:
             pass
-        print(f"cannot write '{out_path}': {os.strerror(e.errno) if e.errno else e}", file=sys.stderr)
+        if e.errno not in (errno.ENOSPC, errno.EFBIG, errno.EIO, errno.EDQUOT):
+            raise  # a path that cannot be written at all (--out in a missing folder): bad input
+        # a full disk or a file size limit: nothing left under either name, one line, exit 3
+        # (asyncrl turns it into the run's I/O error, exit 1)
+        print(f"cannot write '{out_path}': {os.strerror(e.errno)}", file=sys.stderr)
         sys.exit(EXIT_WRITE_FAILED)
     return panels, episodes_total
 
