@@ -467,7 +467,7 @@ std::vector<Field> RuntimeFields() {
              "statistics over all episodes, and mean100, solved-at, plots and the report use "
              "those."),
       Number("episode_log_rate", S::At<&RuntimeConfig::episode_log_rate>, Above(0),
-             "Rows per second of episodes.csv in `episode_log: auto` (about 2.5 MB per hour at "
+             "Rows per second of episodes.csv in `episode_log: auto` (about 5 MB per hour at "
              "the default 50)."),
   };
 }
