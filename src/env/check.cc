@@ -23,22 +23,6 @@ template <typename... Args>
   throw Failure{Format(args...)};
 }
 
-// a random element of an action space; Box bounds that are infinite become +-1
-Action RandomAction(const Space& space, Rng& rng, std::vector<float>& values) {
-  Action a;
-  if (space.discrete()) {
-    a.index = static_cast<int>(rng.Below(static_cast<uint64_t>(space.n)));
-    return a;
-  }
-  values.resize(static_cast<std::size_t>(space.Size()));
-  for (std::size_t i = 0; i < values.size(); ++i) {
-    const double lo = std::isfinite(space.low[i]) ? space.low[i] : -1.0;
-    const double hi = std::isfinite(space.high[i]) ? space.high[i] : 1.0;
-    values[i] = static_cast<float>(rng.Uniform(lo, hi));
-  }
-  a.values = values;
-  return a;
-}
 
 struct Transition {
   std::vector<float> obs;  // after the step, or after the Reset that follows a done step
@@ -415,6 +399,22 @@ std::vector<CheckResult> CheckEnv(const std::string& id, const CheckOptions& opt
     results.push_back(std::move(r));
   }
   return results;
+}
+
+Action RandomAction(const Space& space, Rng& rng, std::vector<float>& values) {
+  Action a;
+  if (space.discrete()) {
+    a.index = static_cast<int>(rng.Below(static_cast<uint64_t>(space.n)));
+    return a;
+  }
+  values.resize(static_cast<std::size_t>(space.Size()));
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    const double lo = std::isfinite(space.low[i]) ? space.low[i] : -1.0;
+    const double hi = std::isfinite(space.high[i]) ? space.high[i] : 1.0;
+    values[i] = static_cast<float>(rng.Uniform(lo, hi));
+  }
+  a.values = values;
+  return a;
 }
 
 }  // namespace asyncrl::env

@@ -2,6 +2,8 @@
 // code 2 and no run directory.
 #include <gtest/gtest.h>
 
+#include "cli/cli_test_util.h"
+
 #include <algorithm>
 #include <sys/wait.h>
 
@@ -17,26 +19,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Outcome {
-  int code = -1;
-  std::string out;
-  std::string err;
-};
-
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using asyncrl::cli_test::Outcome;
+using asyncrl::cli_test::Slurp;
 
 fs::path Scratch() {
-  static const fs::path dir = [] {
-    const fs::path d = fs::temp_directory_path() / ("asyncrl-cli-" + std::to_string(::getpid()));
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
-  }();
+  static const fs::path dir = asyncrl::cli_test::MakeScratch("asyncrl-cli");
   return dir;
 }
 

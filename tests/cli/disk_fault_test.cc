@@ -5,6 +5,8 @@
 // keeps naming an intact checkpoint; `asyncrl resume` afterwards continues exactly (one
 // thread: the same params_sha256 as a run that never failed).
 #include <gtest/gtest.h>
+
+#include "cli/cli_test_util.h"
 #include <signal.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -22,26 +24,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Outcome {
-  int code = -1;
-  std::string out;
-  std::string err;
-};
-
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using asyncrl::cli_test::Outcome;
+using asyncrl::cli_test::Slurp;
 
 fs::path Scratch() {
-  static const fs::path dir = [] {
-    const fs::path d = fs::temp_directory_path() / ("asyncrl-diskfault-" + std::to_string(::getpid()));
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
-  }();
+  static const fs::path dir = asyncrl::cli_test::MakeScratch("asyncrl-diskfault");
   return dir;
 }
 

@@ -3,6 +3,8 @@
 // exit code 2 and no run directory. The plugins are tests/env/plugins/*.cc and the worked
 // example's Pendulum-v1, built as MODULE libraries into ASYNCRL_TEST_PLUGIN_DIR.
 #include <gtest/gtest.h>
+
+#include "cli/cli_test_util.h"
 #include <sys/wait.h>
 
 #include <algorithm>
@@ -16,26 +18,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Outcome {
-  int code = -1;
-  std::string out;
-  std::string err;
-};
-
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using asyncrl::cli_test::Outcome;
+using asyncrl::cli_test::Slurp;
 
 fs::path Scratch() {
-  static const fs::path dir = [] {
-    const fs::path d = fs::temp_directory_path() / ("asyncrl-plugin-" + std::to_string(::getpid()));
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
-  }();
+  static const fs::path dir = asyncrl::cli_test::MakeScratch("asyncrl-plugin");
   return dir;
 }
 

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "asyncrl/env/check.h"
 #include "asyncrl/env/env.h"
 #include "asyncrl/util/rng.h"
 
@@ -35,23 +36,7 @@ inline Action Act(int index) {
   return a;
 }
 
-// A random element of an action space: an index for Discrete, uniform in [low, high] for
-// Box (infinite bounds replaced by +-1). `values` backs the Box action.
-inline Action RandomAction(const Space& space, Rng& rng, std::vector<float>& values) {
-  Action a;
-  if (space.discrete()) {
-    a.index = static_cast<int>(rng.Below(static_cast<uint64_t>(space.n)));
-    return a;
-  }
-  values.resize(static_cast<std::size_t>(space.Size()));
-  for (std::size_t i = 0; i < values.size(); ++i) {
-    const double lo = std::isfinite(space.low[i]) ? space.low[i] : -1.0;
-    const double hi = std::isfinite(space.high[i]) ? space.high[i] : 1.0;
-    values[i] = static_cast<float>(rng.Uniform(lo, hi));
-  }
-  a.values = values;
-  return a;
-}
+using ::asyncrl::env::RandomAction;  // env/check.h
 
 struct Transition {
   std::vector<float> obs;  // after the step (or after the Reset that follows a done step)

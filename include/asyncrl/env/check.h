@@ -6,6 +6,9 @@
 #include <string>
 #include <vector>
 
+#include "asyncrl/env/env.h"
+#include "asyncrl/util/rng.h"
+
 namespace asyncrl::env {
 
 struct CheckOptions {
@@ -27,5 +30,10 @@ std::vector<std::string> CheckNames();
 // loaded plugin). A check that throws fails with the exception's message. Throws
 // InputError for an unknown id, or steps < 100.
 std::vector<CheckResult> CheckEnv(const std::string& id, const CheckOptions& options = {});
+
+// A random element of an action space: an index for Discrete, uniform in [low, high] for
+// Box (infinite bounds replaced by +-1). `values` backs the Box action. The checks' and
+// the env tests' random policy.
+Action RandomAction(const Space& space, Rng& rng, std::vector<float>& values);
 
 }  // namespace asyncrl::env
