@@ -51,6 +51,11 @@ EPISODES_HEADER = ["wall_s", "global_steps", "worker", "return", "length"]
 INTERVAL_COLUMNS = ["interval_episodes", "interval_return_mean", "interval_return_min", "interval_return_max",
                     "interval_return_p10", "interval_return_p50", "interval_return_p90", "interval_length_mean"]
 NOT_PLOTTED = {"wall_s", "global_steps", "updates", "episodes", "mean_return_100"} | set(INTERVAL_COLUMNS[:-1])
+# the CPU-time columns (issue 25) drawn are cpu_of_usable, other_load and steps_per_cpu_s;
+# the CPU seconds themselves and the phase shares of CPU time stay in the file
+NOT_PLOTTED |= {"process_cpu_s", "worker_cpu_s"} | {f"cpu_share_{p}" for p in
+                                                   ["env", "forward", "backward", "apply", "sync", "replay",
+                                                    "wait", "other"]}
 FIRST = ["policy_loss", "value_loss", "entropy"]  # then the other columns in file order
 MAX_DOTS = 10000        # episodes drawn one dot each; beyond, per-bin statistics
 MAX_METRIC_ROWS = 2000  # metrics.csv rows drawn as a plain line; beyond, per bin

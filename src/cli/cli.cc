@@ -431,6 +431,15 @@ int Main(int argc, char** argv) {
                       "differ in speed; the thread list must start with 1)");
   scale_cmd->add_option("--out", scale.out_dir, "output folder (default out/scale/<config>-<time>; must be new or empty)");
   scale_cmd->add_option("--set", scale.overrides, "override any config key for every run (repeatable)");
+  // issue 25: repeats, the host's ceiling, a quiet machine
+  scale_cmd->add_option("--repeats", scale.repeats, "rounds of all thread counts, interleaved; medians (default 1)");
+  scale_cmd->add_flag("--ceiling", scale.ceiling,
+                      "each round also runs one independent 1-thread process per usable core at once");
+  scale_cmd->add_flag("--quiet-machine", scale.quiet_machine,
+                      "wait for other processes to use <= 10% of the cores before each run; rerun disturbed runs");
+  scale_cmd->add_option("--quiet-wait", scale.quiet_wait_s,
+                        "--quiet-machine: longest wait per run, seconds (default 60)");
+  scale_cmd->add_option("--retries", scale.retries, "--quiet-machine: reruns of a disturbed run at most (default 2)");
 
   std::vector<std::string> envs_plugins;
   auto* envs_cmd = app.add_subcommand("envs", "list the registered envs: spaces, step limit, reward threshold, origin");

@@ -44,7 +44,19 @@ std::string StatusLine::Render(const Figures& f) {
                 HumanDuration(f.wall_s).c_str(), HumanCount(static_cast<double>(f.global_steps)).c_str(),
                 HumanCount(f.steps_per_s).c_str(), HumanCount(static_cast<double>(f.episodes)).c_str(), mean,
                 static_cast<double>(f.lr), HumanDuration(eta).c_str());
-  return buf;
+  std::string line = buf;
+  if (std::isfinite(f.cpu_of_usable) && f.cpu_of_usable < kStatusCpuWarn && f.could_use_cores > 0) {
+    // the figures above are then the host's as much as the runtime's
+    char warn[128];
+    std::snprintf(warn, sizeof warn, "  ! CPU %.0f%% of %d core%s", 100.0 * f.cpu_of_usable, f.could_use_cores,
+                  f.could_use_cores == 1 ? "" : "s");
+    line += warn;
+    if (std::isfinite(f.other_load)) {
+      std::snprintf(warn, sizeof warn, " (other processes %.0f%%)", 100.0 * f.other_load);
+      line += warn;
+    }
+  }
+  return line;
 }
 
 void StatusLine::Show(const Figures& f) {

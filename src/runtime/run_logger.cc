@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "asyncrl/algo/phase.h"
 #include "asyncrl/runtime/factory.h"
 
 namespace asyncrl::runtime {
@@ -41,13 +42,30 @@ const std::vector<std::string>& LegacyMetricsHeader() {
   return kHeader;
 }
 
-const std::vector<std::string>& MetricsHeader() {
+const std::vector<std::string>& IntervalMetricsHeader() {
   static const std::vector<std::string> kHeader = [] {
     std::vector<std::string> h = LegacyMetricsHeader();
     for (const char* c : {"interval_episodes", "interval_return_mean", "interval_return_min", "interval_return_max",
                           "interval_return_p10", "interval_return_p50", "interval_return_p90",
                           "interval_length_mean"}) {
       h.emplace_back(c);
+    }
+    return h;
+  }();
+  return kHeader;
+}
+
+// the CPU-time columns (issue 25), per interval: the process's CPU seconds, their share of
+// what its threads could use, the other processes' share of the usable cores, the worker
+// threads' CPU seconds, env steps per process CPU second, the phase shares of CPU time
+const std::vector<std::string>& MetricsHeader() {
+  static const std::vector<std::string> kHeader = [] {
+    std::vector<std::string> h = IntervalMetricsHeader();
+    for (const char* c : {"process_cpu_s", "cpu_of_usable", "other_load", "worker_cpu_s", "steps_per_cpu_s"}) {
+      h.emplace_back(c);
+    }
+    for (int p = 0; p < algo::kNumPhases; ++p) {
+      h.push_back(std::string("cpu_share_") + algo::PhaseName(static_cast<algo::Phase>(p)));
     }
     return h;
   }();
@@ -62,7 +80,10 @@ const std::vector<std::string>& EpisodesHeader() {
 const std::vector<std::string>& MetricsHeaderOf(const std::string& path) {
   std::ifstream in(path);
   std::string first;
-  if (in && std::getline(in, first) && first == Joined(LegacyMetricsHeader())) return LegacyMetricsHeader();
+  if (in && std::getline(in, first)) {
+    if (first == Joined(LegacyMetricsHeader())) return LegacyMetricsHeader();
+    if (first == Joined(IntervalMetricsHeader())) return IntervalMetricsHeader();
+  }
   return MetricsHeader();
 }
 
@@ -117,10 +138,8 @@ RunLogger::RunLogger(const io::Config& config, const std::string& run_dir, Statu
                      int64_t metrics_rows, int64_t episode_rows, double wall_now, int64_t steps_now,
                      int64_t updates_now)
     : config_(config),
-      metrics_columns_(resume ? MetricsHeaderOf((fs::path(run_dir) / "metrics.csv").string()).size()
-                              : MetricsHeader().size()),
-      metrics_((fs::path(run_dir) / "metrics.csv").string(),
-               metrics_columns_ == MetricsHeader().size() ? MetricsHeader() : LegacyMetricsHeader(), resume),
+      metrics_header_(resume ? MetricsHeaderOf((fs::path(run_dir) / "metrics.csv").string()) : MetricsHeader()),
+      metrics_((fs::path(run_dir) / "metrics.csv").string(), metrics_header_, resume),
       episodes_((fs::path(run_dir) / "episodes.csv").string(), EpisodesHeader(), resume),
       status_(console),
       sampler_(config.runtime.episode_log, config.runtime.episode_log_rate,
@@ -131,6 +150,11 @@ RunLogger::RunLogger(const io::Config& config, const std::string& run_dir, Statu
       last_drain_wall_(wall_now),
       last_steps_(steps_now),
       last_updates_(updates_now) {}
+
+void RunLogger::StartCpuClock() {
+  interval_cpu_.Restart();
+  last_worker_cpu_s_ = 0.0;
+}
 
 EpisodeBook::Snapshot RunLogger::DrainEpisodes(RunState& state) {
   const double wall = state.Elapsed();
@@ -161,6 +185,14 @@ void RunLogger::LogInterval(RunState& state, std::vector<std::unique_ptr<WorkerL
   const double n = std::max<double>(1.0, static_cast<double>(sum.samples));
   const float lr = state.schedule.At(steps);
   session_stats_.Add(sum);
+  // the CPU-time figures of the interval (issue 25)
+  const CpuWindow cpu = interval_cpu_.Read();
+  interval_cpu_.Restart();
+  double worker_cpu = 0.0;
+  for (auto& link : links) worker_cpu += link->thread_cpu_s();
+  const double interval_worker_cpu = worker_cpu - last_worker_cpu_s_;
+  last_worker_cpu_s_ = worker_cpu;
+  const int threads = config_.runtime.threads;
   if (dt > 1e-3 || final_row) {
     const EpisodeStats es = Summarise(interval_returns_, interval_length_sum_);
     interval_returns_.clear();
@@ -178,7 +210,12 @@ void RunLogger::LogInterval(RunState& state, std::vector<std::unique_ptr<WorkerL
                      es.return_p50, es.return_p90, es.length_mean}) {
       row.push_back(io::FormatDouble(v));
     }
-    row.resize(metrics_columns_);
+    for (double v : {cpu.process_cpu_s, cpu.CpuOfUsable(threads), cpu.other_load, interval_worker_cpu,
+                     cpu.process_cpu_s > 0 ? static_cast<double>(steps - last_steps_) / cpu.process_cpu_s : NAN}) {
+      row.push_back(io::FormatDouble(v));
+    }
+    for (double share : sum.CpuShares()) row.push_back(io::FormatDouble(share));
+    row.resize(metrics_header_.size());
     metrics_.Row(row);
     metrics_.Flush();
     ++metrics_rows_;
@@ -193,6 +230,9 @@ void RunLogger::LogInterval(RunState& state, std::vector<std::unique_ptr<WorkerL
   f.lr = lr;
   f.max_steps = config_.runtime.max_steps;
   f.max_seconds = config_.runtime.max_seconds;
+  f.cpu_of_usable = cpu.CpuOfUsable(threads);
+  f.could_use_cores = std::min(threads, cpu.usable_cores);
+  f.other_load = cpu.other_load;
   status_.Show(f);
   last_wall_ = wall;
   last_steps_ = steps;

@@ -1,7 +1,11 @@
 #include "asyncrl/runtime/scale.h"
 
+#include <fcntl.h>
 #include <pthread.h>
 #include <sched.h>
+#include <spawn.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -13,6 +17,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 #include <thread>
@@ -22,6 +27,7 @@
 #include "asyncrl/io/run_dir.h"
 #include "asyncrl/runtime/python.h"
 #include "asyncrl/util/affinity.h"
+#include "asyncrl/util/cpu_time.h"
 #include "asyncrl/util/error.h"
 #include "asyncrl/util/sha256.h"
 
@@ -105,15 +111,16 @@ std::vector<int> ParseThreadList(const std::string& text) {
   std::string item;
   while (std::getline(ss, item, ',')) {
     const auto bad = [&] {
-      return InputError("--threads: '" + item + "' is not a thread count (a positive integer up to 1024) in '" +
-                        text + "'");
+      return InputError("--threads: '" + item + "' is not a thread count (a positive integer up to 1024) in '" + text +
+                        "'");
     };
     if (item.empty() || item.find_first_not_of("0123456789") != std::string::npos || item.size() > 4) throw bad();
     const int n = std::stoi(item);
     if (n < 1 || n > 1024) throw bad();
     out.push_back(n);
   }
-  if (out.empty() || text.back() == ',') throw InputError("--threads: expected a list like 1,2,4,8,16, got '" + text + "'");
+  if (out.empty() || text.back() == ',')
+    throw InputError("--threads: expected a list like 1,2,4,8,16, got '" + text + "'");
   return out;
 }
 
@@ -124,9 +131,19 @@ std::vector<std::string> BaseOverrides(const ScaleOptions& options) {
   if (options.threads.empty()) throw InputError("--threads: no thread counts");
   if (!(options.seconds > 0)) throw InputError("--seconds must be > 0, got " + io::FormatDouble(options.seconds));
   if (options.seeds < 1 || options.seeds > 1000) throw InputError("--seeds must be in [1, 1000]");
+  if (options.repeats < 1 || options.repeats > 1000) {
+    throw InputError("--repeats must be in [1, 1000], got " + std::to_string(options.repeats));
+  }
+  if (options.quiet_machine && !(options.quiet_wait_s >= 0)) {
+    throw InputError("--quiet-wait must be >= 0 seconds, got " + io::FormatDouble(options.quiet_wait_s));
+  }
+  if (options.quiet_machine && (options.retries < 0 || options.retries > 100)) {
+    throw InputError("--retries must be in [0, 100], got " + std::to_string(options.retries));
+  }
   if (options.per_core_baseline && options.threads.front() != 1) {
-    throw InputError("--per-core-baseline: the thread list must start with 1 (the baseline), got --threads starting with " +
-                     std::to_string(options.threads.front()));
+    throw InputError(
+        "--per-core-baseline: the thread list must start with 1 (the baseline), got --threads starting with " +
+        std::to_string(options.threads.front()));
   }
   if (options.per_core_baseline && ThreadCores().empty()) {
     throw InputError("--per-core-baseline: cannot read this process's cores");
@@ -154,7 +171,8 @@ std::vector<std::string> BaseOverrides(const ScaleOptions& options) {
 // The output folder: new or empty, and writable.
 std::string PrepareOutDir(const ScaleOptions& options) {
   const std::string name = fs::path(options.config_path).stem().string();
-  const std::string dir = options.out_dir.empty() ? "out/scale/" + name + "-" + UtcNow("%Y%m%d-%H%M%S") : options.out_dir;
+  const std::string dir =
+      options.out_dir.empty() ? "out/scale/" + name + "-" + UtcNow("%Y%m%d-%H%M%S") : options.out_dir;
   std::error_code ec;
   if (fs::exists(dir, ec) && !fs::is_empty(dir, ec)) {
     throw InputError("--out: '" + dir + "' exists and is not empty (choose another folder)");
@@ -171,19 +189,23 @@ std::string PrepareOutDir(const ScaleOptions& options) {
 // 1 thread) one pinned to each core.
 std::vector<ScaleRun> PlanRuns(const ScaleOptions& options, const std::string& out_dir) {
   std::vector<ScaleRun> runs;
-  for (int seed = 0; seed < options.seeds; ++seed) {
-    for (int n : options.threads) {
-      std::vector<int> placements = {-1};
-      if (options.per_core_baseline && n == 1) placements = ThreadCores();
-      for (int core : placements) {
-        ScaleRun run;
-        run.threads = n;
-        run.seed = static_cast<uint64_t>(seed);
-        run.core = core;
-        run.run_dir = (fs::path(out_dir) / ("threads" + std::to_string(n) + "-seed" + std::to_string(seed) +
-                                            (core >= 0 ? "-core" + std::to_string(core) : "")))
-                          .string();
-        runs.push_back(std::move(run));
+  for (int round = 0; round < options.repeats; ++round) {
+    for (int seed = 0; seed < options.seeds; ++seed) {
+      for (int n : options.threads) {
+        std::vector<int> placements = {-1};
+        if (options.per_core_baseline && n == 1) placements = ThreadCores();
+        for (int core : placements) {
+          ScaleRun run;
+          run.threads = n;
+          run.seed = static_cast<uint64_t>(seed);
+          run.core = core;
+          run.round = round;
+          run.run_dir = (fs::path(out_dir) / ("threads" + std::to_string(n) + "-seed" + std::to_string(seed) +
+                                              (core >= 0 ? "-core" + std::to_string(core) : "") +
+                                              (options.repeats > 1 ? "-round" + std::to_string(round) : "")))
+                            .string();
+          runs.push_back(std::move(run));
+        }
       }
     }
   }
@@ -201,19 +223,163 @@ std::string Clock(double seconds) {
   return buf;
 }
 
-// Trains each planned run, a line before it (k/N, what, ETA) and one after it (figures).
-// Returns the runs done: all, or up to one stopped by a signal.
-std::vector<ScaleRun> TrainRuns(const ScaleOptions& options, const std::vector<std::string>& base,
-                                std::vector<ScaleRun> plan, std::ostream& progress) {
-  std::vector<ScaleRun> done;
+std::string Percent(double v) { return std::isfinite(v) ? Fixed(100.0 * v, 0) + "%" : "-"; }
+
+// What a run got of the machine, for the live output (util/cpu_time.h).
+std::string CpuNote(const TrainResult& r) {
+  const int could = std::min(r.threads, std::max(r.usable_cores, 1));
+  return "CPU " + Percent(r.cpu_of_usable) + " of " + std::to_string(could) + (could == 1 ? " core" : " cores") +
+         ", other processes " + Percent(r.other_load) + ", " + Millions(r.steps_per_cpu_s) + " steps/CPU-s" +
+         (r.contended ? "  CONTENDED" : "");
+}
+
+// --quiet-machine: samples the usable cores (this process idle) until other processes use
+// at most kMaxOtherLoad of them, for at most limit_s; returns the seconds waited.
+double WaitForQuiet(double limit_s, std::ostream& progress) {
   const auto t0 = std::chrono::steady_clock::now();
+  const double sample_s = std::clamp(limit_s / 4.0, 0.2, 1.0);
+  bool said = false;
+  for (;;) {
+    const CpuMeter meter;
+    std::this_thread::sleep_for(std::chrono::duration<double>(sample_s));
+    const CpuWindow w = meter.Read();
+    const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!std::isfinite(w.other_load) || w.other_load <= kMaxOtherLoad) return waited;
+    if (waited >= limit_s) {
+      progress << "        machine still busy after " << Fixed(waited, 0) << " s (other processes "
+               << Percent(w.other_load) << "): running anyway" << std::endl;
+      return waited;
+    }
+    if (!said) {
+      progress << "        waiting up to " << Fixed(limit_s, 0) << " s for a quiet machine (other processes "
+               << Percent(w.other_load) << ")" << std::endl;
+      said = true;
+    }
+  }
+}
+
+double ChildrenCpuSeconds() {
+  rusage u{};
+  if (getrusage(RUSAGE_CHILDREN, &u) != 0) return 0.0;
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+// --ceiling: `processes` independent 1-thread `asyncrl train` runs of the study's config at
+// once (nothing shared between them: the most any runtime could get from the host now).
+ScaleCeiling RunCeiling(const ScaleOptions& options, const std::vector<std::string>& base, int round,
+                        const std::string& out_dir, int processes) {
+  ScaleCeiling c;
+  c.round = round;
+  c.processes = processes;
+  c.dir = (fs::path(out_dir) / ("ceiling-round" + std::to_string(round))).string();
+  fs::create_directories(c.dir);
+  std::error_code ec;
+  const std::string exe =
+      options.asyncrl_exe.empty() ? fs::read_symlink("/proc/self/exe", ec).string() : options.asyncrl_exe;
+  const double children0 = ChildrenCpuSeconds();
+  const CpuMeter meter;
+  // the ceiling's processes draw no curves (ASYNCRL_PYTHON, runtime/python.h): a plot
+  // after one process's run would load the machine while the others still train
+  std::vector<std::string> env_strings = {"ASYNCRL_PYTHON=/bin/true"};
+  for (char** e = environ; *e != nullptr; ++e) {
+    if (std::strncmp(*e, "ASYNCRL_PYTHON=", 15) != 0) env_strings.emplace_back(*e);
+  }
+  std::vector<char*> env;
+  for (auto& e : env_strings) env.push_back(e.data());
+  env.push_back(nullptr);
+  std::vector<pid_t> pids;
+  for (int k = 0; k < processes; ++k) {
+    const std::string dir = (fs::path(c.dir) / ("proc" + std::to_string(k))).string();
+    std::vector<std::string> args = {exe, "train", options.config_path, "--run-dir", dir};
+    for (const auto& o : base) args.insert(args.end(), {"--set", o});
+    args.insert(args.end(), {"--set", "runtime.threads=1", "--set", "runtime.seed=" + std::to_string(k)});
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    const std::string log = dir + ".log";
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_adddup2(&fa, 1, 2);
+    pid_t pid = 0;
+    const int e = posix_spawn(&pid, exe.c_str(), &fa, nullptr, argv.data(), env.data());
+    posix_spawn_file_actions_destroy(&fa);
+    if (e != 0) {
+      c.error = "cannot start " + exe + ": " + std::strerror(e);
+      break;
+    }
+    pids.push_back(pid);
+  }
+  for (size_t k = 0; k < pids.size(); ++k) {
+    int status = 0;
+    while (waitpid(pids[k], &status, 0) < 0 && errno == EINTR) {
+    }
+    if (!(WIFEXITED(status) && WEXITSTATUS(status) == 0) && c.error.empty()) {
+      c.error =
+          "ceiling process " + std::to_string(k) + " failed (see " + c.dir + "/proc" + std::to_string(k) + ".log)";
+    }
+  }
+  const double children_cpu = ChildrenCpuSeconds() - children0;
+  // others' load over the whole window, the ceiling's processes (startup included) not counted
+  const CpuWindow w = meter.Read(children_cpu);
+  if (!c.error.empty()) return c;
+  double rate = 0, steps = 0, cpu = 0, got = 0;
+  for (int k = 0; k < processes; ++k) {
+    std::ifstream in(fs::path(c.dir) / ("proc" + std::to_string(k)) / "summary.json");
+    const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+    if (j.is_discarded() || !j.contains("steps_per_s") || !j["steps_per_s"].is_number()) {
+      c.error = "ceiling process " + std::to_string(k) + " left no readable summary.json";
+      return c;
+    }
+    rate += j["steps_per_s"].get<double>();
+    steps += j.value("global_steps", 0.0);
+    const auto number = [&j](const char* key) {
+      return j.contains(key) && j[key].is_number() ? j[key].get<double>() : NAN;
+    };
+    cpu += number("process_cpu_s");
+    got += number("cpu_of_usable");
+  }
+  c.steps_per_s = rate;
+  c.steps_per_cpu_s = cpu > 0 ? steps / cpu : NAN;
+  // each process could use one core: the mean of what they got in their training windows
+  c.cpu_of_usable = got / processes;
+  c.other_load = w.other_load;
+  c.contended = (std::isfinite(c.other_load) && c.other_load > kMaxOtherLoad) ||
+                (std::isfinite(c.cpu_of_usable) && c.cpu_of_usable < kMinCpuOfUsable);
+  return c;
+}
+
+// Trains each planned run, a line before it (k/N, what, ETA) and one after it (figures, the
+// CPU it got); with --ceiling, each round's ceiling first. Keeps the runs done: all, or up
+// to one stopped by a signal.
+void TrainRuns(const ScaleOptions& options, const std::vector<std::string>& base, std::vector<ScaleRun> plan,
+               ScaleResult& out, std::ostream& progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const int ncores = UsableCores();
   for (size_t k = 0; k < plan.size(); ++k) {
     ScaleRun& run = plan[k];
+    if (options.ceiling && (k == 0 || plan[k - 1].round != run.round)) {
+      if (options.quiet_machine) WaitForQuiet(options.quiet_wait_s, progress);
+      progress << "  [round " << run.round + 1 << "/" << options.repeats << "] ceiling: " << ncores
+               << " independent 1-thread processes at once" << std::endl;
+      out.ceilings.push_back(RunCeiling(options, base, run.round, out.out_dir, ncores));
+      const ScaleCeiling& c = out.ceilings.back();
+      if (!c.error.empty()) {
+        progress << "        " << c.error << std::endl;
+      } else {
+        progress << "        " << Millions(c.steps_per_s) << " steps/s summed, CPU " << Percent(c.cpu_of_usable)
+                 << " of " << ncores << " cores, other processes " << Percent(c.other_load) << ", "
+                 << Millions(c.steps_per_cpu_s) << " steps/CPU-s" << (c.contended ? "  CONTENDED" : "") << std::endl;
+      }
+    }
+    if (options.ceiling && !out.ceilings.empty()) run.ceiling_steps_per_s = out.ceilings.back().steps_per_s;
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     // the measured mean per run once there is one; before, the time limit per run
     const double per_run = k == 0 ? options.seconds + 1.0 : elapsed / static_cast<double>(k);
     progress << "  [" << k + 1 << "/" << plan.size() << "] threads " << run.threads << " seed " << run.seed
-             << (run.core >= 0 ? " core " + std::to_string(run.core) : "") << ", elapsed " << Clock(elapsed)
+             << (run.core >= 0 ? " core " + std::to_string(run.core) : "")
+             << (options.repeats > 1 ? " round " + std::to_string(run.round + 1) : "") << ", elapsed " << Clock(elapsed)
              << ", ETA " << Clock(per_run * static_cast<double>(plan.size() - k)) << std::endl;
     std::vector<std::string> o = base;
     o.push_back("runtime.threads=" + std::to_string(run.threads));
@@ -222,38 +388,55 @@ std::vector<ScaleRun> TrainRuns(const ScaleOptions& options, const std::vector<s
     t.run_dir = run.run_dir;
     t.config_path = options.config_path;
     t.console = TrainOptions::Console::kQuiet;
-    {
-      std::optional<OnCore> on;
-      if (run.core >= 0) on.emplace(run.core);
-      run.result = Train(io::LoadConfigFile(options.config_path, o), t);
+    for (;;) {
+      if (options.quiet_machine) run.quiet_wait_s += WaitForQuiet(options.quiet_wait_s, progress);
+      {
+        std::optional<OnCore> on;
+        if (run.core >= 0) on.emplace(run.core);
+        run.result = Train(io::LoadConfigFile(options.config_path, o), t);
+      }
+      if (!options.quiet_machine || !run.result.contended || run.attempts > options.retries ||
+          run.result.stop_reason == "signal") {
+        break;
+      }
+      // a disturbed run is done again; its directory stays, renamed
+      progress << "        disturbed (" << CpuNote(run.result) << "): running it again" << std::endl;
+      fs::rename(run.run_dir, run.run_dir + "-disturbed" + std::to_string(run.attempts));
+      ++run.attempts;
     }
     const TrainResult& r = run.result;
     progress << "        " << Millions(r.steps_per_s) << " steps/s (" << Millions(r.steps_per_s / run.threads)
-             << " per thread), " << Fixed(r.updates_per_s, 0) << " updates/s, staleness "
-             << Fixed(r.staleness_mean, 2) << " mean / " << Fixed(r.staleness_p95, 0) << " p95";
+             << " per thread), " << Fixed(r.updates_per_s, 0) << " updates/s, staleness " << Fixed(r.staleness_mean, 2)
+             << " mean / " << Fixed(r.staleness_p95, 0) << " p95";
     if (options.target_return) {
-      progress << ", " << (r.solved ? "target at " + Fixed(r.solved_at_s, 2) + " s" : std::string("target not reached"));
+      progress << ", "
+               << (r.solved ? "target at " + Fixed(r.solved_at_s, 2) + " s" : std::string("target not reached"));
     }
-    progress << std::endl;
+    progress << "\n        " << CpuNote(r) << std::endl;
     const bool interrupted = r.stop_reason == "signal";
-    done.push_back(std::move(run));
+    out.runs.push_back(std::move(run));
     if (interrupted) break;
   }
-  return done;
 }
 
-// scale.csv: one row per run, after a comment line with the machine and the study.
+// scale.csv: one row per run, after a comment line with the machine and the study. The
+// columns after run_dir (issue 25) come last, so readers of the older file keep working.
 std::string ScaleCsv(const ScaleOptions& options, const ScaleResult& out, const std::string& config_hash,
                      unsigned ncores) {
   std::ostringstream csv;
   csv << "# asyncrl scale; nproc=" << ncores << "; cpu=" << CpuModel() << "; config=" << options.config_path
       << "; config_sha256=" << config_hash << "; date=" << UtcNow("%Y-%m-%dT%H:%M:%SZ")
       << "; seconds=" << io::FormatDouble(options.seconds) << "; pin=" << (options.pin ? "true" : "false")
-      << "; per_core_baseline=" << (options.per_core_baseline ? "true" : "false") << "\n";
+      << "; per_core_baseline=" << (options.per_core_baseline ? "true" : "false") << "; repeats=" << options.repeats
+      << "; ceiling=" << (options.ceiling ? "true" : "false")
+      << "; quiet_machine=" << (options.quiet_machine ? "true" : "false") << "\n";
   csv << "threads,seed,core,steps_per_s,updates_per_s,steps_per_s_per_thread,time_to_target_s,steps_to_target,"
          "staleness_mean,staleness_p95";
   for (int p = 0; p < algo::kNumPhases; ++p) csv << ",share_" << algo::PhaseName(static_cast<algo::Phase>(p));
-  csv << ",stop_reason,run_dir\n";
+  csv << ",stop_reason,run_dir,round,attempts,quiet_wait_s,cpu_wall_s,process_cpu_s,usable_cores,cpu_of_usable,"
+         "other_load,worker_cpu_s,worker_wall_s,worker_cpu_min,steps_per_cpu_s,contended,ceiling_steps_per_s";
+  for (int p = 0; p < algo::kNumPhases; ++p) csv << ",cpu_share_" << algo::PhaseName(static_cast<algo::Phase>(p));
+  csv << "\n";
   for (const auto& run : out.runs) {
     const TrainResult& r = run.result;
     csv << run.threads << ',' << run.seed << ',' << (run.core >= 0 ? std::to_string(run.core) : "") << ','
@@ -262,27 +445,63 @@ std::string ScaleCsv(const ScaleOptions& options, const ScaleResult& out, const 
         << ',' << (r.solved ? std::to_string(r.solved_at_steps) : "") << ',' << io::FormatDouble(r.staleness_mean)
         << ',' << io::FormatDouble(r.staleness_p95);
     for (double s : r.phase_shares) csv << ',' << io::FormatDouble(s);
-    csv << ',' << r.stop_reason << ',' << run.run_dir << "\n";
+    csv << ',' << r.stop_reason << ',' << run.run_dir;
+    csv << ',' << run.round << ',' << run.attempts << ',' << io::FormatDouble(run.quiet_wait_s) << ','
+        << io::FormatDouble(r.cpu_wall_s) << ',' << io::FormatDouble(r.process_cpu_s) << ',' << r.usable_cores << ','
+        << io::FormatDouble(r.cpu_of_usable) << ',' << io::FormatDouble(r.other_load) << ','
+        << io::FormatDouble(r.worker_cpu_s) << ',' << io::FormatDouble(r.worker_wall_s) << ','
+        << io::FormatDouble(r.worker_cpu_min) << ',' << io::FormatDouble(r.steps_per_cpu_s) << ','
+        << (r.contended ? "true" : "false") << ','
+        << (std::isfinite(run.ceiling_steps_per_s) ? io::FormatDouble(run.ceiling_steps_per_s) : "");
+    for (int p = 0; p < algo::kNumPhases; ++p) {
+      csv << ',' << io::FormatDouble(static_cast<size_t>(p) < r.phase_cpu_shares.size() ? r.phase_cpu_shares[p] : NAN);
+    }
+    csv << "\n";
   }
   return csv.str();
 }
 
-// Per thread count and seed, its runs (several only for a per-core baseline); a figure of
-// thread count n is per seed the mean over its runs (the cores), then the median over seeds.
+// ceiling.csv: one row per round's ceiling.
+std::string CeilingCsv(const ScaleResult& out) {
+  std::ostringstream csv;
+  csv << "round,processes,steps_per_s,steps_per_cpu_s,cpu_of_usable,other_load,contended,dir,error\n";
+  for (const auto& c : out.ceilings) {
+    csv << c.round << ',' << c.processes << ',' << io::FormatDouble(c.steps_per_s) << ','
+        << io::FormatDouble(c.steps_per_cpu_s) << ',' << io::FormatDouble(c.cpu_of_usable) << ','
+        << io::FormatDouble(c.other_load) << ',' << (c.contended ? "true" : "false") << ',' << c.dir << ",\"" << c.error
+        << "\"\n";
+  }
+  return csv.str();
+}
+
+// Per thread count, per (seed, round), its runs (several only for a per-core baseline); a
+// figure of thread count n is per (seed, round) the mean over its runs (the cores), then the
+// median over seeds and rounds.
 class ByThreads {
  public:
   explicit ByThreads(const std::vector<ScaleRun>& runs) {
-    for (const auto& run : runs) by_[run.threads][run.seed].push_back(&run.result);
+    for (const auto& run : runs) by_[run.threads][{run.seed, run.round}].push_back(&run);
   }
   template <typename Field>
   double Median(int n, Field field) const {
     std::vector<double> v;
-    for (const auto& [seed, runs] : by_.at(n)) {
+    for (const auto& [key, runs] : by_.at(n)) {
       double sum = 0;
-      for (const TrainResult* r : runs) sum += field(*r);
+      for (const ScaleRun* r : runs) sum += field(*r);
       v.push_back(sum / static_cast<double>(runs.size()));
     }
     return runtime::Median(v);
+  }
+  // how many of thread count n's runs were contended, of how many
+  std::pair<int, int> Contended(int n) const {
+    int c = 0, all = 0;
+    for (const auto& [key, runs] : by_.at(n)) {
+      for (const ScaleRun* r : runs) {
+        c += r->result.contended ? 1 : 0;
+        ++all;
+      }
+    }
+    return {c, all};
   }
   std::vector<int> counts() const {
     std::vector<int> c;
@@ -291,7 +510,7 @@ class ByThreads {
   }
 
  private:
-  std::map<int, std::map<uint64_t, std::vector<const TrainResult*>>> by_;
+  std::map<int, std::map<std::pair<uint64_t, int>, std::vector<const ScaleRun*>>> by_;
 };
 
 // The per-core line of scale.md: each core's 1-thread rate, median over seeds.
@@ -315,25 +534,64 @@ std::string PerCoreLine(const std::vector<ScaleRun>& runs) {
   return md.str();
 }
 
+double RateOf(const ScaleRun& r) { return r.result.steps_per_s; }
+double CpuRateOf(const ScaleRun& r) { return r.result.steps_per_cpu_s; }
+
+std::string ContendedCell(const ByThreads& by, int n) {
+  const auto [c, all] = by.Contended(n);
+  if (c == 0) return "no";
+  return all == 1 ? "**yes**" : "**yes " + std::to_string(c) + "/" + std::to_string(all) + "**";
+}
+
 // One row of scale.md's table: thread count n against the first thread count.
-std::string ScaleMdRow(const ByThreads& by, int n, int first, unsigned ncores) {
-  const auto rate_of = [](const TrainResult& r) { return r.steps_per_s; };
-  const auto ttt_of = [](const TrainResult& r) { return r.solved ? r.solved_at_s : NAN; };
-  const double base_rate = by.Median(first, rate_of), base_ttt = by.Median(first, ttt_of);
-  const double rate = by.Median(n, rate_of);
+std::string ScaleMdRow(const ByThreads& by, int n, int first, unsigned ncores, bool ceiling) {
+  const auto ttt_of = [](const ScaleRun& r) { return r.result.solved ? r.result.solved_at_s : NAN; };
+  const double base_rate = by.Median(first, RateOf), base_ttt = by.Median(first, ttt_of);
+  const double rate = by.Median(n, RateOf);
   const double speedup = rate / base_rate;
   const double efficiency = speedup * std::min<double>(first, ncores) / std::min<double>(n, ncores);
   const double ttt = by.Median(n, ttt_of);
+  const double cpu_rate = by.Median(n, CpuRateOf);
   std::ostringstream md;
   md << "| " << n << " | " << Millions(rate) << " | " << Fixed(speedup, 2) << "x | " << Fixed(100.0 * efficiency, 0)
-     << "% | " << Fixed(by.Median(n, [](const TrainResult& r) { return r.updates_per_s; }), 0) << " | "
-     << Fixed(by.Median(n, [](const TrainResult& r) { return r.staleness_mean; }), 2) << " / "
-     << Fixed(by.Median(n, [](const TrainResult& r) { return r.staleness_p95; }), 0) << " | "
+     << "% | " << Fixed(by.Median(n, [](const ScaleRun& r) { return r.result.updates_per_s; }), 0) << " | "
+     << Fixed(by.Median(n, [](const ScaleRun& r) { return r.result.staleness_mean; }), 2) << " / "
+     << Fixed(by.Median(n, [](const ScaleRun& r) { return r.result.staleness_p95; }), 0) << " | "
      << (std::isfinite(ttt) ? Fixed(ttt, 2) + " s" : std::string("not reached")) << " | "
      << (std::isfinite(ttt) && std::isfinite(base_ttt) ? Fixed(base_ttt / ttt, 2) + "x" : "-") << " |";
   for (int p = 0; p < algo::kNumPhases; ++p) {
-    const double share = by.Median(n, [p](const TrainResult& r) {
-      return static_cast<size_t>(p) < r.phase_shares.size() ? r.phase_shares[p] : NAN;
+    const double share = by.Median(n, [p](const ScaleRun& r) {
+      return static_cast<size_t>(p) < r.result.phase_shares.size() ? r.result.phase_shares[p] : NAN;
+    });
+    md << ' ' << (std::isfinite(share) ? Fixed(100.0 * share, 1) + "%" : "-") << " |";
+  }
+  // the CPU columns (issue 25)
+  md << ' ' << Percent(by.Median(n, [](const ScaleRun& r) { return r.result.cpu_of_usable; })) << " | "
+     << Percent(by.Median(n, [](const ScaleRun& r) { return r.result.other_load; })) << " | " << Millions(cpu_rate)
+     << " | "
+     << Fixed(by.Median(n, [&](const ScaleRun& r) { return r.result.steps_per_cpu_s; }) / by.Median(first, CpuRateOf),
+              2)
+     << "x | ";
+  if (ceiling) {
+    md << Percent(by.Median(n, [](const ScaleRun& r) { return r.result.steps_per_s / r.ceiling_steps_per_s; }))
+       << " | ";
+  }
+  md << ContendedCell(by, n) << " |\n";
+  return md.str();
+}
+
+// The second table: where the workers' CPU time goes, and how much of its wall each got.
+std::string CpuSharesRow(const ByThreads& by, int n) {
+  std::ostringstream md;
+  md << "| " << n << " | "
+     << Percent(by.Median(n,
+                          [](const ScaleRun& r) {
+                            return r.result.worker_wall_s > 0 ? r.result.worker_cpu_s / r.result.worker_wall_s : NAN;
+                          }))
+     << " | " << Percent(by.Median(n, [](const ScaleRun& r) { return r.result.worker_cpu_min; })) << " |";
+  for (int p = 0; p < algo::kNumPhases; ++p) {
+    const double share = by.Median(n, [p](const ScaleRun& r) {
+      return static_cast<size_t>(p) < r.result.phase_cpu_shares.size() ? r.result.phase_cpu_shares[p] : NAN;
     });
     md << ' ' << (std::isfinite(share) ? Fixed(100.0 * share, 1) + "%" : "-") << " |";
   }
@@ -349,24 +607,61 @@ std::string ScaleMd(const ScaleOptions& options, const ScaleResult& out, const i
   std::ostringstream md;
   md << "# Scaling study: `" << options.config_path << "`\n\n"
      << "`asyncrl scale " << options.config_path << "`, " << options.seeds << " seed(s) per thread count, "
-     << io::FormatDouble(options.seconds) << " s per run" << (options.pin ? ", workers pinned" : "") << ", "
-     << UtcNow("%Y-%m-%d %H:%M UTC") << ", " << ncores << " cores (" << CpuModel() << "), config sha256 "
-     << config_hash << ". Medians over seeds; speedups against " << first << " thread(s). Efficiency is the speedup "
+     << options.repeats << " round(s), " << io::FormatDouble(options.seconds) << " s per run"
+     << (options.pin ? ", workers pinned" : "") << (options.quiet_machine ? ", --quiet-machine" : "")
+     << (options.ceiling ? ", --ceiling" : "") << ", " << UtcNow("%Y-%m-%d %H:%M UTC") << ", " << ncores
+     << " usable cores (" << CpuModel() << "), config sha256 " << config_hash
+     << ". Medians over seeds and rounds; speedups against " << first << " thread(s). Efficiency is the speedup "
      << "divided by min(threads, cores): beyond " << ncores
      << " threads this machine measures oversubscription, not scaling. Time to target: wall seconds until the mean "
      << "of the last 100 episodes first reached " << io::FormatDouble(Resolve(reference).runtime.target_return)
      << (options.target_return ? " (the runs stopped there)" : " (the runs went on to the time limit)") << ".\n\n";
   if (options.per_core_baseline) md << PerCoreLine(out.runs);
-  md << "| threads | env steps/s | speedup | efficiency | updates/s | staleness mean / p95 | time to target | its speedup |";
+  int contended = 0;
+  for (const auto& run : out.runs) contended += run.result.contended ? 1 : 0;
+  if (contended > 0) {
+    md << "**Contended: " << contended << " of " << out.runs.size()
+       << " runs shared the machine** (other processes used more than " << Fixed(100.0 * kMaxOtherLoad, 0)
+       << "% of the usable cores, or the run got less than " << Fixed(100.0 * kMinCpuOfUsable, 0)
+       << "% of the CPU its threads could use). Their steps/s and speedups are the host's as much as the "
+          "runtime's: more threads win a larger share of the cores from the other processes. Read the "
+          "steps/CPU-s ratio instead, or run again with --quiet-machine.\n\n";
+  }
+  md << "| threads | env steps/s | speedup | efficiency | updates/s | staleness mean / p95 | time to target | its "
+        "speedup |";
   for (int p = 0; p < algo::kNumPhases; ++p) md << ' ' << algo::PhaseName(static_cast<algo::Phase>(p)) << " |";
+  md << " CPU of usable | other load | steps/CPU-s | its ratio |" << (options.ceiling ? " of ceiling |" : "")
+     << " contended |";
   md << "\n|";
-  for (int c = 0; c < 8 + algo::kNumPhases; ++c) md << " --- |";
+  for (int c = 0; c < 8 + algo::kNumPhases + 5 + (options.ceiling ? 1 : 0); ++c) md << " --- |";
   md << "\n";
-  for (int n : by.counts()) md << ScaleMdRow(by, n, first, ncores);
+  for (int n : by.counts()) md << ScaleMdRow(by, n, first, ncores, options.ceiling);
   md << "\nPhase shares are of the workers' wall time (a preempted thread's wait is charged to the "
         "phase it was in). Staleness: global updates applied by other workers between a worker's "
-        "parameter sync and its own update. Files: `scale.csv` (every run), `scale.png` (plot), one run "
-        "directory per run.\n";
+        "parameter sync and its own update. CPU of usable: the process's CPU seconds over wall x "
+        "min(threads, usable cores). Other load: the share of the usable cores' time other processes used "
+        "(/proc/stat less this process). steps/CPU-s: env steps per process CPU second, and its ratio to "
+     << first
+     << " thread(s): what the runtime itself loses to sharing, whatever CPU it was given "
+        "(docs/SCALING.md).\n\n";
+  if (options.ceiling) {
+    md << "Ceiling per round (" << ncores << " independent 1-thread processes at once, summed steps/s):";
+    for (const auto& c : out.ceilings) {
+      md << " round " << c.round + 1 << " "
+         << (c.error.empty() ? Millions(c.steps_per_s) + (c.contended ? " (contended)" : "") : "failed: " + c.error)
+         << ";";
+    }
+    md << " \"of ceiling\" is each run's steps/s against its own round's ceiling.\n\n";
+  }
+  md << "Where the workers' CPU time goes (shares of the timed iterations that kept their core) and how much "
+        "of its wall time a worker thread ran:\n\n| threads | worker CPU / wall | least worker |";
+  for (int p = 0; p < algo::kNumPhases; ++p) md << ' ' << algo::PhaseName(static_cast<algo::Phase>(p)) << " |";
+  md << "\n|";
+  for (int c = 0; c < 3 + algo::kNumPhases; ++c) md << " --- |";
+  md << "\n";
+  for (int n : by.counts()) md << CpuSharesRow(by, n);
+  md << "\nFiles: `scale.csv` (every run), `scale.png` (plot)" << (options.ceiling ? ", `ceiling.csv`" : "")
+     << ", one run directory per run.\n";
   return md.str();
 }
 
@@ -381,16 +676,18 @@ ScaleResult RunScale(const ScaleOptions& options, std::ostream& progress) {
   ScaleResult out;
   out.out_dir = PrepareOutDir(options);
 
-  const unsigned ncores = std::max(1u, std::thread::hardware_concurrency());
+  // the cores this process may use (sched_getaffinity), not the machine's
+  const unsigned ncores = static_cast<unsigned>(UsableCores());
   std::vector<ScaleRun> plan = PlanRuns(options, out.out_dir);
   progress << "asyncrl scale: " << options.config_path << ", threads";
   for (int n : options.threads) progress << ' ' << n;
   progress << ", " << options.seeds << " seed(s), " << io::FormatDouble(options.seconds) << " s each, " << plan.size()
            << " runs, " << ncores << " cores -> " << out.out_dir << std::endl;
-  out.runs = TrainRuns(options, base, std::move(plan), progress);
+  TrainRuns(options, base, std::move(plan), out, progress);
 
   const std::string csv_path = (fs::path(out.out_dir) / "scale.csv").string();
   io::WriteFileAtomic(csv_path, ScaleCsv(options, out, config_hash, ncores));
+  if (options.ceiling) io::WriteFileAtomic((fs::path(out.out_dir) / "ceiling.csv").string(), CeilingCsv(out));
   io::WriteFileAtomic((fs::path(out.out_dir) / "scale.md").string(),
                       ScaleMd(options, out, reference, config_hash, ncores));
 

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <thread>
 
@@ -179,6 +180,8 @@ void Session::StartWorkers() {
   if (config_.runtime.max_seconds > 0 && state_.Elapsed() >= config_.runtime.max_seconds) {
     state_.control.RequestStop(StopReason::kMaxSeconds);
   }
+  cpu_meter_.Restart();
+  logger_->StartCpuClock();
   pool_.Start([this](int i) { RunWorkerLoop(state_, *links_[i], *workers_[i], i); },
               [this] {
                 state_.control.RequestStop(StopReason::kError);
@@ -221,6 +224,7 @@ TrainResult Session::Run() {
 
 TrainResult Session::Finish() {
   pool_.Join();
+  ReadCpuWindow();
   // the evaluator evaluates a multiple passed but not yet evaluated, with the final
   // parameters, unless the run was interrupted or failed
   if (evaluator_) {
@@ -238,6 +242,7 @@ TrainResult Session::Finish() {
 
 void Session::Abort(const std::string& error) {
   pool_.StopAndJoin();
+  ReadCpuWindow();
   if (evaluator_) evaluator_->Stop(false);
   logger_->FinishConsole();
   signals_.reset();
@@ -250,6 +255,34 @@ void Session::Abort(const std::string& error) {
     // the disk that refused the run's files may refuse this one too; the caller reports
     // the first failure, which is the one that matters
   }
+}
+
+void Session::ReadCpuWindow() {
+  if (cpu_read_) return;
+  cpu_window_ = cpu_meter_.Read();
+  cpu_read_ = true;
+}
+
+void Session::CollectCpu(TrainResult& r) const {
+  const CpuWindow& w = cpu_window_;
+  r.cpu_wall_s = w.wall_s;
+  r.process_cpu_s = w.process_cpu_s;
+  r.usable_cores = w.usable_cores;
+  r.cpu_of_usable = w.CpuOfUsable(r.threads);
+  r.other_load = w.other_load;
+  r.contended = w.Contended(r.threads);
+  r.worker_cpu_s = 0.0;
+  r.worker_wall_s = 0.0;
+  for (const auto& link : links_) {
+    const double cpu = link->thread_cpu_s(), wall = link->thread_wall_s();
+    r.worker_cpu_s += cpu;
+    r.worker_wall_s += wall;
+    if (wall > 0) r.worker_cpu_min = std::isnan(r.worker_cpu_min) ? cpu / wall : std::min(r.worker_cpu_min, cpu / wall);
+  }
+  const int64_t steps_before = resume_ != nullptr ? resume_->header.global_steps : 0;
+  r.steps_per_cpu_s = w.process_cpu_s > 0 ? static_cast<double>(r.global_steps - steps_before) / w.process_cpu_s : NAN;
+  const auto cpu_shares = logger_->session_stats().CpuShares();
+  r.phase_cpu_shares.assign(cpu_shares.begin(), cpu_shares.end());
 }
 
 TrainResult Session::Collect() {
@@ -288,6 +321,7 @@ TrainResult Session::Collect() {
   r.max_pause_wait_ms = ck.max_pause_wait_ms;
   r.max_pause_copy_ms = ck.max_pause_copy_ms;
   r.episode_rows = logger_->episode_rows();
+  CollectCpu(r);
   rusage usage{};  // ru_maxrss: the process's peak resident set, in KiB on Linux
   if (getrusage(RUSAGE_SELF, &usage) == 0) r.peak_rss_mb = static_cast<double>(usage.ru_maxrss) / 1024.0;
   return r;

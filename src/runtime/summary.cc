@@ -43,6 +43,21 @@ std::string SummaryJson(const io::Config& config, const std::string& model_signa
     summary.Add(std::string("share_") + algo::PhaseName(static_cast<algo::Phase>(p)),
                 p < static_cast<int>(result.phase_shares.size()) ? result.phase_shares[p] : NAN);
   }
+  // CPU-time accounting (issue 25; util/cpu_time.h, docs/SCALING.md "Reading the CPU columns")
+  summary.Add("cpu_wall_s", result.cpu_wall_s)
+      .Add("process_cpu_s", result.process_cpu_s)
+      .Add("usable_cores", result.usable_cores)
+      .Add("cpu_of_usable", result.cpu_of_usable)
+      .Add("other_load", result.other_load)
+      .Add("worker_cpu_s", result.worker_cpu_s)
+      .Add("worker_wall_s", result.worker_wall_s)
+      .Add("worker_cpu_min", result.worker_cpu_min)
+      .Add("steps_per_cpu_s", result.steps_per_cpu_s)
+      .Add("contended", result.contended);
+  for (int p = 0; p < algo::kNumPhases; ++p) {
+    summary.Add(std::string("cpu_share_") + algo::PhaseName(static_cast<algo::Phase>(p)),
+                p < static_cast<int>(result.phase_cpu_shares.size()) ? result.phase_cpu_shares[p] : NAN);
+  }
   summary.Add("max_checkpoint_pause_ms", result.max_pause_ms)
       .Add("max_checkpoint_wait_ms", result.max_pause_wait_ms)
       .Add("max_checkpoint_copy_ms", result.max_pause_copy_ms)

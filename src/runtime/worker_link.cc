@@ -5,6 +5,7 @@
 
 #include "asyncrl/optim/param_server.h"
 #include "asyncrl/util/byte_io.h"
+#include "asyncrl/util/cpu_time.h"
 #include "asyncrl/util/error.h"
 
 namespace asyncrl::runtime {
@@ -20,6 +21,9 @@ namespace {
 // against 1-3% with counts; docs/BENCHMARKS.md "Phase timers").
 constexpr uint64_t kSampleGapTicks = uint64_t{1} << 21;
 constexpr int64_t kMaxSampleEvery = 64;
+// A timed iteration whose thread CPU time is at least this share of its wall time ran
+// without losing its core (the two clock reads cost ~3 us per timed iteration, ~0.3%).
+constexpr double kRanThroughout = 0.9;
 
 }  // namespace
 
@@ -34,6 +38,8 @@ void IntervalStats::Add(const IntervalStats& o) {
   iterations += o.iterations;
   timed_iterations += o.timed_iterations;
   wait_ticks += o.wait_ticks;
+  for (int p = 0; p < algo::kNumPhases; ++p) running_phase_ticks[p] += o.running_phase_ticks[p];
+  running_iterations += o.running_iterations;
   for (size_t i = 0; i < staleness.size(); ++i) staleness[i] += o.staleness[i];
 }
 
@@ -48,6 +54,18 @@ std::array<double, algo::kNumPhases> IntervalStats::Shares() const {
   const double total = all + static_cast<double>(wait_ticks);
   for (int p = 0; p < algo::kNumPhases; ++p) shares[p] = all * static_cast<double>(phase_ticks[p]) / timed / total;
   shares[static_cast<int>(algo::Phase::kWait)] += static_cast<double>(wait_ticks) / total;
+  return shares;
+}
+
+std::array<double, algo::kNumPhases> IntervalStats::CpuShares() const {
+  std::array<double, algo::kNumPhases> shares;
+  shares.fill(NAN);
+  uint64_t timed = 0;
+  for (int p = 0; p < algo::kNumPhases; ++p) timed += running_phase_ticks[p];
+  if (running_iterations == 0 || timed == 0) return shares;
+  for (int p = 0; p < algo::kNumPhases; ++p) {
+    shares[p] = static_cast<double>(running_phase_ticks[p]) / static_cast<double>(timed);
+  }
   return shares;
 }
 
@@ -95,9 +113,17 @@ void WorkerLink::RunIteration(algo::Worker& worker) {
     worker.RunIteration(*this);
     return;
   }
+  const auto wall0 = std::chrono::steady_clock::now();
+  const double cpu0 = ThreadCpuSeconds();
   timer().Start(algo::Phase::kOther);
   worker.RunIteration(*this);
   timer().Stop();
+  const double cpu1 = ThreadCpuSeconds();
+  const auto wall1 = std::chrono::steady_clock::now();
+  const bool ran_throughout = cpu1 - cpu0 >= kRanThroughout * std::chrono::duration<double>(wall1 - wall0).count();
+  thread_cpu_ns_.store(static_cast<int64_t>(1e9 * (cpu1 - thread_cpu0_)), std::memory_order_relaxed);
+  thread_wall_ns_.store(std::chrono::duration_cast<std::chrono::nanoseconds>(wall1 - thread_wall0_).count(),
+                        std::memory_order_relaxed);
   const algo::PhaseTimer::Counts ticks = timer().Take();
   uint64_t total = 0;
   {
@@ -108,10 +134,29 @@ void WorkerLink::RunIteration(algo::Worker& worker) {
       stats_.phase_ticks[p] += ticks[p];
       total += ticks[p];
     }
+    if (ran_throughout) {
+      ++stats_.running_iterations;
+      for (int p = 0; p < algo::kNumPhases; ++p) stats_.running_phase_ticks[p] += ticks[p];
+    }
   }
   untimed_ = 0;
   sample_every_ = std::clamp<int64_t>(static_cast<int64_t>(kSampleGapTicks / std::max<uint64_t>(total, 1)), 1,
                                       kMaxSampleEvery);
+}
+
+void WorkerLink::StartThreadClock() {
+  thread_wall0_ = std::chrono::steady_clock::now();
+  thread_cpu0_ = ThreadCpuSeconds();
+  thread_cpu_ns_.store(0, std::memory_order_relaxed);
+  thread_wall_ns_.store(0, std::memory_order_relaxed);
+}
+
+void WorkerLink::PublishThreadClock() {
+  const double cpu = ThreadCpuSeconds();
+  const auto wall = std::chrono::steady_clock::now();
+  thread_cpu_ns_.store(static_cast<int64_t>(1e9 * (cpu - thread_cpu0_)), std::memory_order_relaxed);
+  thread_wall_ns_.store(std::chrono::duration_cast<std::chrono::nanoseconds>(wall - thread_wall0_).count(),
+                        std::memory_order_relaxed);
 }
 
 void WorkerLink::WaitAtPause(const std::vector<uint8_t>* state, const algo::Worker* worker) {

@@ -100,6 +100,7 @@ void WorkerPool::Release() {
 }
 
 void RunWorkerLoop(RunState& state, WorkerLink& link, algo::Worker& worker, int i) {
+  link.StartThreadClock();
   try {
     while (!state.control.stopping()) {
       if (state.control.pause_requested()) {
@@ -112,6 +113,7 @@ void RunWorkerLoop(RunState& state, WorkerLink& link, algo::Worker& worker, int 
     state.control.RecordError(Format("worker ", i, ": ", e.what()));
     state.control.RequestStop(StopReason::kError);
   }
+  link.PublishThreadClock();
   state.control.WorkerExited();
 }
 

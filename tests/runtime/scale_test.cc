@@ -3,19 +3,23 @@
 #include <gtest/gtest.h>
 #include <pthread.h>
 #include <sched.h>
+#include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
-#include <cstdio>
-
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "asyncrl/util/affinity.h"
+#include "asyncrl/util/cpu_time.h"
 #include "asyncrl/util/error.h"
 
 namespace asyncrl::runtime {
@@ -32,7 +36,8 @@ std::string TempDir(const std::string& name) {
 std::string WriteConfig(const std::string& dir) {
   fs::create_directories(dir);
   const std::string path = (fs::path(dir) / "small.yaml").string();
-  std::ofstream(path) << "env:\n  id: CartPole-v1\nmodel:\n  hidden: [16]\na3c:\n  t_max: 10\nruntime:\n  log_every_s: 0.05\n";
+  std::ofstream(path)
+      << "env:\n  id: CartPole-v1\nmodel:\n  hidden: [16]\na3c:\n  t_max: 10\nruntime:\n  log_every_s: 0.05\n";
   return path;
 }
 
@@ -78,6 +83,26 @@ TEST(Scale, WritesOneRowPerRunAndTheTable) {
       EXPECT_GT(run.result.staleness_mean, 0.0);
     }
     EXPECT_TRUE(fs::exists(fs::path(run.run_dir) / "summary.json"));
+    // CPU-time accounting (issue 25): steps per CPU second present, finite and consistent
+    // with the run's own steps and CPU seconds; CPU shares sum to 1
+    const TrainResult& t = run.result;
+    EXPECT_GT(t.process_cpu_s, 0.0);
+    EXPECT_LE(t.process_cpu_s, t.cpu_wall_s * t.usable_cores + 0.05);
+    ASSERT_TRUE(std::isfinite(t.steps_per_cpu_s)) << t.steps_per_cpu_s;
+    EXPECT_GT(t.steps_per_cpu_s, 0.0);
+    EXPECT_NEAR(t.steps_per_cpu_s * t.process_cpu_s, static_cast<double>(t.global_steps), 1.0);
+    EXPECT_TRUE(std::isfinite(t.cpu_of_usable));
+    EXPECT_GT(t.worker_cpu_s, 0.0);
+    EXPECT_LE(t.worker_cpu_s, t.process_cpu_s + 0.02);
+    EXPECT_LE(t.worker_cpu_s, t.worker_wall_s + 0.02);
+    ASSERT_EQ(t.phase_cpu_shares.size(), 8u);
+    double cpu_sum = 0;
+    for (double s : t.phase_cpu_shares) cpu_sum += s;
+    EXPECT_NEAR(cpu_sum, 1.0, 1e-9);
+    std::ifstream sj(fs::path(run.run_dir) / "summary.json");
+    std::stringstream sjs;
+    sjs << sj.rdbuf();
+    EXPECT_NE(sjs.str().find("\"steps_per_cpu_s\""), std::string::npos) << sjs.str();
   }
   std::ifstream csv(fs::path(dir) / "scale.csv");
   std::string line;
@@ -90,6 +115,9 @@ TEST(Scale, WritesOneRowPerRunAndTheTable) {
   std::stringstream mds;
   mds << md.rdbuf();
   EXPECT_NE(mds.str().find("| 2 |"), std::string::npos) << mds.str();
+  EXPECT_NE(mds.str().find("steps/CPU-s | its ratio |"), std::string::npos) << mds.str();
+  EXPECT_NE(lines[1].find(",stop_reason,run_dir,round,attempts,"), std::string::npos) << lines[1];
+  EXPECT_NE(lines[1].find(",steps_per_cpu_s,contended,"), std::string::npos) << lines[1];
   // the plot is a real image of the size plot_scale.py draws: 12 x 4.8 inches at 110 dpi
   ASSERT_TRUE(r.plotted) << r.plot_error;
   const cv::Mat png = cv::imread((fs::path(dir) / "scale.png").string());
@@ -186,6 +214,16 @@ TEST(Scale, BadInputCreatesNothing) {
   EXPECT_THROW(RunScale(o, progress), InputError);
   EXPECT_FALSE(fs::exists(dir));
   o.seconds = 1;
+  o.repeats = 0;  // --repeats below 1
+  EXPECT_THROW(RunScale(o, progress), InputError);
+  EXPECT_FALSE(fs::exists(dir));
+  o.repeats = 1;
+  o.quiet_machine = true;
+  o.retries = -1;
+  EXPECT_THROW(RunScale(o, progress), InputError);
+  EXPECT_FALSE(fs::exists(dir));
+  o.quiet_machine = false;
+  o.retries = 2;
   o.overrides = {"a3c.t_max=0"};
   EXPECT_THROW(RunScale(o, progress), InputError);
   EXPECT_FALSE(fs::exists(dir));
@@ -204,6 +242,177 @@ TEST(Scale, BadInputCreatesNothing) {
   EXPECT_THROW(RunScale(o, progress), InputError);
   EXPECT_TRUE(fs::exists(fs::path(dir) / "keep.txt"));
   EXPECT_FALSE(fs::exists(fs::path(dir) / "scale.csv"));
+  fs::remove_all(dir);
+  fs::remove_all(dir + "-cfg");
+}
+
+// Processes that spin on every usable core, twice over, until the object goes: the
+// machine is then busy whatever else runs on it.
+class CpuHogs {
+ public:
+  CpuHogs() {
+    const int n = 2 * UsableCores();
+    for (int i = 0; i < n; ++i) {
+      const pid_t pid = fork();
+      if (pid == 0) {
+        volatile unsigned long x = 0;
+        for (;;) x = x + 1;
+      }
+      if (pid > 0) pids_.push_back(pid);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ~CpuHogs() {
+    for (pid_t p : pids_) kill(p, SIGKILL);
+    for (pid_t p : pids_) waitpid(p, nullptr, 0);
+  }
+  size_t size() const { return pids_.size(); }
+
+ private:
+  std::vector<pid_t> pids_;
+};
+
+std::string NoOpPlot(const std::string& dir) {
+  const std::string path = (fs::path(dir) / "no_plot.py").string();
+  std::ofstream(path) << "pass\n";
+  return path;
+}
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// A study beside CPU hogs the test starts is flagged: the run, its scale.csv row, scale.md's
+// column and note.
+TEST(ScaleContention, ARunBesideACpuHogIsFlaggedContended) {
+  const std::string dir = TempDir("hog");
+  ScaleOptions o;
+  o.config_path = WriteConfig(dir + "-cfg");
+  o.plot_script = NoOpPlot(dir + "-cfg");  // matplotlib's start is seconds on a loaded machine
+  o.threads = {1, 2};
+  o.seconds = 0.6;
+  o.out_dir = dir;
+  std::ostringstream progress;
+  ScaleResult r;
+  {
+    const CpuHogs hogs;
+    ASSERT_EQ(hogs.size(), static_cast<size_t>(2 * UsableCores()));
+    r = RunScale(o, progress);
+  }
+  ASSERT_EQ(r.runs.size(), 2u);
+  for (const auto& run : r.runs) {
+    EXPECT_TRUE(run.result.contended) << "threads " << run.threads << ": CPU of usable " << run.result.cpu_of_usable
+                                      << ", other load " << run.result.other_load;
+    EXPECT_GT(run.result.other_load, kMaxOtherLoad) << run.threads;
+  }
+  const std::string md = Slurp(fs::path(dir) / "scale.md");
+  EXPECT_NE(md.find("**Contended: 2 of 2 runs shared the machine**"), std::string::npos) << md;
+  EXPECT_NE(md.find("| **yes** |"), std::string::npos) << md;
+  EXPECT_NE(progress.str().find("CONTENDED"), std::string::npos) << progress.str();
+  const std::string csv = Slurp(fs::path(dir) / "scale.csv");
+  EXPECT_NE(csv.find(",true,"), std::string::npos) << csv;
+  fs::remove_all(dir);
+  fs::remove_all(dir + "-cfg");
+}
+
+// On an idle machine the same study is not flagged; a machine that is busy before the test
+// starts (a shared build host) cannot show that, and the test says so.
+TEST(ScaleContention, ARunOnAnIdleMachineIsNotFlagged) {
+  const CpuMeter before;
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const CpuWindow w = before.Read();
+  if (!std::isfinite(w.other_load) || w.other_load > kMaxOtherLoad / 2) {
+    GTEST_SKIP() << "the machine is busy before the test (other processes use " << 100.0 * w.other_load
+                 << "% of the usable cores): an idle-machine run cannot be measured here";
+  }
+  const std::string dir = TempDir("idle");
+  ScaleOptions o;
+  o.config_path = WriteConfig(dir + "-cfg");
+  o.threads = {1};
+  o.seconds = 0.6;
+  o.out_dir = dir;
+  std::ostringstream progress;
+  const ScaleResult r = RunScale(o, progress);
+  ASSERT_EQ(r.runs.size(), 1u);
+  EXPECT_FALSE(r.runs[0].result.contended)
+      << "CPU of usable " << r.runs[0].result.cpu_of_usable << ", other load " << r.runs[0].result.other_load;
+  EXPECT_EQ(Slurp(fs::path(dir) / "scale.md").find("**Contended"), std::string::npos);
+  fs::remove_all(dir);
+  fs::remove_all(dir + "-cfg");
+}
+
+// --quiet-machine beside hogs that never stop: it waits at most its limit before each run,
+// runs a disturbed run again at most --retries times (keeping the disturbed directory),
+// and the run that stays is still flagged.
+TEST(ScaleContention, QuietMachineWaitsAndRetriesABoundedNumberOfTimes) {
+  const std::string dir = TempDir("quiet");
+  ScaleOptions o;
+  o.config_path = WriteConfig(dir + "-cfg");
+  o.plot_script = NoOpPlot(dir + "-cfg");  // matplotlib's start is seconds on a loaded machine
+  o.threads = {1};
+  o.seconds = 0.3;
+  o.quiet_machine = true;
+  o.quiet_wait_s = 0.4;
+  o.retries = 1;
+  o.out_dir = dir;
+  std::ostringstream progress;
+  ScaleResult r;
+  {
+    const CpuHogs hogs;
+    r = RunScale(o, progress);
+  }
+  ASSERT_EQ(r.runs.size(), 1u);
+  EXPECT_EQ(r.runs[0].attempts, 2);
+  EXPECT_TRUE(r.runs[0].result.contended);
+  EXPECT_GE(r.runs[0].quiet_wait_s, 0.8);  // two waits of the full limit
+  EXPECT_LT(r.runs[0].quiet_wait_s, 4.0);
+  EXPECT_TRUE(fs::exists(r.runs[0].run_dir + "-disturbed1"));
+  EXPECT_FALSE(fs::exists(r.runs[0].run_dir + "-disturbed2"));
+  EXPECT_NE(progress.str().find("running it again"), std::string::npos) << progress.str();
+  fs::remove_all(dir);
+  fs::remove_all(dir + "-cfg");
+}
+
+// --repeats interleaves the thread counts over rounds; --ceiling runs one 1-thread
+// asyncrl process per usable core at the start of each round, and every run of a round is
+// reported against that round's ceiling.
+TEST(Scale, RepeatsInterleaveRoundsAndTheCeilingIsMeasuredInEachRound) {
+  const std::string dir = TempDir("repeats");
+  ScaleOptions o;
+  o.config_path = WriteConfig(dir + "-cfg");
+  o.plot_script = NoOpPlot(dir + "-cfg");  // matplotlib's start is seconds on a loaded machine
+  o.threads = {1, 2};
+  o.seconds = 0.2;
+  o.repeats = 2;
+  o.ceiling = true;
+  o.asyncrl_exe = ASYNCRL_CLI_PATH;
+  o.out_dir = dir;
+  std::ostringstream progress;
+  const ScaleResult r = RunScale(o, progress);
+  ASSERT_EQ(r.runs.size(), 4u);
+  const int expect[4][2] = {{1, 0}, {2, 0}, {1, 1}, {2, 1}};
+  for (int k = 0; k < 4; ++k) {
+    EXPECT_EQ(r.runs[k].threads, expect[k][0]);
+    EXPECT_EQ(r.runs[k].round, expect[k][1]);
+    EXPECT_NE(r.runs[k].run_dir.find("-round" + std::to_string(expect[k][1])), std::string::npos);
+  }
+  ASSERT_EQ(r.ceilings.size(), 2u);
+  for (int k = 0; k < 2; ++k) {
+    const ScaleCeiling& c = r.ceilings[k];
+    EXPECT_TRUE(c.error.empty()) << c.error;
+    EXPECT_EQ(c.round, k);
+    EXPECT_EQ(c.processes, UsableCores());
+    EXPECT_GT(c.steps_per_s, 0.0);
+    EXPECT_TRUE(std::isfinite(c.steps_per_cpu_s));
+    EXPECT_EQ(r.runs[2 * k].ceiling_steps_per_s, c.steps_per_s);
+    EXPECT_EQ(r.runs[2 * k + 1].ceiling_steps_per_s, c.steps_per_s);
+  }
+  EXPECT_NE(Slurp(fs::path(dir) / "scale.md").find("| of ceiling |"), std::string::npos);
+  EXPECT_TRUE(fs::exists(fs::path(dir) / "ceiling.csv"));
+  EXPECT_TRUE(fs::exists(fs::path(dir) / "ceiling-round1" / "proc0" / "summary.json"));
   fs::remove_all(dir);
   fs::remove_all(dir + "-cfg");
 }

@@ -2,6 +2,7 @@
 // place; otherwise (a log file, CI) it prints one plain line per log interval.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <string>
@@ -21,7 +22,16 @@ class StatusLine {
     float lr = 0.0f;
     int64_t max_steps = 0;
     double max_seconds = 0.0;
+    // the interval's process CPU / (wall x could_use_cores), could_use_cores = min(threads,
+    // usable cores), and the other processes' share of those cores: below
+    // kStatusCpuWarn the line warns (issue 25); NaN: not measured
+    double cpu_of_usable = NAN;
+    int could_use_cores = 0;
+    double other_load = NAN;
   };
+  // the status line warns when the process got less than this share of the CPU its
+  // threads could use
+  static constexpr double kStatusCpuWarn = 0.8;
 
   explicit StatusLine(Mode mode, std::FILE* out = stderr);
   void Show(const Figures& f);

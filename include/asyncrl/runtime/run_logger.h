@@ -13,16 +13,20 @@
 #include "asyncrl/runtime/console.h"
 #include "asyncrl/runtime/run_state.h"
 #include "asyncrl/runtime/worker_link.h"
+#include "asyncrl/util/cpu_time.h"
 #include "asyncrl/util/rng.h"
 
 namespace asyncrl::runtime {
 
-// metrics.csv's columns (the interval_* ones since asyncrl 0.1 wave 2; a run whose file
-// has only the legacy columns keeps writing those when resumed)
+// metrics.csv's columns (the interval_* ones since asyncrl 0.1 wave 2, the CPU-time ones
+// after them since issue 25; a run whose file has an older header keeps writing that one
+// when resumed)
 const std::vector<std::string>& MetricsHeader();
 const std::vector<std::string>& LegacyMetricsHeader();
+// the header before the CPU-time columns: the legacy one and the interval_* columns
+const std::vector<std::string>& IntervalMetricsHeader();
 const std::vector<std::string>& EpisodesHeader();
-// The header metrics.csv at path has: the legacy one if its first line is that, else the
+// The header metrics.csv at path has: an older one if its first line is that, else the
 // current one (a missing or different file: the current one, for TruncateCsv to reject).
 const std::vector<std::string>& MetricsHeaderOf(const std::string& path);
 
@@ -69,6 +73,8 @@ class RunLogger {
   // final_row: written even if the interval is empty.
   void LogInterval(RunState& state, std::vector<std::unique_ptr<WorkerLink>>& links, bool final_row);
   void FinishConsole() { status_.Finish(); }
+  // Starts the CPU-time columns' first interval (as the workers start).
+  void StartCpuClock();
   // flush and fsync both files: their rows survive a crash before the checkpoint that
   // counts them
   void Sync();
@@ -80,7 +86,7 @@ class RunLogger {
 
  private:
   const io::Config& config_;
-  size_t metrics_columns_;  // of the file's header (legacy runs: fewer)
+  const std::vector<std::string>& metrics_header_;  // the file's (older runs: fewer columns)
   io::CsvWriter metrics_;
   io::CsvWriter episodes_;
   StatusLine status_;
@@ -93,6 +99,8 @@ class RunLogger {
   std::vector<double> interval_returns_;   // every episode of the interval
   double interval_length_sum_ = 0.0;
   IntervalStats session_stats_;
+  CpuMeter interval_cpu_;           // the CPU-time columns' interval
+  double last_worker_cpu_s_ = 0.0;  // the worker threads' CPU at the last row
 };
 
 }  // namespace asyncrl::runtime

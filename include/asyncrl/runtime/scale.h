@@ -4,6 +4,7 @@
 // writes scale.csv, scale.md and (through scripts/plot_scale.py) scale.png.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <ostream>
@@ -27,8 +28,22 @@ struct ScaleOptions {
   // VM), an unpinned 1-thread run measures whichever core it landed on. Needs the thread
   // list to start with 1.
   bool per_core_baseline = false;
-  std::string out_dir;                 // empty: out/scale/<config name>-<UTC time>
-  std::string plot_script;             // empty: found beside the executable (../scripts)
+  // Repeats and the host's ceiling (issue 25): `repeats` rounds, each running every thread
+  // count (and seed) once, interleaved, so a passing load hits every count alike; the
+  // figures are medians over rounds and seeds. With `ceiling`, each round first runs as many
+  // independent 1-thread `asyncrl train` processes as there are usable cores, at once, and
+  // every thread count of the round is also reported against their summed steps/s.
+  int repeats = 1;
+  bool ceiling = false;
+  std::string asyncrl_exe;  // the binary the ceiling starts; empty: this process's
+  // --quiet-machine: before each run, wait (up to quiet_wait_s) until other processes use
+  // at most 10% of the usable cores; a run that was contended anyway (util/cpu_time.h) is
+  // run again, at most `retries` times (its directory kept as <run_dir>-disturbed<k>)
+  bool quiet_machine = false;
+  double quiet_wait_s = 60.0;
+  int retries = 2;
+  std::string out_dir;      // empty: out/scale/<config name>-<UTC time>
+  std::string plot_script;  // empty: found beside the executable (../scripts)
 };
 
 // "1,2,4" -> {1, 2, 4}; InputError naming the bad entry (not a positive integer, > 1024).
@@ -37,13 +52,31 @@ std::vector<int> ParseThreadList(const std::string& text);
 struct ScaleRun {
   int threads = 0;
   uint64_t seed = 0;
-  int core = -1;  // the core a per-core baseline run was pinned to; -1: not pinned by the study
+  int core = -1;                     // the core a per-core baseline run was pinned to; -1: not pinned by the study
+  int round = 0;                     // of --repeats
+  int attempts = 1;                  // with --quiet-machine: 1 + the disturbed runs done again
+  double quiet_wait_s = 0.0;         // with --quiet-machine: seconds waited for a quiet machine
+  double ceiling_steps_per_s = NAN;  // with --ceiling: the summed rate of its round's ceiling
   std::string run_dir;
   TrainResult result;
 };
 
+// One round's ceiling: `processes` independent 1-thread runs at once.
+struct ScaleCeiling {
+  int round = 0;
+  int processes = 0;
+  double steps_per_s = NAN;      // summed over the processes
+  double steps_per_cpu_s = NAN;  // their summed steps / their summed process CPU
+  double cpu_of_usable = NAN;    // their CPU / (wall x processes)
+  double other_load = NAN;       // others' share of the usable cores, theirs and this one's not counted
+  bool contended = false;
+  std::string dir;
+  std::string error;  // a process that failed: what it said
+};
+
 struct ScaleResult {
   std::vector<ScaleRun> runs;
+  std::vector<ScaleCeiling> ceilings;  // one per round with --ceiling
   std::string out_dir;
   bool plotted = false;      // scale.png written
   std::string plot_error;    // why not

@@ -27,6 +27,7 @@
 #include "asyncrl/runtime/trainer.h"
 #include "asyncrl/runtime/worker_link.h"
 #include "asyncrl/runtime/worker_pool.h"
+#include "asyncrl/util/cpu_time.h"
 
 namespace asyncrl::runtime {
 
@@ -52,6 +53,9 @@ class Session {
   // after an I/O failure: workers and evaluator stopped, summary.json attempted
   void Abort(const std::string& error);
   TrainResult Collect();
+  // the CPU-time window of the workers' run, read once after they stop, into a result
+  void ReadCpuWindow();
+  void CollectCpu(TrainResult& r) const;
 
   const RunPlan& plan_;
   const io::Config& config_;
@@ -69,6 +73,9 @@ class Session {
   std::unique_ptr<RunLogger> logger_;
   std::unique_ptr<Checkpointer> checkpointer_;
   std::unique_ptr<SignalGuard> signals_;
+  CpuMeter cpu_meter_;    // restarted as the workers start (issue 25)
+  CpuWindow cpu_window_;  // read once they have stopped
+  bool cpu_read_ = false;
   WorkerPool pool_;  // last: destroyed first
 };
 

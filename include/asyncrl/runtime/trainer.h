@@ -11,6 +11,7 @@
 // checkpointer.h, signal_guard.h, summary.h; factory.h builds the RunPlan they start from.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -61,6 +62,23 @@ struct TrainResult {
   // the process's peak resident set size in MiB (getrusage), read as the run ends and
   // before the report is drawn; in a process that ran several trainers, the peak of all
   double peak_rss_mb = 0.0;
+  // CPU-time accounting of this session (issue 25), over the window from the workers'
+  // start to their end (util/cpu_time.h): the process's CPU seconds (user + system, all
+  // threads) against wall x min(threads, usable cores), the other processes' share of the
+  // usable cores, the worker threads' own CPU clocks, and env steps per process CPU second
+  double cpu_wall_s = 0.0;  // the window
+  double process_cpu_s = 0.0;
+  int usable_cores = 0;
+  double cpu_of_usable = NAN;    // process_cpu_s / (cpu_wall_s x min(threads, usable_cores))
+  double other_load = NAN;       // NaN without /proc/stat
+  double worker_cpu_s = 0.0;     // summed over the worker threads
+  double worker_wall_s = 0.0;    // summed over the worker threads
+  double worker_cpu_min = NAN;   // the smallest thread CPU / thread wall of a worker
+  double steps_per_cpu_s = NAN;  // this session's env steps / process_cpu_s
+  bool contended = false;        // other_load > 10% or cpu_of_usable < 90% (CpuWindow::Contended)
+  // share of the workers' CPU time per phase (algo::Phase order), from the timed iterations
+  // that kept their core; NaN with runtime.phase_timers off
+  std::vector<double> phase_cpu_shares;
 };
 
 // `asyncrl resume`: the run-length keys that may change, everything else comes from

@@ -4,6 +4,8 @@
 #pragma once
 
 #include <array>
+#include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <mutex>
 #include <span>
@@ -28,12 +30,21 @@ struct IntervalStats {
   algo::PhaseTimer::Counts phase_ticks{};
   int64_t iterations = 0, timed_iterations = 0;
   uint64_t wait_ticks = 0;
+  // the phase ticks of the timed iterations during which the thread kept its core (thread
+  // CPU time >= kRanThroughout of the iteration's wall time), and how many there were:
+  // their shares are the shares of the thread's CPU time (issue 25), as a preempted
+  // iteration's wait is no phase's work
+  algo::PhaseTimer::Counts running_phase_ticks{};
+  int64_t running_iterations = 0;
   std::array<int64_t, kMaxStaleness + 1> staleness{};  // histogram; the last bucket: >= kMaxStaleness
 
   void Add(const IntervalStats& o);
   // Share of the workers' time per phase (NaN without timed iterations): the timed
   // iterations' shares, scaled to all iterations, plus the pause waits.
   std::array<double, algo::kNumPhases> Shares() const;
+  // Share of the workers' CPU time per phase, from the timed iterations that ran
+  // throughout (NaN without one); pause waits use no CPU, so the wait share is ~0.
+  std::array<double, algo::kNumPhases> CpuShares() const;
   double StalenessMean() const;
   // the smallest s with at least q of the updates at staleness <= s
   double StalenessQuantile(double q) const;
@@ -61,6 +72,13 @@ class alignas(64) WorkerLink : public algo::WorkerContext {
   void ReturnSnapshotBuffer(std::vector<uint8_t>&& buffer);
 
   IntervalStats TakeStats();
+
+  // The worker thread's CPU clock: started by the thread as its loop begins, published at
+  // each timed iteration and as the loop ends; read by any thread (atomics).
+  void StartThreadClock();
+  void PublishThreadClock();
+  double thread_cpu_s() const { return 1e-9 * static_cast<double>(thread_cpu_ns_.load(std::memory_order_relaxed)); }
+  double thread_wall_s() const { return 1e-9 * static_cast<double>(thread_wall_ns_.load(std::memory_order_relaxed)); }
 
   // algo::WorkerContext
   void SyncParams(float* dst) override;
@@ -90,6 +108,11 @@ class alignas(64) WorkerLink : public algo::WorkerContext {
   int64_t updates_at_sync_ = 0;           // owned by the worker thread
   int64_t untimed_ = 0;                   // owned by the worker thread
   int64_t sample_every_ = 1;              // owned by the worker thread: time one iteration in this many
+  // the worker thread's CPU clock (issue 25)
+  double thread_cpu0_ = 0.0;  // owned by the worker thread: its CPU clock at loop start
+  std::chrono::steady_clock::time_point thread_wall0_{};  // owned by the worker thread
+  std::atomic<int64_t> thread_cpu_ns_{0};   // atomic: the thread's CPU ns since loop start
+  std::atomic<int64_t> thread_wall_ns_{0};  // atomic: the wall ns since loop start, same moment
   // Written by the worker before PauseHere locks the pause mutex, read by the main thread
   // after PauseAll: ordered by that mutex.
   std::vector<uint8_t> snapshot_;
