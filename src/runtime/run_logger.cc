@@ -57,7 +57,7 @@ const std::vector<std::string>& IntervalMetricsHeader() {
 
 // the CPU-time columns (issue 25), per interval: the process's CPU seconds, their share of
 // what its threads could use, the other processes' share of the usable cores, the worker
-// threads' CPU seconds, env steps per process CPU second, the phase shares of CPU time
+// threads' CPU seconds, env steps per worker CPU second, the phase shares of CPU time
 const std::vector<std::string>& MetricsHeader() {
   static const std::vector<std::string> kHeader = [] {
     std::vector<std::string> h = IntervalMetricsHeader();
@@ -211,7 +211,7 @@ void RunLogger::LogInterval(RunState& state, std::vector<std::unique_ptr<WorkerL
       row.push_back(io::FormatDouble(v));
     }
     for (double v : {cpu.process_cpu_s, cpu.CpuOfUsable(threads), cpu.other_load, interval_worker_cpu,
-                     cpu.process_cpu_s > 0 ? static_cast<double>(steps - last_steps_) / cpu.process_cpu_s : NAN}) {
+                     interval_worker_cpu > 0 ? static_cast<double>(steps - last_steps_) / interval_worker_cpu : NAN}) {
       row.push_back(io::FormatDouble(v));
     }
     for (double share : sum.CpuShares()) row.push_back(io::FormatDouble(share));

@@ -337,7 +337,7 @@ ScaleCeiling RunCeiling(const ScaleOptions& options, const std::vector<std::stri
     const auto number = [&j](const char* key) {
       return j.contains(key) && j[key].is_number() ? j[key].get<double>() : NAN;
     };
-    cpu += number("process_cpu_s");
+    cpu += number("worker_cpu_s");
     got += number("cpu_of_usable");
   }
   c.steps_per_s = rate;
@@ -640,7 +640,7 @@ std::string ScaleMd(const ScaleOptions& options, const ScaleResult& out, const i
         "phase it was in). Staleness: global updates applied by other workers between a worker's "
         "parameter sync and its own update. CPU of usable: the process's CPU seconds over wall x "
         "min(threads, usable cores). Other load: the share of the usable cores' time other processes used "
-        "(/proc/stat less this process). steps/CPU-s: env steps per process CPU second, and its ratio to "
+        "(/proc/stat less this process). steps/CPU-s: env steps per CPU second of the worker threads, and its ratio to "
      << first
      << " thread(s): what the runtime itself loses to sharing, whatever CPU it was given "
         "(docs/SCALING.md).\n\n";

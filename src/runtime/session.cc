@@ -280,7 +280,9 @@ void Session::CollectCpu(TrainResult& r) const {
     if (wall > 0) r.worker_cpu_min = std::isnan(r.worker_cpu_min) ? cpu / wall : std::min(r.worker_cpu_min, cpu / wall);
   }
   const int64_t steps_before = resume_ != nullptr ? resume_->header.global_steps : 0;
-  r.steps_per_cpu_s = w.process_cpu_s > 0 ? static_cast<double>(r.global_steps - steps_before) / w.process_cpu_s : NAN;
+  // per CPU second of the worker threads, where the steps are taken: the main thread's
+  // logging is a fixed cost that would weigh on a run that got little CPU
+  r.steps_per_cpu_s = r.worker_cpu_s > 0 ? static_cast<double>(r.global_steps - steps_before) / r.worker_cpu_s : NAN;
   const auto cpu_shares = logger_->session_stats().CpuShares();
   r.phase_cpu_shares.assign(cpu_shares.begin(), cpu_shares.end());
 }

@@ -90,7 +90,7 @@ TEST(Scale, WritesOneRowPerRunAndTheTable) {
     EXPECT_LE(t.process_cpu_s, t.cpu_wall_s * t.usable_cores + 0.05);
     ASSERT_TRUE(std::isfinite(t.steps_per_cpu_s)) << t.steps_per_cpu_s;
     EXPECT_GT(t.steps_per_cpu_s, 0.0);
-    EXPECT_NEAR(t.steps_per_cpu_s * t.process_cpu_s, static_cast<double>(t.global_steps), 1.0);
+    EXPECT_NEAR(t.steps_per_cpu_s * t.worker_cpu_s, static_cast<double>(t.global_steps), 1.0);
     EXPECT_TRUE(std::isfinite(t.cpu_of_usable));
     EXPECT_GT(t.worker_cpu_s, 0.0);
     EXPECT_LE(t.worker_cpu_s, t.process_cpu_s + 0.02);

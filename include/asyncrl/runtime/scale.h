@@ -66,7 +66,7 @@ struct ScaleCeiling {
   int round = 0;
   int processes = 0;
   double steps_per_s = NAN;      // summed over the processes
-  double steps_per_cpu_s = NAN;  // their summed steps / their summed process CPU
+  double steps_per_cpu_s = NAN;  // their summed steps / their workers' summed CPU
   double cpu_of_usable = NAN;    // their CPU / (wall x processes)
   double other_load = NAN;       // others' share of the usable cores, theirs and this one's not counted
   bool contended = false;

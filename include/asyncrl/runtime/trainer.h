@@ -65,7 +65,7 @@ struct TrainResult {
   // CPU-time accounting of this session (issue 25), over the window from the workers'
   // start to their end (util/cpu_time.h): the process's CPU seconds (user + system, all
   // threads) against wall x min(threads, usable cores), the other processes' share of the
-  // usable cores, the worker threads' own CPU clocks, and env steps per process CPU second
+  // usable cores, the worker threads' own CPU clocks, and env steps per worker CPU second
   double cpu_wall_s = 0.0;  // the window
   double process_cpu_s = 0.0;
   int usable_cores = 0;
@@ -74,7 +74,7 @@ struct TrainResult {
   double worker_cpu_s = 0.0;     // summed over the worker threads
   double worker_wall_s = 0.0;    // summed over the worker threads
   double worker_cpu_min = NAN;   // the smallest thread CPU / thread wall of a worker
-  double steps_per_cpu_s = NAN;  // this session's env steps / process_cpu_s
+  double steps_per_cpu_s = NAN;  // this session's env steps / worker_cpu_s
   bool contended = false;        // other_load > 10% or cpu_of_usable < 90% (CpuWindow::Contended)
   // share of the workers' CPU time per phase (algo::Phase order), from the timed iterations
   // that kept their core; NaN with runtime.phase_timers off
