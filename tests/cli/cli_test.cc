@@ -154,6 +154,15 @@ TEST(Cli, ScaleBadThreadListOrMissingConfigIsOneLineAndExitTwo) {
         << o.err;
     EXPECT_FALSE(fs::exists(out)) << args;
   }
+  // issue 25's flags: a value out of range names the flag, one line, exit 2, nothing created
+  for (const std::string& flag : {"--repeats 0", "--quiet-machine --retries -1", "--quiet-machine --quiet-wait -1"}) {
+    const Outcome o = RunCli("scale " + config.string() + " " + flag + " --out " + out.string());
+    EXPECT_EQ(o.code, 2) << flag;
+    EXPECT_EQ(std::count(o.err.begin(), o.err.end(), '\n'), 1) << o.err;
+    EXPECT_NE(o.err.find(flag.substr(flag.rfind("--"), flag.rfind(' ') - flag.rfind("--"))), std::string::npos)
+        << o.err;
+    EXPECT_FALSE(fs::exists(out)) << flag;
+  }
 }
 
 TEST(Cli, NoSubcommandIsBadInput) {
