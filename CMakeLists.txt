@@ -245,3 +245,72 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/asyncrlConfigVersion.cmak
   COMPATIBILITY SameMinorVersion)  # 0.x: only the same minor version is compatible
 install(FILES ${PROJECT_BINARY_DIR}/asyncrlConfig.cmake ${PROJECT_BINARY_DIR}/asyncrlConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/asyncrl)
+
+# --- Python module (issue 19): asyncrl._core from python/src/, the package from python/asyncrl/ ---
+# On when Python 3 (Debian's /usr/bin/python3 unless Python3_EXECUTABLE says otherwise) and
+# pybind11 (pybind11-dev) are found. The build leaves an importable package in
+# build/python/asyncrl (PYTHONPATH=build/python); `cmake --install build --component python`
+# puts it into ASYNCRL_PYTHON_INSTALL_DIR (relative: under the install prefix).
+option(ASYNCRL_WITH_PYTHON "Build the Python module asyncrl (needs pybind11-dev and python3-dev)" ON)
+if(ASYNCRL_WITH_PYTHON)
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "the Python the asyncrl module is built for")
+  endif()
+  find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
+  if(Python3_FOUND)
+    find_package(pybind11 CONFIG QUIET)
+  endif()
+  if(NOT Python3_FOUND OR NOT pybind11_FOUND)
+    message(STATUS "asyncrl Python module: off (Python 3 development files or pybind11 not found; install python3-dev pybind11-dev)")
+    set(ASYNCRL_WITH_PYTHON OFF)
+  endif()
+endif()
+if(ASYNCRL_WITH_PYTHON)
+  message(STATUS "asyncrl Python module: on (${Python3_EXECUTABLE}, pybind11 ${pybind11_VERSION})")
+  file(GLOB asyncrl_python_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/python/src/*.cc)
+  file(GLOB asyncrl_python_files CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/python/asyncrl/*.py)
+  set(ASYNCRL_PYTHON_DIR ${PROJECT_BINARY_DIR}/python)
+  pybind11_add_module(asyncrl_python MODULE NO_EXTRAS ${asyncrl_python_sources})
+  set_target_properties(asyncrl_python PROPERTIES OUTPUT_NAME _core
+    LIBRARY_OUTPUT_DIRECTORY ${ASYNCRL_PYTHON_DIR}/asyncrl)
+  target_include_directories(asyncrl_python PRIVATE ${PROJECT_SOURCE_DIR}/python/src)
+  target_link_libraries(asyncrl_python PRIVATE asyncrl asyncrl_flags)
+  # the pure-Python files beside _core.so, so that build/python is an importable package
+  set(asyncrl_python_copies)
+  foreach(py ${asyncrl_python_files})
+    get_filename_component(name ${py} NAME)
+    add_custom_command(OUTPUT ${ASYNCRL_PYTHON_DIR}/asyncrl/${name}
+      COMMAND ${CMAKE_COMMAND} -E copy_if_different ${py} ${ASYNCRL_PYTHON_DIR}/asyncrl/${name}
+      DEPENDS ${py} VERBATIM)
+    list(APPEND asyncrl_python_copies ${ASYNCRL_PYTHON_DIR}/asyncrl/${name})
+  endforeach()
+  add_custom_target(asyncrl_python_files ALL DEPENDS ${asyncrl_python_copies})
+  add_dependencies(asyncrl_python asyncrl_python_files)
+  # where the interpreter looks for packages, relative to a prefix: lib/python3.11/dist-packages
+  # on Debian (/usr/local/lib/python3.11/dist-packages is on its sys.path), site-packages elsewhere
+  execute_process(COMMAND ${Python3_EXECUTABLE} -c
+    "import sysconfig, os; p = sysconfig.get_path('platlib'); print(os.path.basename(p))"
+    OUTPUT_VARIABLE asyncrl_site_name OUTPUT_STRIP_TRAILING_WHITESPACE)
+  if(NOT asyncrl_site_name STREQUAL "dist-packages")
+    set(asyncrl_site_name site-packages)
+  endif()
+  set(ASYNCRL_PYTHON_INSTALL_DIR
+    "lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/${asyncrl_site_name}" CACHE STRING
+    "where cmake --install puts the asyncrl Python package (relative: under CMAKE_INSTALL_PREFIX)")
+  install(TARGETS asyncrl_python LIBRARY DESTINATION ${ASYNCRL_PYTHON_INSTALL_DIR}/asyncrl COMPONENT python)
+  install(FILES ${asyncrl_python_files} DESTINATION ${ASYNCRL_PYTHON_INSTALL_DIR}/asyncrl COMPONENT python)
+  # the pytest suite (tests/python), label python; needs python3-pytest
+  if(ASYNCRL_BUILD_TESTS)
+    execute_process(COMMAND ${Python3_EXECUTABLE} -c "import pytest, numpy" RESULT_VARIABLE asyncrl_no_pytest
+      OUTPUT_QUIET ERROR_QUIET)
+    if(asyncrl_no_pytest)
+      message(STATUS "asyncrl Python tests: off (${Python3_EXECUTABLE} lacks pytest or numpy)")
+    else()
+      add_test(NAME python.pytest
+        COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/python
+        WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+      set_tests_properties(python.pytest PROPERTIES LABELS python TIMEOUT 300
+        ENVIRONMENT "PYTHONPATH=${ASYNCRL_PYTHON_DIR};ASYNCRL_BUILD_DIR=${PROJECT_BINARY_DIR};ASYNCRL_CLI=$<TARGET_FILE:asyncrl_cli>")
+    endif()
+  endif()
+endif()

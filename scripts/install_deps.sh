@@ -22,6 +22,12 @@ packages=(
   libbenchmark-dev     # bench/
   python3              # scripts/
   python3-matplotlib   # scripts/plot_run.py
+  # the Python module asyncrl (ASYNCRL_WITH_PYTHON) and its tests
+  python3-dev
+  pybind11-dev
+  python3-pybind11
+  python3-numpy
+  python3-pytest
 )
 
 missing=()

@@ -1,0 +1,19 @@
+"""asyncrl from Python: the C++ envs behind the Gymnasium API, a threaded vector env.
+
+    import asyncrl
+    env = asyncrl.make("CartPole-v1")                  # a Gymnasium-style env
+    envs = asyncrl.vector.make("CartPole-v1", 16)      # 16 envs stepped by C++ threads
+
+See docs/PYTHON.md for the reference.
+"""
+
+from . import _core
+from . import spaces
+from . import vector
+from .envs import make, registered_ids
+
+__version__ = _core.__version__
+
+__all__ = ["__version__", "make", "registered_ids", "spaces", "vector"]
+
+# --- training API (pytrain) ---

@@ -1,0 +1,1 @@
+"""asyncrl.vector.make: num_envs envs stepped by C++ threads (Gymnasium 1.x VectorEnv API)."""
