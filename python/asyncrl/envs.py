@@ -176,7 +176,7 @@ class AsyncrlEnv(_Base):
         return self.__repr__()
 
 
-def make(id: str, render_mode: str | None = None, **options) -> AsyncrlEnv:
+def make(id: str, /, render_mode: str | None = None, **options) -> AsyncrlEnv:
     """The registered env `id` with the env.* config keys in options (pixels=True, gravity=-5.0,
     max_episode_steps=200, ...). An unknown id or key is a ValueError naming the nearest one.
     render_mode may be None or "rgb_array" (render() always returns the RGB array).
