@@ -143,11 +143,15 @@ def make(
     seed: int | None = None,
     autoreset: str = "next_step",
     copy: bool = True,
+    inline_below_us: float = 5.0,
     **options,
 ) -> VectorEnv:
     """num_envs envs of `id` (options: the env.* config keys, as for asyncrl.make), stepped by
-    num_threads C++ threads (None: min(num_envs, cores)). seed: the first reset's seed when it is
-    given none (env i gets seed + i). autoreset: "next_step" or "same_step". copy: see VectorEnv.
+    num_threads C++ threads, the calling one included (None: min(num_envs, cores)). seed: the
+    first reset's seed when it is given none (env i gets seed + i). autoreset: "next_step" or
+    "same_step". copy: see VectorEnv. inline_below_us: step() runs a batch that takes less than
+    this many microseconds on the calling thread alone (a hand-over to the other threads would
+    cost more than it saves; measured every 256 steps); 0: always use every thread.
     """
     if autoreset not in AUTORESET_MODES:
         raise ValueError(f"autoreset: {autoreset!r} is not one of {', '.join(AUTORESET_MODES)}")
@@ -160,6 +164,6 @@ def make(
     overrides = [format_override("env." + key, value) for key, value in options.items()]
     core = _core.VectorEnv(
         id, overrides, int(num_envs), None if num_threads is None else int(num_threads),
-        autoreset == "same_step", bool(copy), seed,
+        autoreset == "same_step", bool(copy), seed, float(inline_below_us),
     )
     return VectorEnv(core, autoreset, bool(copy), options)

@@ -1,7 +1,8 @@
-// The threads of a vector env (vector.cc): a fixed set of persistent threads that run
-// job(chunk) for every chunk of a Start, claimed one at a time from a shared counter, so a
-// thread that finishes early takes the next chunk. The thread calling Finish claims the
-// chunks no pool thread has started yet, then waits for the rest.
+// The threads of a vector env (vector.cc): a fixed set of persistent threads (possibly none)
+// that run job(chunk) for every chunk of a Start, claimed one at a time from a shared
+// counter, so a thread that finishes early takes the next chunk. The thread calling Finish
+// claims the chunks no pool thread has started yet, then waits for the rest: with N pool
+// threads, at most N + 1 threads step at once.
 //
 // Between jobs a pool thread spins for a few microseconds (a Python loop that steps
 // continuously finds it awake) and then sleeps on a futex (std::atomic::wait), so an idle
@@ -18,7 +19,7 @@ namespace asyncrl::python {
 
 class StepPool {
  public:
-  // threads >= 1 pool threads running job(chunk); job must not throw.
+  // threads >= 0 pool threads running job(chunk); job must not throw.
   StepPool(int threads, std::function<void(int)> job);
   StepPool(const StepPool&) = delete;
   StepPool& operator=(const StepPool&) = delete;

@@ -16,6 +16,7 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <exception>
@@ -36,8 +37,10 @@ namespace {
 class VectorEnv {
  public:
   VectorEnv(const std::string& id, const std::vector<std::string>& overrides, int num_envs,
-            std::optional<int> num_threads, bool same_step, bool copy, py::handle seed)
+            std::optional<int> num_threads, bool same_step, bool copy, py::handle seed, double inline_below_us)
       : same_step_(same_step), copy_(copy), make_seed_(SeedOf(seed)) {
+    if (!(inline_below_us >= 0.0)) throw InputError(Format("inline_below_us: must be >= 0, got ", inline_below_us));
+    inline_below_ns_ = inline_below_us * 1e3;
     if (num_envs < 1) throw InputError(Format("num_envs: must be >= 1, got ", num_envs));
     if (num_threads && *num_threads < 1) throw InputError(Format("num_threads: must be >= 1, got ", *num_threads));
     envs_.reserve(static_cast<std::size_t>(num_envs));
@@ -72,12 +75,13 @@ class VectorEnv {
     action_index_.assign(envs_.size(), 0);
     action_values_.assign(envs_.size() * action_size_, 0.0f);
     const int hardware = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-    const int threads = std::min(num_envs, num_threads.value_or(hardware));
+    threads_ = std::min(num_envs, num_threads.value_or(hardware));
     // a few chunks per thread, so that a thread done early takes over (envs whose steps
     // differ in cost: resets, CarRacing tiles), but not so many that claiming costs more
     // than stepping cheap envs
-    chunks_ = std::min(num_envs, threads == 1 ? 1 : 2 * threads);
-    pool_ = std::make_unique<StepPool>(threads, [this](int c) { RunChunk(c); });
+    chunks_ = std::min(num_envs, threads_ == 1 ? 1 : 2 * threads_);
+    // the calling thread is one of the num_threads: it steps in step() and recv()
+    pool_ = std::make_unique<StepPool>(threads_ - 1, [this](int c) { RunChunk(c); });
   }
 
   // a pending send() is finished first: the pool threads may still be writing the buffers
@@ -121,6 +125,10 @@ class VectorEnv {
     mode_ = Mode::kStep;
     pending_ = true;
     pool_->Start(chunks_);
+    if (pool_->threads() == 0) {  // one thread: it is this one, the step happens here
+      py::gil_scoped_release release;
+      pool_->Finish();
+    }
   }
 
   py::tuple Recv() {
@@ -130,10 +138,31 @@ class VectorEnv {
   }
 
   py::tuple Step(py::handle actions) {
-    Send(actions);
-    Wait();
+    CheckUsable(/*need_reset=*/true);
+    ReadActions(actions);
+    mode_ = Mode::kStep;
+    // A batch that steps faster than a hand-over to the pool threads costs (16 CartPoles:
+    // ~1.5 us) runs on this thread alone. Every kProbeEvery-th step runs here and is timed,
+    // which decides for the steps up to the next probe.
+    const bool probe = threads_ > 1 && inline_below_ns_ > 0 && steps_ % kProbeEvery == 0;
+    ++steps_;
+    if (threads_ == 1 || probe || run_inline_) {
+      py::gil_scoped_release release;
+      const auto start = std::chrono::steady_clock::now();
+      for (int c = 0; c < chunks_; ++c) RunChunk(c);
+      if (probe) {
+        const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - start);
+        run_inline_ = static_cast<double>(ns.count()) < inline_below_ns_;
+      }
+    } else {
+      pool_->Start(chunks_);
+      pending_ = true;
+      Wait();  // this thread steps too
+    }
     return Results();
   }
+
+  bool running_inline() const { return threads_ == 1 || run_inline_; }
 
   py::tuple Render() {
     CheckUsable(/*need_reset=*/true);
@@ -162,7 +191,7 @@ class VectorEnv {
   }
 
   int num_envs() const { return static_cast<int>(envs_.size()); }
-  int num_threads() const { return pool_ ? pool_->threads() : 0; }
+  int num_threads() const { return threads_; }
   bool closed() const { return closed_; }
   const env::Env& first() const { return *envs_.front(); }
 
@@ -371,6 +400,11 @@ class VectorEnv {
   std::vector<int> action_index_;
   std::vector<float> action_values_;
   Mode mode_ = Mode::kStep;
+  static constexpr uint64_t kProbeEvery = 256;
+  double inline_below_ns_ = 0.0;  // step(): batches faster than this run on the calling thread
+  uint64_t steps_ = 0;            // step() calls
+  bool run_inline_ = false;       // the last probe's verdict
+  int threads_ = 1;               // the pool's threads and the caller
   int chunks_ = 1;
   bool seeded_ = false;   // reset at least once
   bool pending_ = false;  // a send() not yet recv()'d
@@ -387,9 +421,10 @@ class VectorEnv {
 void BindVector(py::module_& m) {
   py::class_<VectorEnv>(m, "VectorEnv", "num_envs asyncrl envs stepped by C++ threads (asyncrl.vector.make)")
       .def(py::init<const std::string&, const std::vector<std::string>&, int, std::optional<int>, bool, bool,
-                    py::handle>(),
+                    py::handle, double>(),
            py::arg("id"), py::arg("overrides"), py::arg("num_envs"), py::arg("num_threads"), py::arg("same_step"),
-           py::arg("copy"), py::arg("seed"))
+           py::arg("copy"), py::arg("seed"), py::arg("inline_below_us"))
+      .def_property_readonly("running_inline", &VectorEnv::running_inline)
       .def("reset", &VectorEnv::Reset, py::arg("seed") = py::none(), py::arg("options") = py::none())
       .def("step", &VectorEnv::Step, py::arg("actions"))
       .def("send", &VectorEnv::Send, py::arg("actions"))

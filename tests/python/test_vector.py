@@ -6,6 +6,12 @@ import pytest
 import asyncrl
 
 
+def vmake(*args, **kwargs):
+    """asyncrl.vector.make, every step on the pool threads (not the calling thread alone)."""
+    kwargs.setdefault("inline_below_us", 0)
+    return asyncrl.vector.make(*args, **kwargs)
+
+
 def reference(env_id, num_envs, seed, action_batches, mode, **options):
     """What the vector env must return, computed with single envs and the documented rules."""
     envs = [asyncrl.make(env_id, **options) for _ in range(num_envs)]
@@ -65,8 +71,8 @@ def check_against_reference(envs, env_id, seed, action_batches, mode, **options)
 def test_cartpole_matches_single_envs_across_many_episode_ends(mode, num_threads):
     rng = np.random.default_rng(0)
     batches = [rng.integers(0, 2, size=5) for _ in range(150)]
-    envs = asyncrl.vector.make("CartPole-v1", 5, num_threads=num_threads, autoreset=mode)
-    assert envs.metadata["autoreset_mode"] in (mode, getattr(envs.metadata["autoreset_mode"], "value", None)) or True
+    envs = vmake("CartPole-v1", 5, num_threads=num_threads, autoreset=mode)
+    assert str(envs.metadata["autoreset_mode"]).lower().replace("_", "").endswith(mode.replace("_", ""))
     ended = check_against_reference(envs, "CartPole-v1", 100, batches, mode)
     if mode == "same_step":
         assert ended >= 5  # random CartPole episodes last ~20 steps
@@ -76,13 +82,13 @@ def test_cartpole_matches_single_envs_across_many_episode_ends(mode, num_threads
 def test_continuous_actions_match_single_envs(mode):
     rng = np.random.default_rng(1)
     batches = [rng.uniform(-1, 1, size=(3, 2)).astype(np.float32) for _ in range(120)]
-    envs = asyncrl.vector.make("LunarLanderContinuous-v3", 3, num_threads=2, autoreset=mode, max_episode_steps=50)
+    envs = vmake("LunarLanderContinuous-v3", 3, num_threads=2, autoreset=mode, max_episode_steps=50)
     check_against_reference(envs, "LunarLanderContinuous-v3", 7, batches, mode, max_episode_steps=50)
 
 
 def test_next_step_table_around_a_time_limit():
     """max_episode_steps=3: the episode is truncated on step 3; step 4 is the reset step."""
-    envs = asyncrl.vector.make("CartPole-v1", 2, num_threads=1, seed=0, max_episode_steps=3)
+    envs = vmake("CartPole-v1", 2, num_threads=1, seed=0, max_episode_steps=3)
     single = asyncrl.make("CartPole-v1", max_episode_steps=3)
     s0, _ = single.reset(seed=1)  # env 1 of the vector env has seed 0 + 1
     s1, *_ = single.step(1)
@@ -109,7 +115,7 @@ def test_next_step_table_around_a_time_limit():
 
 
 def test_same_step_table_around_a_time_limit():
-    envs = asyncrl.vector.make("CartPole-v1", 2, num_threads=2, seed=0, max_episode_steps=3, autoreset="same_step")
+    envs = vmake("CartPole-v1", 2, num_threads=2, seed=0, max_episode_steps=3, autoreset="same_step")
     single = asyncrl.make("CartPole-v1", max_episode_steps=3)
     s0, _ = single.reset(seed=1)
     s1, *_ = single.step(1)
@@ -139,8 +145,8 @@ def test_send_recv_equals_step_and_threads_do_not_change_results():
     rng = np.random.default_rng(2)
     batches = [rng.integers(0, 2, size=8) for _ in range(60)]
 
-    def run(num_threads, use_send):
-        envs = asyncrl.vector.make("CartPole-v1", 8, num_threads=num_threads, seed=3)
+    def run(num_threads, use_send, inline_below_us=0):
+        envs = vmake("CartPole-v1", 8, num_threads=num_threads, seed=3, inline_below_us=inline_below_us)
         out = [envs.reset()[0]]
         for a in batches:
             if use_send:
@@ -153,13 +159,13 @@ def test_send_recv_equals_step_and_threads_do_not_change_results():
         return out
 
     base = run(1, False)
-    for other in (run(4, False), run(2, True), run(8, True)):
+    for other in (run(4, False), run(2, True), run(8, True), run(3, False, inline_below_us=1e6)):
         for x, y in zip(base, other):
             np.testing.assert_array_equal(x, y)
 
 
 def test_seeds_int_list_and_make_seed():
-    envs = asyncrl.vector.make("MountainCar-v0", 3, seed=10)
+    envs = vmake("MountainCar-v0", 3, seed=10)
     a, _ = envs.reset()
     b, _ = envs.reset(seed=10)
     c, _ = envs.reset(seed=[10, 11, 12])
@@ -174,12 +180,12 @@ def test_seeds_int_list_and_make_seed():
 
 def test_copy_false_returns_the_buffers_copy_true_new_arrays():
     actions = np.zeros(4, dtype=np.int64)
-    envs = asyncrl.vector.make("CartPole-v1", 4, num_threads=2, seed=0, copy=False)
+    envs = vmake("CartPole-v1", 4, num_threads=2, seed=0, copy=False)
     obs0, _ = envs.reset()
     obs1, rewards1, *_ = envs.step(actions)
     obs2, rewards2, *_ = envs.step(actions)
     assert obs0 is obs1 is obs2 and rewards1 is rewards2
-    envs = asyncrl.vector.make("CartPole-v1", 4, num_threads=2, seed=0, copy=True)
+    envs = vmake("CartPole-v1", 4, num_threads=2, seed=0, copy=True)
     obs0, _ = envs.reset()
     kept = obs0.copy()
     obs1, *_ = envs.step(actions)
@@ -188,13 +194,13 @@ def test_copy_false_returns_the_buffers_copy_true_new_arrays():
 
 
 def test_spaces_and_attributes():
-    envs = asyncrl.vector.make("LunarLanderContinuous-v3", 4, num_threads=2)
+    envs = vmake("LunarLanderContinuous-v3", 4, num_threads=2)
     assert envs.num_envs == 4 and envs.num_threads == 2
     assert envs.single_action_space.shape == (2,)
     assert envs.action_space.shape == (4, 2)
     assert envs.observation_space.shape == (4, 8)
     assert envs.action_space.contains(envs.action_space.sample())
-    discrete = asyncrl.vector.make("CartPole-v1", 5, num_threads=8)
+    discrete = vmake("CartPole-v1", 5, num_threads=8)
     assert discrete.num_threads == 5  # never more threads than envs
     assert isinstance(discrete.action_space, asyncrl.spaces.MultiDiscrete)
     assert discrete.action_space.shape == (5,)
@@ -206,7 +212,7 @@ def test_spaces_and_attributes():
 
 
 def test_pixel_vector_env():
-    envs = asyncrl.vector.make("CartPole-v1", 2, num_threads=2, seed=0, pixels=True, frame_stack=2)
+    envs = vmake("CartPole-v1", 2, num_threads=2, seed=0, pixels=True, frame_stack=2)
     obs, _ = envs.reset()
     assert obs.shape == (2, 2, 84, 84)
     for _ in range(5):
@@ -215,7 +221,7 @@ def test_pixel_vector_env():
 
 
 def test_an_idle_vector_env_can_be_dropped_with_a_step_pending():
-    envs = asyncrl.vector.make("CartPole-v1", 4, num_threads=2, seed=0)
+    envs = vmake("CartPole-v1", 4, num_threads=2, seed=0)
     envs.reset()
     envs.send(np.zeros(4, dtype=np.int64))
     del envs  # finishes the pending step, joins the threads
