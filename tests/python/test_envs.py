@@ -20,7 +20,7 @@ def check_obs(env, obs):
     assert obs.dtype == np.float32 == space.dtype
     assert obs.shape == space.shape
     # elements whose declared bounds are nominal (LunarLander's unwrapped angle) are only finite
-    nominal = list(env.spec.nominal_bound_elements)
+    nominal = list(env._core.spec["nominal_bound_elements"])
     if nominal:
         flat = obs.reshape(-1).copy()
         assert np.all(np.isfinite(flat[nominal]))
