@@ -3,8 +3,8 @@
 
     PYTHONPATH=build/python /usr/bin/python3 scripts/bench_python.py [--seconds 2] [--build build]
 
-Prints, in one run: the C++ figure of `asyncrl bench env` for CartPole-v1 and LunarLander-v3;
-a Python loop over one env (asyncrl.make: step, reset at episode ends); and asyncrl.vector with
+Prints, in one run: the C++ figure of `asyncrl bench env` for CartPole-v1 and LunarLander-v3
+(before and after the Python loops); a Python loop over one env (asyncrl.make: step, reset at episode ends); and asyncrl.vector with
 16 envs on 1 and 2 threads. Every figure counts env steps (of all envs) per second of wall time,
 including the Python call per step or batch; actions are random, drawn beforehand (64 batches
 cycled), so that no policy is timed. "cpu" is the process's CPU time over the wall time: on a
@@ -74,7 +74,9 @@ def vector_env(asyncrl, np, env_id, num_envs, num_threads, seconds, **kwargs):
         return batches_per_block * num_envs
 
     try:
-        return timed(block, seconds)
+        sps, cpu = timed(block, seconds)
+        # which path step() took in the end: the calling thread alone, or the pool too
+        return sps, cpu, "calling thread" if envs._core.running_inline else "pool"
     finally:
         envs.close()
 
@@ -105,12 +107,15 @@ def main():
 
     print(f"asyncrl {asyncrl.__version__} from {pathlib.Path(asyncrl.__file__).parent}; "
           f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} at the start")
-    cxx, cxx_cpu = cxx_bench(args.build, min(args.seconds, 1.0))
+    # the C++ figure before and after the Python loops: how much the machine moved meanwhile
+    before, before_cpu = cxx_bench(args.build, min(args.seconds, 1.0))
+    singles = {env_id: single_env(asyncrl, np, env_id, args.seconds) for env_id in ("CartPole-v1", "LunarLander-v3")}
+    after, after_cpu = cxx_bench(args.build, min(args.seconds, 1.0))
     rows = []
-    for env_id in ("CartPole-v1", "LunarLander-v3"):
-        rows.append((f"C++ `asyncrl bench env` {env_id}, 1 thread", cxx.get(env_id, float("nan")), cxx_cpu))
-        sps, cpu = single_env(asyncrl, np, env_id, args.seconds)
+    for env_id, (sps, cpu) in singles.items():
+        rows.append((f"C++ `asyncrl bench env` {env_id}, 1 thread (before)", before.get(env_id, float("nan")), before_cpu))
         rows.append((f"Python loop, asyncrl.make({env_id!r})", sps, cpu))
+        rows.append((f"C++ `asyncrl bench env` {env_id}, 1 thread (after)", after.get(env_id, float("nan")), after_cpu))
     cases = [
         ("CartPole-v1", 16, 1, {"copy": False}),
         ("CartPole-v1", 16, 2, {"copy": False}),
@@ -121,9 +126,9 @@ def main():
         ("LunarLander-v3", 16, 2, {"copy": False}),
     ]
     for env_id, n, threads, kw in cases:
-        sps, cpu = vector_env(asyncrl, np, env_id, n, threads, args.seconds, **kw)
+        sps, cpu, path = vector_env(asyncrl, np, env_id, n, threads, args.seconds, **kw)
         extra = ", ".join(f"{k}={v}" for k, v in kw.items())
-        rows.append((f"asyncrl.vector {env_id}, {n} envs, {threads} threads, {extra}", sps, cpu))
+        rows.append((f"asyncrl.vector {env_id}, {n} envs, {threads} threads, {extra} (stepped on: {path})", sps, cpu))
     print()
     print("| case | env steps/s (wall) | cpu (cores) | env steps per CPU-second |")
     print("| --- | ---: | ---: | ---: |")

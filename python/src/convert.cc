@@ -1,9 +1,10 @@
 #include "convert.h"
 
-#include <cmath>
-#include <random>
-
 #include <pybind11/stl.h>
+
+#include <cmath>
+#include <cstring>
+#include <random>
 
 #include "asyncrl/env/plugin.h"
 #include "asyncrl/io/config.h"
@@ -109,6 +110,15 @@ void BoxAction(py::handle action, const env::Space& space, const std::string& id
   for (const float v : out) {
     if (!std::isfinite(v)) BadAction(Shown(action), space, id, expected);
   }
+}
+
+py::array_t<uint8_t> FrameToArray(const cv::Mat& frame, const std::string& id) {
+  ASYNCRL_CHECK(frame.type() == CV_8UC3, "the render of ", id, " is not CV_8UC3");
+  py::array_t<uint8_t> image(
+      {static_cast<py::ssize_t>(frame.rows), static_cast<py::ssize_t>(frame.cols), static_cast<py::ssize_t>(3)});
+  const std::size_t row_bytes = static_cast<std::size_t>(frame.cols) * 3;
+  for (int y = 0; y < frame.rows; ++y) std::memcpy(image.mutable_data(y, 0, 0), frame.ptr(y), row_bytes);
+  return image;
 }
 
 uint64_t EntropySeed() {

@@ -33,6 +33,9 @@ int DiscreteAction(pybind11::handle action, const env::Space& space, const std::
 // clips them as Gymnasium's envs do.
 void BoxAction(pybind11::handle action, const env::Space& space, const std::string& id, std::vector<float>& out);
 
+// An RGB CV_8UC3 image (Env::Render) as a new H x W x 3 uint8 array.
+pybind11::array_t<uint8_t> FrameToArray(const cv::Mat& frame, const std::string& id);
+
 // A seed from the operating system's entropy, for a first reset without a seed (as
 // Gymnasium seeds an unseeded env).
 uint64_t EntropySeed();

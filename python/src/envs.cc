@@ -74,12 +74,7 @@ class PyEnv {
       py::gil_scoped_release release;
       env_->RenderInto(frame_);
     }
-    ASYNCRL_CHECK(frame_.type() == CV_8UC3, "Render of ", id_, " is not CV_8UC3");
-    py::array_t<uint8_t> image({static_cast<py::ssize_t>(frame_.rows), static_cast<py::ssize_t>(frame_.cols),
-                                static_cast<py::ssize_t>(3)});
-    const std::size_t row_bytes = static_cast<std::size_t>(frame_.cols) * 3;
-    for (int y = 0; y < frame_.rows; ++y) std::memcpy(image.mutable_data(y, 0, 0), frame_.ptr(y), row_bytes);
-    return image;
+    return FrameToArray(frame_, id_);
   }
 
   py::bytes SaveState() {

@@ -173,11 +173,7 @@ class VectorEnv {
         py::gil_scoped_release release;
         envs_[i]->RenderInto(frame);
       }
-      py::array_t<uint8_t> image({static_cast<py::ssize_t>(frame.rows), static_cast<py::ssize_t>(frame.cols),
-                                  static_cast<py::ssize_t>(3)});
-      const std::size_t row_bytes = static_cast<std::size_t>(frame.cols) * 3;
-      for (int y = 0; y < frame.rows; ++y) std::memcpy(image.mutable_data(y, 0, 0), frame.ptr(y), row_bytes);
-      frames[i] = image;
+      frames[i] = FrameToArray(frame, id_);
     }
     return frames;
   }
@@ -226,8 +222,8 @@ class VectorEnv {
       const int64_t* p = values.data();
       for (std::size_t i = 0; i < n; ++i) {
         if (p[i] < 0 || p[i] >= space.n) {
-          throw InputError(Format("actions[", i, "] = ", p[i], " is not valid for the action space ",
-                                  space.ToString(), " of ", id_, " (an integer in [0, ", space.n, "))"));
+          throw InputError(Format("actions[", i, "] = ", p[i], " is not valid for the action space ", space.ToString(),
+                                  " of ", id_, " (an integer in [0, ", space.n, "))"));
         }
         action_index_[i] = static_cast<int>(p[i]);
       }
@@ -437,8 +433,7 @@ void BindVector(py::module_& m) {
       .def_property_readonly("spec", [](const VectorEnv& v) { return SpecToDict(v.first().spec()); })
       .def_property_readonly("observation_space",
                              [](const VectorEnv& v) { return SpaceToDict(v.first().observation_space()); })
-      .def_property_readonly("action_space",
-                             [](const VectorEnv& v) { return SpaceToDict(v.first().action_space()); });
+      .def_property_readonly("action_space", [](const VectorEnv& v) { return SpaceToDict(v.first().action_space()); });
 }
 
 }  // namespace asyncrl::python
