@@ -128,6 +128,7 @@ set(ASYNCRL_DEPS_env util env)
 set(ASYNCRL_DEPS_optim util optim)
 set(ASYNCRL_DEPS_io util io)
 set(ASYNCRL_DEPS_replay util nn replay)
+set(ASYNCRL_DEPS_python util)  # tests/python: the step pool only (python/src/step_pool.cc)
 
 # asyncrl::plugin: what an env plugin (a MODULE library, include/asyncrl/env/plugin.h)
 # builds with: the headers and what they include, no asyncrl library. The plugin's
@@ -247,6 +248,12 @@ install(FILES ${PROJECT_BINARY_DIR}/asyncrlConfig.cmake ${PROJECT_BINARY_DIR}/as
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/asyncrl)
 
 # --- Python module (issue 19): asyncrl._core from python/src/, the package from python/asyncrl/ ---
+# tests/python/step_pool_test.cc (test_python, label python) tests the vector env's thread
+# pool, which needs no Python: it builds whether or not the module does
+if(TARGET test_python)
+  target_sources(test_python PRIVATE ${PROJECT_SOURCE_DIR}/python/src/step_pool.cc)
+  target_include_directories(test_python PRIVATE ${PROJECT_SOURCE_DIR}/python/src)
+endif()
 # On when Python 3 (Debian's /usr/bin/python3 unless Python3_EXECUTABLE says otherwise) and
 # pybind11 (pybind11-dev) are found. The build leaves an importable package in
 # build/python/asyncrl (PYTHONPATH=build/python); `cmake --install build --component python`

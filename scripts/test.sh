@@ -13,11 +13,12 @@ cd "$(dirname "$0")/.."
 # through check-env and a 5-second training run
 ./scripts/test_example.sh build
 
-# ThreadSanitizer: the concurrency tests (suites named *Concurrency*: lock-free server, workers, trainer)
+# ThreadSanitizer: the concurrency tests (suites named *Concurrency*: lock-free server, workers, trainer,
+# the Python vector env's step pool)
 jobs=$(nproc 2>/dev/null || echo 2)
 cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DASYNCRL_SANITIZE=thread \
   -DASYNCRL_BUILD_BENCH=OFF >/dev/null
-cmake --build build-tsan -j "$jobs" --target test_optim test_runtime
+cmake --build build-tsan -j "$jobs" --target test_optim test_runtime test_python
 (cd build-tsan && TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
   ctest --output-on-failure -R Concurrency)
 

@@ -53,7 +53,7 @@ bool StepPool::RunOne() {
 }
 
 void StepPool::Finish(bool help) {
-  if (help) {
+  if (help || threads_.empty()) {
     while (RunOne()) {
     }
   }

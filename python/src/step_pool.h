@@ -28,7 +28,7 @@ class StepPool {
   // Hands chunks 0 .. chunks - 1 to the pool and returns at once. Not while one is running.
   void Start(int chunks);
   // Runs the unclaimed chunks on this thread, then waits until every chunk of the last Start
-  // has run. With help = false it only waits.
+  // has run. With help = false it only waits (a pool of no threads helps regardless).
   void Finish(bool help = true);
 
   int threads() const { return static_cast<int>(threads_.size()); }
