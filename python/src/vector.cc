@@ -84,9 +84,12 @@ class VectorEnv {
     pool_ = std::make_unique<StepPool>(threads_ - 1, [this](int c) { RunChunk(c); });
   }
 
-  // a pending send() is finished first: the pool threads may still be writing the buffers
+  // a pending send() is finished first: the pool threads may still be writing the buffers.
+  // Without the GIL: an env implemented in Python (asyncrl.register) takes it to step.
   ~VectorEnv() {
-    if (pending_ && pool_) pool_->Finish();
+    if (!pool_) return;
+    py::gil_scoped_release release;
+    if (pending_) pool_->Finish();
     pool_.reset();
   }
 
