@@ -281,7 +281,9 @@ if(ASYNCRL_WITH_PYTHON)
   set_target_properties(asyncrl_python PROPERTIES OUTPUT_NAME _core
     LIBRARY_OUTPUT_DIRECTORY ${ASYNCRL_PYTHON_DIR}/asyncrl)
   target_include_directories(asyncrl_python PRIVATE ${PROJECT_SOURCE_DIR}/python/src)
-  target_link_libraries(asyncrl_python PRIVATE asyncrl asyncrl_flags)
+  # the whole library, its symbols exported, and the package loads _core RTLD_GLOBAL: C++ env
+  # plugins (env.plugins) resolve their asyncrl symbols against it, as against the CLI
+  target_link_libraries(asyncrl_python PRIVATE "$<LINK_LIBRARY:WHOLE_ARCHIVE,asyncrl>" asyncrl_flags)
   # the pure-Python files beside _core.so, so that build/python is an importable package
   set(asyncrl_python_copies)
   foreach(py ${asyncrl_python_files})

@@ -7,7 +7,18 @@
 See docs/PYTHON.md for the reference.
 """
 
-from . import _core
+import os as _os
+import sys as _sys
+
+# _core holds the whole C++ library; loaded RTLD_GLOBAL so that C++ env plugins
+# (make(..., plugins=[...]), env.plugins) resolve their asyncrl symbols against it
+_flags = _sys.getdlopenflags()
+_sys.setdlopenflags(_flags | _os.RTLD_GLOBAL)
+try:
+    from . import _core
+finally:
+    _sys.setdlopenflags(_flags)
+
 from . import spaces
 from . import vector
 from .envs import make, registered_ids

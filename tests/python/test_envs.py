@@ -226,3 +226,28 @@ def test_context_manager_and_close():
     with pytest.raises(RuntimeError, match="closed"):
         env.reset()
     env.close()  # idempotent
+
+
+def test_a_cpp_plugin_env_from_python():
+    """env.plugins from Python: _core is loaded RTLD_GLOBAL, so the plugin resolves against it."""
+    import os
+    import pathlib
+
+    build = pathlib.Path(os.environ.get("ASYNCRL_BUILD_DIR", pathlib.Path(__file__).resolve().parents[2] / "build"))
+    plugin = build / "test_plugins" / "pendulum.so"
+    if not plugin.exists():
+        pytest.skip(f"{plugin} is not built (target test_plugin_pendulum)")
+    env = asyncrl.make("Pendulum-v1", plugins=[str(plugin)])
+    assert "Pendulum-v1" in asyncrl.registered_ids()
+    assert env.action_space.shape == (1,) and env.observation_space.shape == (3,)
+    obs, _ = env.reset(seed=0)
+    check_obs(env, obs)
+    for _ in range(20):
+        obs, reward, terminated, truncated, _ = env.step(env.action_space.sample())
+        check_obs(env, obs)
+        assert reward <= 0.0
+    assert env.render().dtype == np.uint8
+    # loading it again (a second make) finds it registered already
+    asyncrl.make("Pendulum-v1", plugins=[str(plugin)]).reset(seed=0)
+    with pytest.raises(ValueError, match="no_such_plugin.so.: no such file"):
+        asyncrl.make("Pendulum-v1", plugins=[str(build / "no_such_plugin.so")])
