@@ -88,7 +88,10 @@ class VectorEnv(_Base):
 
     def reset(self, *, seed=None, options=None):
         """Resets every env -> (observations, info). seed: None, an int (env i gets seed + i) or
-        a list of num_envs ints/None. options is accepted and ignored."""
+        a list of num_envs ints/None. options is accepted and ignored, except Gymnasium 1.1's
+        partial reset {"reset_mask": ...}, which is a ValueError (not supported: every env resets)."""
+        if options and "reset_mask" in options:
+            raise ValueError("options: reset_mask (a partial reset) is not supported; reset() resets every env")
         return self._core.reset(seed, options)
 
     def step(self, actions):  # replaced per instance by the C++ method

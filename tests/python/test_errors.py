@@ -138,6 +138,13 @@ def test_vector_call_order_errors():
         envs.step(actions)
 
 
+def test_vector_partial_reset_is_refused_not_ignored():
+    envs = asyncrl.vector.make("CartPole-v1", 2)
+    with pytest.raises(ValueError, match="reset_mask"):
+        envs.reset(seed=0, options={"reset_mask": np.array([True, False])})
+    envs.reset(seed=0, options={})
+
+
 def test_vector_reset_seed_list_must_match_num_envs():
     envs = asyncrl.vector.make("CartPole-v1", 3)
     with pytest.raises(ValueError, match="3 seeds"):
