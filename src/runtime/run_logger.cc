@@ -182,6 +182,7 @@ void RunLogger::LogInterval(RunState& state, std::vector<std::unique_ptr<WorkerL
     metrics_.Row(row);
     metrics_.Flush();
     ++metrics_rows_;
+    if (row_sink_) row_sink_(metrics_columns_ == MetricsHeader().size() ? MetricsHeader() : LegacyMetricsHeader(), row);
   }
   StatusLine::Figures f;
   f.wall_s = wall;

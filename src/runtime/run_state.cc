@@ -16,6 +16,7 @@ const char* StopName(StopReason r) {
     case StopReason::kSignal: return "signal";
     case StopReason::kNonFinite: return "nonfinite";
     case StopReason::kError: return "error";
+    case StopReason::kCallback: return "callback";
   }
   return "none";
 }

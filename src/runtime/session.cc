@@ -93,6 +93,7 @@ Session::Session(const RunPlan& plan, const TrainOptions& options, const io::Che
   logger_ = std::make_unique<RunLogger>(config_, options_.run_dir, ConsoleMode(options_.console), resume_ != nullptr,
                                         metrics_rows_, episode_rows_, state_.Elapsed(), state_.server.global_steps(),
                                         state_.server.updates());
+  if (options_.on_metrics_row) logger_->SetRowSink(options_.on_metrics_row);
   checkpointer_ =
       std::make_unique<Checkpointer>(plan_, options_.run_dir, state_, workers_, links_, *logger_, evaluator_.get());
 }
@@ -196,6 +197,7 @@ void Session::MainLoop() {
   while (!state_.control.stopping()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
     if (signals_->received() != 0) state_.control.RequestStop(StopReason::kSignal);
+    if (options_.stop_requested && options_.stop_requested()) state_.control.RequestStop(StopReason::kCallback);
     if (config_.runtime.max_seconds > 0 && state_.Elapsed() >= config_.runtime.max_seconds) {
       state_.control.RequestStop(StopReason::kMaxSeconds);
     }

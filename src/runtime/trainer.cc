@@ -69,7 +69,7 @@ void CheckRunnable(const io::Config& config) {
 
 int ExitCode(const TrainResult& result) {
   if (result.stop_reason == "signal") return 130;
-  if (result.stop_reason == "nonfinite" || result.stop_reason == "error") return 1;
+  if (result.stop_reason == "nonfinite" || result.stop_reason == "error") return 1;  // "callback": 0
   return 0;
 }
 
@@ -136,6 +136,8 @@ TrainResult Resume(const ResumeOptions& options) {
   train.run_dir = options.run_dir;
   train.console = options.console;
   train.handle_signals = options.handle_signals;
+  train.on_metrics_row = options.on_metrics_row;
+  train.stop_requested = options.stop_requested;
   return RunSession(Resolve(config), train, &ckpt, what, notes);
 }
 

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -69,6 +70,10 @@ class RunLogger {
   // final_row: written even if the interval is empty.
   void LogInterval(RunState& state, std::vector<std::unique_ptr<WorkerLink>>& links, bool final_row);
   void FinishConsole() { status_.Finish(); }
+  // sees every metrics.csv row once written (TrainOptions::on_metrics_row)
+  void SetRowSink(std::function<void(const std::vector<std::string>&, const std::vector<std::string>&)> sink) {
+    row_sink_ = std::move(sink);
+  }
   // flush and fsync both files: their rows survive a crash before the checkpoint that
   // counts them
   void Sync();
@@ -93,6 +98,7 @@ class RunLogger {
   std::vector<double> interval_returns_;   // every episode of the interval
   double interval_length_sum_ = 0.0;
   IntervalStats session_stats_;
+  std::function<void(const std::vector<std::string>&, const std::vector<std::string>&)> row_sink_;
 };
 
 }  // namespace asyncrl::runtime

@@ -20,7 +20,7 @@
 
 namespace asyncrl::runtime {
 
-enum class StopReason : int { kNone = 0, kMaxSteps, kMaxSeconds, kTarget, kSignal, kNonFinite, kError };
+enum class StopReason : int { kNone = 0, kMaxSteps, kMaxSeconds, kTarget, kSignal, kNonFinite, kError, kCallback };
 // the name summary.json and TrainResult use: max_steps, max_seconds, target_return, ...
 const char* StopName(StopReason r);
 

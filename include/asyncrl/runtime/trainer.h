@@ -12,6 +12,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -25,6 +26,13 @@ struct TrainOptions {
   std::string config_path;  // for messages only
   enum class Console { kAuto, kLive, kPlain, kQuiet } console = Console::kAuto;
   bool handle_signals = true;  // SIGINT/SIGTERM stop the run gracefully
+  // Hooks for a caller that drives the run from outside (the Python module, issue 19).
+  // Both are called on the session's main thread only, never on a worker thread, so a
+  // worker never waits for them. on_metrics_row: each metrics.csv row just written, with
+  // the file's column names; stop_requested: polled every main-loop pass (10 ms), true
+  // stops the run at an update boundary like max_seconds (stop_reason "callback").
+  std::function<void(const std::vector<std::string>& columns, const std::vector<std::string>& row)> on_metrics_row;
+  std::function<bool()> stop_requested;
 };
 
 struct TrainResult {
@@ -40,7 +48,7 @@ struct TrainResult {
   double wall_s = 0.0;
   double steps_per_s = 0.0;
   int threads = 0;
-  std::string stop_reason;  // max_steps | max_seconds | target_return | signal | nonfinite | error
+  std::string stop_reason;  // max_steps | max_seconds | target_return | signal | nonfinite | error | callback
   std::string params_sha256;
   std::string error;        // for stop_reason nonfinite / error
   std::string last_checkpoint;   // path of the checkpoint written at the end
@@ -73,6 +81,9 @@ struct ResumeOptions {
   std::optional<int> threads;
   TrainOptions::Console console = TrainOptions::Console::kAuto;
   bool handle_signals = true;
+  // as TrainOptions'
+  decltype(TrainOptions::on_metrics_row) on_metrics_row;
+  decltype(TrainOptions::stop_requested) stop_requested;
 };
 
 // Everything that can be checked without starting: the env id, the model against the
