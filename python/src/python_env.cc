@@ -332,6 +332,10 @@ class PythonEnv final : public env::Env {
                 ", not an array");
     }
     const char kind = any.dtype().kind();
+    if (kind == 'O') {
+      FailInput("env '" + spec_.id + "': " + where + " returned an observation of type " + Describe(obj) +
+                ", not a numeric array");
+    }
     if (kind != 'f' && kind != 'i' && kind != 'u' && kind != 'b') {
       FailInput("env '" + spec_.id + "': " + where + " returned an observation of dtype " +
                 py::str(any.dtype()).cast<std::string>() + "; observation_space needs a numeric one (float32)");
