@@ -17,3 +17,7 @@ __version__ = _core.__version__
 __all__ = ["__version__", "make", "registered_ids", "spaces", "vector"]
 
 # --- training API (pytrain) ---
+from .training import train, resume, evaluate, register
+from .policy import Policy, load_policy
+
+__all__ += ["train", "resume", "evaluate", "register", "Policy", "load_policy"]

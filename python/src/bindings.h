@@ -11,5 +11,11 @@ namespace asyncrl::python {
 void BindEnvs(pybind11::module_& m);
 // _core.VectorEnv: num_envs envs stepped by a small thread pool (vector.cc).
 void BindVector(pybind11::module_& m);
+// _core._train, _resume, _evaluate: runtime::Train, Resume and Evaluate (train.cc).
+void BindTrainer(pybind11::module_& m);
+// _core.Policy: a checkpoint's network for acting (policy.cc).
+void BindPolicy(pybind11::module_& m);
+// _core._register: Python envs as C++ envs for the workers (python_env.cc).
+void BindPythonEnvs(pybind11::module_& m);
 
 }  // namespace asyncrl::python

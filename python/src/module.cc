@@ -22,4 +22,7 @@ PYBIND11_MODULE(_core, m) {
   });
   asyncrl::python::BindEnvs(m);
   asyncrl::python::BindVector(m);
+  asyncrl::python::BindTrainer(m);
+  asyncrl::python::BindPolicy(m);
+  asyncrl::python::BindPythonEnvs(m);
 }

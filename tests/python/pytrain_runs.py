@@ -2,7 +2,6 @@
 session (about 5 s on 2 threads), and where the asyncrl CLI is for comparing messages."""
 
 import os
-import shutil
 import subprocess
 
 import pytest
@@ -34,12 +33,15 @@ def cli_error(*args):
     return line[len("asyncrl: "):]
 
 
+_solved = {}  # the run, once per process (each test module that imports the fixture has its own)
+
+
 @pytest.fixture(scope="session")
 def solved_cartpole(tmp_path_factory):
     """A3C on CartPole-v1 trained to mean100 >= 475 (2 threads, seed 1): its summary."""
-    run_dir = str(tmp_path_factory.mktemp("solved") / "run")
-    summary = asyncrl.train(CARTPOLE_A3C, run_dir=run_dir, console="quiet", report=False,
-                            runtime={"threads": 2, "seed": 1, "max_seconds": 40})
-    assert summary["solved"], summary
-    yield summary
-    shutil.rmtree(run_dir, ignore_errors=True)
+    if not _solved:
+        run_dir = str(tmp_path_factory.mktemp("solved") / "run")
+        _solved.update(asyncrl.train(CARTPOLE_A3C, run_dir=run_dir, console="quiet", report=False,
+                                     runtime={"threads": 2, "seed": 1, "max_seconds": 40}))
+    assert _solved["solved"], _solved
+    return dict(_solved)
