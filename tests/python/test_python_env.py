@@ -11,8 +11,13 @@ import asyncrl
 import pycartpole
 from pytrain_runs import CARTPOLE_A3C
 
-asyncrl.register("test/PyCartPole-v1", pycartpole.PyCartPole, max_episode_steps=500, reward_threshold=475.0)
-asyncrl.register("test/PyCartPoleState-v1", pycartpole.PyCartPoleWithState, max_episode_steps=500)
+
+@pytest.fixture(scope="module", autouse=True)
+def registered():
+    # at run time, not import time: test_envs.py runs its contract over the ids registered
+    # when it is collected, the built-ins
+    asyncrl.register("test/PyCartPole-v1", pycartpole.PyCartPole, max_episode_steps=500, reward_threshold=475.0)
+    asyncrl.register("test/PyCartPoleState-v1", pycartpole.PyCartPoleWithState, max_episode_steps=500)
 
 
 def run(tmp_path, env_id, name="run", **runtime):

@@ -4,11 +4,15 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <set>
+#include <thread>
+#include <vector>
 #include <fstream>
 #include <sstream>
 #include <string>
 
 #include "asyncrl/io/config.h"
+#include "asyncrl/runtime/run_logger.h"
 #include "asyncrl/util/error.h"
 
 namespace asyncrl::runtime {
@@ -116,6 +120,44 @@ TEST(Trainer, RefusesToOverwriteARun) {
   std::ofstream(fs::path(dir) / "metrics.csv") << "precious\n";
   EXPECT_THROW(RunQuiet(SmallCartPole(1, 100, 0), dir), InputError);
   EXPECT_EQ(Slurp(fs::path(dir) / "metrics.csv"), "precious\n");
+  fs::remove_all(dir);
+}
+
+// TrainOptions::on_metrics_row and stop_requested (the Python module's callback, issue 19):
+// every metrics.csv row reaches the hook with the file's columns, on the session's main
+// thread, and stop_requested stops the run with stop_reason "callback" (exit code 0).
+TEST(TrainerHooks, RowsReachTheHookAndStopRequestedStops) {
+  const std::string dir = TempRunDir("hooks");
+  const io::Config c = SmallCartPole(2, 100'000'000, 4);
+  std::vector<std::vector<std::string>> rows;
+  std::vector<std::string> columns;
+  std::set<std::thread::id> threads;
+  TrainOptions o;
+  o.run_dir = dir;
+  o.console = TrainOptions::Console::kQuiet;
+  o.handle_signals = false;
+  o.on_metrics_row = [&](const std::vector<std::string>& cols, const std::vector<std::string>& row) {
+    columns = cols;
+    rows.push_back(row);
+    threads.insert(std::this_thread::get_id());
+  };
+  o.stop_requested = [&] { return rows.size() >= 3; };
+  const TrainResult r = Train(c, o);
+  EXPECT_EQ(r.stop_reason, "callback");
+  EXPECT_EQ(ExitCode(r), 0);
+  EXPECT_EQ(rows.size(), 4u);  // three, then the final row written at the stop
+  EXPECT_EQ(threads, std::set<std::thread::id>{std::this_thread::get_id()});
+  EXPECT_EQ(columns, MetricsHeader());
+  std::ifstream in(fs::path(dir) / "metrics.csv");
+  std::string line;
+  std::getline(in, line);  // the header
+  for (const auto& row : rows) {
+    ASSERT_TRUE(std::getline(in, line));
+    std::string joined;
+    for (size_t i = 0; i < row.size(); ++i) joined += (i ? "," : "") + row[i];
+    EXPECT_EQ(line, joined);
+  }
+  EXPECT_NE(Slurp(fs::path(dir) / "summary.json").find("\"stop_reason\": \"callback\""), std::string::npos);
   fs::remove_all(dir);
 }
 
