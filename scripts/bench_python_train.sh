@@ -5,10 +5,10 @@
 #   latency     asyncrl.load_policy inference: one observation, batches of 16 and 256
 #               (the A3C CartPole network of configs/cartpole_a3c.yaml), microseconds per call
 #   throughput  A3C training steps/s on the pure-Python CartPole of tests/python/pycartpole.py
-#               (asyncrl.register) against the C++ CartPole-v1, at 1, 2 and 16 workers, plus a
-#               Python env that does nothing (the fixed cost of a step through the GIL) and the
-#               Python CartPole stepped in a plain Python loop (the GIL's ceiling: Python-env
-#               steps are serialised by the GIL, so no number of workers passes it)
+#               (asyncrl.register) against the C++ CartPole-v1, at 1, 2 and 16 workers, and on a
+#               Python env that does nothing (the fixed cost of a step through Python); for the
+#               Python envs, the workers' time spent waiting for the GIL (asyncrl._core._gil_wait),
+#               and for reference the Python CartPole stepped by a plain Python loop
 #   solve       the Python CartPole trained to mean100 475 on 2 workers, over seeds
 #
 # Usage: scripts/bench_python_train.sh [--seconds S] [--seeds N] [--only latency|throughput|solve]
@@ -23,7 +23,7 @@ while [[ $# -gt 0 ]]; do
     --seconds) SECONDS_PER_RUN="$2"; shift 2 ;;
     --seeds) SEEDS="$2"; shift 2 ;;
     --only) ONLY="$2"; shift 2 ;;
-    -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,19p' "$0"; exit 0 ;;
     *) echo "bench_python_train.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
@@ -42,11 +42,13 @@ import numpy as np
 
 sys.path.insert(0, "tests/python")
 import asyncrl  # noqa: E402
+from asyncrl import _core  # noqa: E402
 import pycartpole  # noqa: E402
 
 seconds, seeds, only, out = float(sys.argv[1]), int(sys.argv[2]), sys.argv[3], sys.argv[4]
 config = "configs/cartpole_a3c.yaml"
-print(f"asyncrl {asyncrl.__version__}, {os.cpu_count()} CPUs (nproc), python {sys.version.split()[0]}")
+print(f"asyncrl {asyncrl.__version__}, {os.cpu_count()} CPUs (nproc), python {sys.version.split()[0]}, "
+      f"load average {os.getloadavg()[0]:.1f} (shared machines: compare rows of one run only)")
 
 
 class NullEnv:
@@ -109,16 +111,26 @@ if only in ("", "throughput"):
     loop = n / (time.perf_counter() - t)
     print(f"\nPython CartPole in a plain Python loop (alternating actions, 1 thread): {loop:,.0f} steps/s")
     print(f"A3C training steps/s, {seconds:g} s per run (steps_per_s of summary.json):")
-    print("(env share: the workers' time in env steps, GIL waits included, summary.json share_env)")
-    print(f"{'workers':>7} {'C++ CartPole-v1':>16} {'env share':>9} {'Python CartPole':>16} {'env share':>9} "
-          f"{'Python / C++':>13} {'Python null env':>16} {'env share':>9}")
+    print("env share: the workers' time in env steps, GIL waits included (summary.json share_env);")
+    print("GIL wait: the workers' time waiting to take the GIL, as a share of their time and per step")
+    print(f"{'workers':>7} {'C++ CartPole':>13} {'env':>5} | {'Py CartPole':>12} {'env':>5} {'GIL wait':>8} "
+          f"{'us/step':>8} {'Py/C++':>7} | {'Py null env':>12} {'env':>5} {'GIL wait':>8} {'us/step':>8}")
+
+    def python_run(env_id, threads, name):
+        _core._gil_wait(True)
+        s = train(env_id, threads, seconds, name)
+        _, waited = _core._gil_wait(True)
+        share = waited / (threads * s["wall_s"])
+        return s, share, waited / max(s["global_steps"], 1) * 1e6
+
     for threads in (1, 2, 16):
         cxx = train("CartPole-v1", threads, seconds, f"cxx-{threads}")
-        py = train("bench/PyCartPole-v1", threads, seconds, f"py-{threads}")
-        null = train("bench/Null-v0", threads, seconds, f"null-{threads}")
-        print(f"{threads:>7} {cxx['steps_per_s']:16,.0f} {cxx['share_env']:9.2f} {py['steps_per_s']:16,.0f} "
-              f"{py['share_env']:9.2f} {py['steps_per_s'] / cxx['steps_per_s']:13.3f} {null['steps_per_s']:16,.0f} "
-              f"{null['share_env']:9.2f}")
+        py, py_wait, py_us = python_run("bench/PyCartPole-v1", threads, f"py-{threads}")
+        null, null_wait, null_us = python_run("bench/Null-v0", threads, f"null-{threads}")
+        print(f"{threads:>7} {cxx['steps_per_s']:13,.0f} {cxx['share_env']:5.2f} | {py['steps_per_s']:12,.0f} "
+              f"{py['share_env']:5.2f} {py_wait:8.2f} {py_us:8.2f} {py['steps_per_s'] / cxx['steps_per_s']:7.3f} | "
+              f"{null['steps_per_s']:12,.0f} {null['share_env']:5.2f} {null_wait:8.2f} {null_us:8.2f}")
+    print(f"load average after: {os.getloadavg()[0]:.1f}")
 
 if only in ("", "solve"):
     print(f"\nPython CartPole, A3C ({config}), 2 workers, to mean100 475 (max 120 s):")

@@ -5,6 +5,8 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -41,11 +43,25 @@ struct ThreadStateKeeper {
   }
 };
 
+// What taking the GIL costs the threads that wait for it (scripts/bench_python_train.sh):
+// atomic, relaxed; two clock reads per acquisition, next to a Python call of microseconds.
+std::atomic<int64_t> g_gil_acquisitions{0};
+std::atomic<int64_t> g_gil_wait_ns{0};
+
 }  // namespace
 
 Gil::Gil() {
   thread_local ThreadStateKeeper keeper;
+  if (PyGILState_Check()) {  // held already: nothing to wait for
+    state_ = PyGILState_Ensure();
+    return;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
   state_ = PyGILState_Ensure();
+  const auto waited = std::chrono::steady_clock::now() - t0;
+  g_gil_acquisitions.fetch_add(1, std::memory_order_relaxed);
+  g_gil_wait_ns.fetch_add(std::chrono::duration_cast<std::chrono::nanoseconds>(waited).count(),
+                          std::memory_order_relaxed);
 }
 
 Gil::~Gil() { PyGILState_Release(state_); }
@@ -482,6 +498,15 @@ bool RaiseEnvFailure() {
 void BindPythonEnvs(py::module_& m) {
   m.def("_register", &Register, py::arg("id"), py::arg("entry_point"), py::arg("max_episode_steps") = py::none(),
         py::arg("reward_threshold") = py::none());
+  m.def(
+      "_gil_wait",
+      [](bool reset) {
+        const int64_t n = reset ? g_gil_acquisitions.exchange(0) : g_gil_acquisitions.load();
+        const int64_t ns = reset ? g_gil_wait_ns.exchange(0) : g_gil_wait_ns.load();
+        return py::make_tuple(n, static_cast<double>(ns) * 1e-9);
+      },
+      py::arg("reset") = false,
+      "(acquisitions, seconds waited) of the GIL by asyncrl's C++ threads (Python envs) since the last reset");
   m.def("_python_env_ids", [] {
     std::vector<std::string> ids;
     std::lock_guard<std::mutex> lock(g_registry_mu);
