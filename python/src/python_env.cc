@@ -87,9 +87,8 @@ std::string TakePythonError() {
   std::string text;
   try {
     py::module_ traceback = py::module_::import("traceback");
-    py::object lines = traceback.attr("format_exception")(py::handle(type ? type : Py_None),
-                                                          py::handle(value ? value : Py_None),
-                                                          py::handle(tb ? tb : Py_None));
+    py::object lines = traceback.attr("format_exception")(
+        py::handle(type ? type : Py_None), py::handle(value ? value : Py_None), py::handle(tb ? tb : Py_None));
     text = py::str("").attr("join")(lines).cast<std::string>();
     while (!text.empty() && text.back() == '\n') text.pop_back();
   } catch (const py::error_already_set&) {
@@ -149,8 +148,8 @@ env::Space ReadSpace(const py::handle& space, const std::string& id, const char*
     return env::Space::Discrete(static_cast<int>(n));
   }
   if (!py::hasattr(space, "shape") || !py::hasattr(space, "low") || !py::hasattr(space, "high")) {
-    FailInput("env '" + id + "': " + name + " is neither a Discrete (n) nor a Box (shape, low, high): " +
-              py::repr(space).cast<std::string>());
+    FailInput("env '" + id + "': " + name +
+              " is neither a Discrete (n) nor a Box (shape, low, high): " + py::repr(space).cast<std::string>());
   }
   std::vector<int> shape;
   for (const py::handle d : py::tuple(space.attr("shape"))) shape.push_back(d.cast<int>());
@@ -454,8 +453,8 @@ void Register(const std::string& id, py::object entry_point, std::optional<int> 
   spec.has_reward_threshold = reward_threshold.has_value();
   spec.reward_threshold = reward_threshold.value_or(0.0);
   if (max_episode_steps && *max_episode_steps < 1) {
-    throw py::value_error(Format("asyncrl.register('", id, "'): max_episode_steps must be >= 1, got ",
-                                 *max_episode_steps));
+    throw py::value_error(
+        Format("asyncrl.register('", id, "'): max_episode_steps must be >= 1, got ", *max_episode_steps));
   }
   {
     // registered from Python before with the same limits: a new entry point (a notebook

@@ -210,19 +210,20 @@ bool OnMainThread() {
 }
 
 // asyncrl.train: config file (or "" for defaults) and its overrides, the CLI's way.
-std::string Train(const std::string& config_path, const std::vector<std::string>& overrides,
-                  const std::string& run_dir, const std::string& console, const py::object& callback, bool report) {
+std::string Train(const std::string& config_path, const std::vector<std::string>& overrides, const std::string& run_dir,
+                  const std::string& console, const py::object& callback, bool report) {
   ClearEnvFailure();
   const bool signals = OnMainThread();
   TrainOptions options;
   try {
-    io::Config config = config_path.empty() ? io::ParseConfig("", "", overrides)
-                                            : io::LoadConfigFile(config_path, overrides);
+    io::Config config =
+        config_path.empty() ? io::ParseConfig("", "", overrides) : io::LoadConfigFile(config_path, overrides);
     config.env.plugins = LoadedPlugins(config.env.plugins);
     options.config_path = config_path;
-    options.run_dir = !run_dir.empty()                  ? run_dir
-                      : !config.runtime.run_dir.empty() ? config.runtime.run_dir
-                                                        : io::DefaultRunDir(config_path.empty() ? "python" : config_path);
+    options.run_dir = !run_dir.empty() ? run_dir
+                      : !config.runtime.run_dir.empty()
+                          ? config.runtime.run_dir
+                          : io::DefaultRunDir(config_path.empty() ? "python" : config_path);
     options.console = ConsoleOf(console);
     options.handle_signals = signals;
     {
@@ -322,8 +323,8 @@ void BindTrainer(py::module_& m) {
   m.def("_train", &Train, py::arg("config_path"), py::arg("overrides"), py::arg("run_dir"), py::arg("console"),
         py::arg("callback"), py::arg("report"),
         "Trains like `asyncrl train`; returns the run directory (asyncrl.train wraps it).");
-  m.def("_resume", &Resume, py::arg("run_dir"), py::arg("max_steps"), py::arg("max_seconds"),
-        py::arg("target_return"), py::arg("threads"), py::arg("console"), py::arg("callback"), py::arg("report"),
+  m.def("_resume", &Resume, py::arg("run_dir"), py::arg("max_steps"), py::arg("max_seconds"), py::arg("target_return"),
+        py::arg("threads"), py::arg("console"), py::arg("callback"), py::arg("report"),
         "Continues a run like `asyncrl resume`; returns its directory (asyncrl.resume wraps it).");
   m.def("_evaluate", &Evaluate, py::arg("target"), py::arg("episodes"), py::arg("policy"), py::arg("seed"),
         py::arg("epsilon"), py::arg("noop_max"), py::arg("video"), py::arg("json"),

@@ -4,12 +4,12 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
-#include <set>
-#include <thread>
-#include <vector>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include "asyncrl/io/config.h"
 #include "asyncrl/runtime/run_logger.h"
