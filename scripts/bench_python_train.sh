@@ -133,11 +133,14 @@ if only in ("", "throughput"):
     print(f"load average after: {os.getloadavg()[0]:.1f}")
 
 if only in ("", "solve"):
-    print(f"\nPython CartPole, A3C ({config}), 2 workers, to mean100 475 (max 120 s):")
-    for seed in range(1, seeds + 1):
-        s = asyncrl.train(config, run_dir=os.path.join(out, f"solve475-{seed}"), console="quiet", report=False,
-                          env={"id": "bench/PyCartPole-v1"},
-                          runtime=dict(threads=2, max_seconds=120, seed=seed, target_return=475))
-        print(f"  seed {seed}: solved {s['solved']} at {s['solved_at_s']:.1f} s, {s['solved_at_steps']:,} steps "
-              f"({s['steps_per_s']:,.0f} steps/s), final mean100 {s['final_mean_return_100']:.1f}")
+    print(f"\nA3C ({config}), 2 workers, to mean100 475 (max 120 s): the Python CartPole, and the C++ one")
+    for env_id in ("bench/PyCartPole-v1", "CartPole-v1"):
+        for seed in range(1, seeds + 1):
+            s = asyncrl.train(config, run_dir=os.path.join(out, f"solve-{env_id.replace('/', '_')}-{seed}"),
+                              console="quiet", report=False, env={"id": env_id},
+                              runtime=dict(threads=2, max_seconds=120, seed=seed, target_return=475))
+            print(f"  {env_id:<20} seed {seed}: solved {s['solved']} at {s['solved_at_s']:.1f} s, "
+                  f"{s['solved_at_steps']:,} steps ({s['steps_per_s']:,.0f} steps/s), "
+                  f"final mean100 {s['final_mean_return_100']:.1f}")
+    print(f"load average after: {os.getloadavg()[0]:.1f}")
 EOF

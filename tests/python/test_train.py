@@ -146,3 +146,41 @@ def test_bad_input_is_a_value_error_and_leaves_no_run_directory(tmp_path):
     assert not (tmp_path / "run").exists()
     with pytest.raises(TypeError):
         asyncrl.train(42)
+
+
+def test_the_installed_package_trains_evaluates_and_loads_a_policy(tmp_path):
+    """The acceptance check: the documented install (cmake --install ... --component python)
+    into a clean prefix, then one /usr/bin/python3 -c that trains CartPole, evaluates the run
+    and plays its policy."""
+    import re
+    import shutil
+    import subprocess
+    import sys
+
+    build = os.environ.get("ASYNCRL_BUILD_DIR", os.path.join(os.path.dirname(CARTPOLE_A3C), "..", "build"))
+    cache = os.path.join(build, "CMakeCache.txt")
+    m = re.search(r"^ASYNCRL_PYTHON_INSTALL_DIR:[A-Z]+=(.*)$", open(cache).read(), re.M) if os.path.exists(
+        cache) else None
+    if shutil.which("cmake") is None or m is None:
+        pytest.skip("needs cmake and a configured build with ASYNCRL_WITH_PYTHON")
+    prefix = tmp_path / "prefix"
+    subprocess.run(["cmake", "--install", build, "--component", "python", "--prefix", str(prefix)], check=True,
+                   capture_output=True, text=True)
+    env = {k: v for k, v in os.environ.items() if not k.startswith("PYTHON")}
+    env["PYTHONPATH"] = str(prefix / m.group(1))
+    code = (
+        "import asyncrl\n"
+        f"s = asyncrl.train({CARTPOLE_A3C!r}, run_dir='run', console='quiet', report=False,\n"
+        "                  runtime={'threads': 2, 'seed': 1, 'max_seconds': 40})\n"
+        "e = asyncrl.evaluate('run', episodes=5)\n"
+        "policy = asyncrl.load_policy('run')\n"
+        "env = asyncrl.make('CartPole-v1'); obs, _ = env.reset(seed=0); total = 0.0\n"
+        "while True:\n"
+        "    obs, r, terminated, truncated, _ = env.step(policy(obs)); total += r\n"
+        "    if terminated or truncated: break\n"
+        "print(asyncrl.__file__, s['solved'], e['mean_return'], total)\n"
+    )
+    out = subprocess.run([sys.executable, "-s", "-c", code], cwd=tmp_path, env=env, check=True, capture_output=True,
+                         text=True, timeout=120).stdout.split()
+    assert out[0].startswith(str(prefix)), out
+    assert out[1] == "True" and float(out[2]) >= 475 and float(out[3]) >= 475, out
