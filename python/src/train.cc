@@ -2,14 +2,15 @@
 // released, the CLI's resolution path (config, overrides, plugins, run directory), and a
 // Python callback fed from the session's main thread through a queue.
 //
-// With a callback the session runs on a C++ thread of its own while the calling Python
-// thread waits on the queue with the GIL released, taking it only to call the callback
-// with each metrics row: neither the workers nor the session's main thread ever wait for
-// the GIL on the callback's account (a Python env's own steps aside, python_env.cc).
+// The session runs on a C++ thread of its own while the calling Python thread waits on a
+// queue with the GIL released, taking it only to call the callback with each metrics row
+// (and to check for signals): neither the workers nor the session's main thread ever wait
+// for the GIL on the callback's account (a Python env's own steps aside, python_env.cc).
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstdio>
 #include <deque>
@@ -82,17 +83,15 @@ struct Row {
   std::vector<std::string> cells;
 };
 
-// Runs `run` (a session given its hooks) to its end: on this thread with the GIL released
-// when there is no callback, else on a thread of its own while this one feeds the callback.
-// Rethrows what the session threw; a callback that raised has its exception raised after
-// the session ended (the run stopped with stop_reason "callback" and its checkpoint).
+// Runs `run` (a session given its hooks) to its end on a thread of its own, while this
+// thread waits with the GIL released and takes it only to feed the callback (when there is
+// one) and, every 50 ms, to let Python handle a signal that came while Python's own handler
+// was in place (before the session's SignalGuard, or after it): that KeyboardInterrupt also
+// stops the run with its checkpoint. Rethrows what the session threw; an exception raised
+// by the callback or a signal handler is raised after the session ended.
 TrainResult Drive(const py::object& callback,
                   const std::function<TrainResult(const decltype(TrainOptions::on_metrics_row)&,
                                                   const decltype(TrainOptions::stop_requested)&)>& run) {
-  if (callback.is_none()) {
-    py::gil_scoped_release nogil;
-    return run({}, {});
-  }
   std::mutex mu;  // guards rows, done
   std::condition_variable cv;
   std::deque<Row> rows;
@@ -101,13 +100,16 @@ TrainResult Drive(const py::object& callback,
   TrainResult result;
   std::exception_ptr error;
 
-  const auto on_row = [&](const std::vector<std::string>& columns, const std::vector<std::string>& cells) {
-    {
-      std::lock_guard<std::mutex> lock(mu);
-      rows.push_back(Row{&columns, cells});
-    }
-    cv.notify_one();
-  };
+  decltype(TrainOptions::on_metrics_row) on_row;
+  if (!callback.is_none()) {
+    on_row = [&](const std::vector<std::string>& columns, const std::vector<std::string>& cells) {
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        rows.push_back(Row{&columns, cells});
+      }
+      cv.notify_one();
+    };
+  }
   const auto stop_requested = [&] { return stop.load(std::memory_order_relaxed); };
   std::thread session([&] {
     try {
@@ -129,7 +131,7 @@ TrainResult Drive(const py::object& callback,
     {
       py::gil_scoped_release nogil;
       std::unique_lock<std::mutex> lock(mu);
-      cv.wait(lock, [&] { return done || !rows.empty(); });
+      cv.wait_for(lock, std::chrono::milliseconds(50), [&] { return done || !rows.empty(); });
       batch.swap(rows);
       finished = done;
     }
@@ -146,6 +148,10 @@ TrainResult Drive(const py::object& callback,
         raised.emplace(std::move(e));
         stop.store(true);
       }
+    }
+    if (!raised && PyErr_CheckSignals() != 0) {
+      raised.emplace();  // fetches the handler's exception (KeyboardInterrupt)
+      stop.store(true);
     }
   }
   {

@@ -77,13 +77,14 @@ def test_an_exception_in_the_callback_stops_the_run_and_is_raised(tmp_path):
         assert json.load(f)["stop_reason"] == "callback"
 
 
-def test_sigint_writes_a_checkpoint_raises_keyboard_interrupt_and_restores_the_handler(tmp_path):
+@pytest.mark.parametrize("callback", [None, lambda row: None], ids=["no callback", "callback"])
+def test_sigint_writes_a_checkpoint_raises_keyboard_interrupt_and_restores_the_handler(tmp_path, callback):
     before = signal.getsignal(signal.SIGINT)
     timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
     timer.start()
     with pytest.raises(KeyboardInterrupt, match="asyncrl.resume"):
-        asyncrl.train(CARTPOLE_A3C, run_dir=tmp_path / "run", console="quiet", report=False,
-                      runtime={"threads": 2, "max_steps": 10**9, "target_return": 1e9})
+        asyncrl.train(CARTPOLE_A3C, run_dir=tmp_path / "run", console="quiet", report=False, callback=callback,
+                      runtime={"threads": 2, "max_steps": 10**9, "target_return": 1e9, "log_every_s": 0.2})
     timer.join()
     assert signal.getsignal(signal.SIGINT) is before
     with open(tmp_path / "run" / "summary.json") as f:
