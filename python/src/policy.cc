@@ -18,6 +18,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -94,6 +95,7 @@ class Policy {
     void* dst = out.mutable_data();
     {
       py::gil_scoped_release nogil;
+      std::lock_guard<std::mutex> lock(mu_);
       const bool advance = true;
       Forward(b, advance, [&](const float* z, int row) {
         if (action_space_.discrete()) {
@@ -118,6 +120,7 @@ class Policy {
     float* dst = out.mutable_data();
     {
       py::gil_scoped_release nogil;
+      std::lock_guard<std::mutex> lock(mu_);
       Forward(b, false, [&](const float* z, int row) { dst[row] = ValueOf(z); });
     }
     if (b.single) return py::float_(dst[0]);
@@ -125,6 +128,7 @@ class Policy {
   }
 
   void ResetState(std::optional<int> row) {
+    std::lock_guard<std::mutex> lock(mu_);  // GIL held: a forward pass never waits for it
     if (!row) {
       for (auto& s : states_) s.Reset(model_->spec().lstm);
       return;
@@ -255,6 +259,9 @@ class Policy {
   Rng rng_;
   std::vector<double> weights_;
   std::vector<nn::RecurrentState> states_;
+  // guards the model's activations, rng_, weights_ and states_: calls from several Python
+  // threads run their forward passes one at a time (each without the GIL)
+  std::mutex mu_;
 };
 
 }  // namespace

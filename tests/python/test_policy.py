@@ -104,3 +104,25 @@ def test_a_continuous_policy_returns_actions_inside_the_box(tmp_path):
         assert a.shape == (8, 2) and a.dtype == np.float32
         assert np.all(a >= -1) and np.all(a <= 1)
     assert policy(obs[0]).shape == (2,)
+
+
+def test_calls_from_several_threads_take_turns(solved_cartpole):
+    import threading
+
+    policy = asyncrl.load_policy(solved_cartpole["run_dir"])
+    obs = np.random.default_rng(2).uniform(-0.2, 0.2, size=(256, 4)).astype(np.float32)
+    expected_actions, expected_values = policy(obs), policy.value(obs)
+    failures = []
+
+    def hammer():
+        for _ in range(200):
+            if not (np.array_equal(policy(obs), expected_actions) and np.array_equal(policy.value(obs),
+                                                                                      expected_values)):
+                failures.append(1)
+
+    threads = [threading.Thread(target=hammer) for _ in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not failures
