@@ -27,7 +27,13 @@ namespace {
 // ---- the GIL on worker threads ----
 
 // A thread unknown to Python gets a thread state on its first Gil and keeps it (and
-// gilstate counter 1) until the thread exits; every Gil after that only swaps the GIL.
+// gilstate counter 1) until the thread exits; every Gil after that only swaps the GIL. At
+// the thread's exit the state goes to a graveyard that a thread holding the GIL empties
+// later (ReapThreadStates): freeing it there would need the GIL, and a thread joining this
+// one while holding the GIL (a vector env's pool, destroyed from Python) would deadlock.
+std::mutex g_dead_mu;  // guards g_dead
+std::vector<PyThreadState*> g_dead;
+
 struct ThreadStateKeeper {
   PyThreadState* saved = nullptr;
   ThreadStateKeeper() {
@@ -36,10 +42,9 @@ struct ThreadStateKeeper {
     saved = PyEval_SaveThread();
   }
   ~ThreadStateKeeper() {
-    // a worker thread ends long before the interpreter; at exit of the process, leave it
-    if (saved == nullptr || !Py_IsInitialized() || _Py_IsFinalizing()) return;
-    PyEval_RestoreThread(saved);
-    PyGILState_Release(PyGILState_UNLOCKED);
+    if (saved == nullptr) return;
+    std::lock_guard<std::mutex> lock(g_dead_mu);
+    g_dead.push_back(saved);
   }
 };
 
@@ -479,7 +484,20 @@ void Register(const std::string& id, py::object entry_point, std::optional<int> 
 
 }  // namespace
 
+void ReapThreadStates() {
+  std::vector<PyThreadState*> dead;
+  {
+    std::lock_guard<std::mutex> lock(g_dead_mu);
+    dead.swap(g_dead);
+  }
+  for (PyThreadState* ts : dead) {
+    PyThreadState_Clear(ts);
+    PyThreadState_Delete(ts);
+  }
+}
+
 void ClearEnvFailure() {
+  ReapThreadStates();
   std::lock_guard<std::mutex> lock(g_failure_mu);
   Py_CLEAR(g_failure_type);
   Py_CLEAR(g_failure_value);

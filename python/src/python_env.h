@@ -28,6 +28,10 @@ class Gil {
   PyGILState_STATE state_;
 };
 
+// Frees the thread states of exited threads that used Gil (GIL held). ClearEnvFailure
+// calls it, so each run frees what the last one left.
+void ReapThreadStates();
+
 // The first env failure since the last ClearEnvFailure (GIL held for both): Clear before a
 // run, Raise after it. RaiseEnvFailure sets the Python error indicator to the env's
 // exception (its type, value and traceback; a wrong observation: ValueError) and returns

@@ -158,6 +158,7 @@ TrainResult Drive(const py::object& callback,
     py::gil_scoped_release nogil;
     session.join();
   }
+  ReapThreadStates();  // the workers' (a Python env's)
   if (error) std::rethrow_exception(error);
   if (raised) throw std::move(*raised);
   return result;

@@ -158,3 +158,21 @@ def test_a_string_entry_point_is_imported(tmp_path):
     s = run(tmp_path, "test/ByName-v1", max_steps=1000)
     assert s["global_steps"] >= 1000
     assert np.isfinite(s["steps_per_s"])
+
+
+def test_a_vector_env_of_python_envs_steps_and_is_freed_from_python():
+    # asyncrl.vector over a registered Python env: its pool threads take the GIL for each
+    # env's step (python_env.cc's Gil), and the env is freed from Python without a hang
+    import gc
+
+    envs = asyncrl.vector.make("test/PyCartPole-v1", 4, num_threads=2, seed=0)
+    obs, _ = envs.reset()
+    assert obs.shape == (4, 4)
+    ended = 0
+    for _ in range(40):  # pushed one way: every episode ends within ~10 steps, then autoresets
+        obs, rewards, terminations, truncations, _ = envs.step(np.ones(4, dtype=np.int64))
+        assert obs.shape == (4, 4) and set(rewards.tolist()) <= {0.0, 1.0}
+        ended += int(terminations.sum())
+    assert ended >= 4
+    del envs
+    gc.collect()
