@@ -35,6 +35,9 @@ def test_a_pure_python_cartpole_learns(tmp_path):
     assert s["env_id"] == "test/PyCartPole-v1"
     policy = asyncrl.load_policy(tmp_path / "run")
     assert policy.info["env_id"] == "test/PyCartPole-v1"
+    # evaluate plays the Python env on this thread (GIL released, taken per step)
+    e = asyncrl.evaluate(tmp_path / "run", episodes=3)
+    assert e["env_id"] == "test/PyCartPole-v1" and len(e["returns"]) == 3 and e["mean_return"] > 50
 
 
 def test_each_worker_steps_its_own_instance_on_one_thread(tmp_path):
