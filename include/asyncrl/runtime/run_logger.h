@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -75,6 +76,10 @@ class RunLogger {
   void FinishConsole() { status_.Finish(); }
   // Starts the CPU-time columns' first interval (as the workers start).
   void StartCpuClock();
+  // sees every metrics.csv row once written (TrainOptions::on_metrics_row)
+  void SetRowSink(std::function<void(const std::vector<std::string>&, const std::vector<std::string>&)> sink) {
+    row_sink_ = std::move(sink);
+  }
   // flush and fsync both files: their rows survive a crash before the checkpoint that
   // counts them
   void Sync();
@@ -101,6 +106,7 @@ class RunLogger {
   IntervalStats session_stats_;
   CpuMeter interval_cpu_;           // the CPU-time columns' interval
   double last_worker_cpu_s_ = 0.0;  // the worker threads' CPU at the last row
+  std::function<void(const std::vector<std::string>&, const std::vector<std::string>&)> row_sink_;
 };
 
 }  // namespace asyncrl::runtime
