@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <iostream>
 #include <memory>
 #include <random>
 #include <string>
@@ -673,6 +674,35 @@ TEST(MinAtarSeaquestFacts, InvariantsHoldOnEveryObservationOfRandomEpisodes) {
     ++observations;
   });
   EXPECT_GT(observations, 300 * 10);
+}
+
+// Act allocates nothing while every list stays within its reserved capacity: check the
+// largest lists random play reaches, from reset and from the fully ramped state (an enemy
+// spawn attempt every step, enemies moving every 3 steps).
+TEST(MinAtarSeaquestFacts, ListsStayWithinTheReservedCapacity) {
+  std::unique_ptr<Game> g = MakeSeaquest();
+  std::size_t largest = 0;
+  auto track = [&](const std::vector<float>&, const Game& game) {
+    const SeaquestState s = DecodeSeaquest(game.SaveState());
+    for (const auto* list : {&s.torpedoes, &s.enemy_bullets, &s.fish, &s.subs, &s.divers}) {
+      largest = std::max(largest, list->size());
+    }
+  };
+  testing::RandomPolicy(*g, 5, 6, 200, 100000, track);
+  // fully ramped, the player parked at the surface (safe) firing now and then
+  SeaquestState ramped = SeaquestStart();
+  ramped.spawn_period = 1, ramped.spawn_countdown = 0, ramped.move_period = 2, ramped.ramp_level = 19;
+  g->RestoreState(EncodeSeaquest(ramped));
+  Stream rng(8);
+  std::vector<float> chw(1000);
+  for (int t = 0; t < 5000 && !g->terminal(); ++t) {
+    g->Act(t % 7 == 0 ? kFire : kNoop, rng);
+    track(chw, *g);
+  }
+  EXPECT_FALSE(g->terminal());
+  std::cout << "[ lists    ] largest Seaquest list: " << largest << " of " << kSeaquestListCapacity << "\n";
+  EXPECT_GE(largest, 8u) << "the ramped run should crowd the lists";
+  EXPECT_LE(largest, static_cast<std::size_t>(kSeaquestListCapacity) / 2);
 }
 
 TEST(MinAtarSeaquestFacts, RandomPolicyMatchesThe10000EpisodeReference) {

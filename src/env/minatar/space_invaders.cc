@@ -147,18 +147,18 @@ int SpaceInvaders::Act(int action, Stream&) {
 
 void SpaceInvaders::Observe(std::span<float> chw) const {
   chw[0 * 100 + 9 * 10 + s_.cannon] = 1.0f;
-  const int direction_channel = s_.moving_right ? 3 : 2;
-  for (int r = 0; r < kGrid; ++r) {
-    for (int c = 0; c < kGrid; ++c) {
-      const int cell = r * 10 + c;
-      if (Has(s_.aliens, r, c)) {
-        chw[1 * 100 + cell] = 1.0f;
-        chw[direction_channel * 100 + cell] = 1.0f;
+  // each set bit of a row is one cell; walking set bits only keeps this cheap
+  auto put = [&](const Rows& g, int k) {
+    for (int r = 0; r < kGrid; ++r) {
+      for (uint32_t bits = g[r]; bits != 0; bits &= bits - 1) {
+        chw[static_cast<std::size_t>(k * 100 + r * 10 + std::countr_zero(bits))] = 1.0f;
       }
-      if (Has(s_.player_bullets, r, c)) chw[4 * 100 + cell] = 1.0f;
-      if (Has(s_.enemy_bullets, r, c)) chw[5 * 100 + cell] = 1.0f;
     }
-  }
+  };
+  put(s_.aliens, 1);
+  put(s_.aliens, s_.moving_right ? 3 : 2);
+  put(s_.player_bullets, 4);
+  put(s_.enemy_bullets, 5);
 }
 
 void WriteRows(ByteWriter& w, const Rows& g) {
