@@ -100,6 +100,13 @@ foreach(area ${ASYNCRL_AREAS})
   list(APPEND ASYNCRL_AREA_OBJECTS $<TARGET_OBJECTS:asyncrl_obj_${area}>)
   list(APPEND ASYNCRL_PRESENT_AREAS ${area})
 endforeach()
+# MinAtar (src/env/minatar/): the games are listed one by one; a game's registration is one
+# row of Games() in src/env/minatar/minatar_env.cc
+target_sources(asyncrl_obj_env PRIVATE
+  ${PROJECT_SOURCE_DIR}/src/env/minatar/minatar_env.cc
+  ${PROJECT_SOURCE_DIR}/src/env/minatar/asterix.cc
+  ${PROJECT_SOURCE_DIR}/src/env/minatar/breakout.cc
+  ${PROJECT_SOURCE_DIR}/src/env/minatar/freeway.cc)
 add_library(asyncrl STATIC ${ASYNCRL_AREA_OBJECTS})
 add_dependencies(asyncrl_obj_util asyncrl_build_info)
 add_library(asyncrl::asyncrl ALIAS asyncrl)

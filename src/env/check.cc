@@ -23,7 +23,6 @@ template <typename... Args>
   throw Failure{Format(args...)};
 }
 
-
 struct Transition {
   std::vector<float> obs;  // after the step, or after the Reset that follows a done step
   double reward = 0.0;
@@ -156,6 +155,21 @@ void CheckSeededReset(const Context& c) {
   a->Step(Constant(*a, values), again);
   a->Reset(seed, again);
   if (again != oa) Fail("a second Reset(", seed, ") observes ", Show(again), ", the first ", Show(oa));
+  if (c.spec.deterministic_reset) {
+    // the start state carries (almost) no randomness: the seed must show in the trajectory
+    const auto rollout = [&](std::optional<uint64_t> s) {
+      std::vector<float> o = c.Obs(*a);
+      a->Reset(s, o);
+      Rng actions(seed);
+      return RunRandom(*a, actions, 200);
+    };
+    const std::vector<Transition> first = rollout(seed), repeat = rollout(seed);
+    ExpectSameRollout(first, repeat, "two runs from the same Reset(seed)");
+    const std::vector<Transition> other = rollout(seed + 1), unseeded = rollout(std::nullopt);
+    if (first == other) Fail("seeds ", seed, " and ", seed + 1, " give the same 200 steps of random play");
+    if (other == unseeded) Fail("an unseeded Reset repeated the previous seed's 200 steps of random play");
+    return;
+  }
   std::vector<float> other = c.Obs(*a);
   a->Reset(seed + 1, other);
   if (other == oa) Fail("seeds ", seed, " and ", seed + 1, " give the same first observation ", Show(oa));

@@ -7,6 +7,7 @@
 #include "asyncrl/env/car_racing.h"
 #include "asyncrl/env/cartpole.h"
 #include "asyncrl/env/lunar_lander.h"
+#include "asyncrl/env/minatar/minatar_env.h"
 #include "asyncrl/env/mountain_car.h"
 #include "registry_internal.h"
 
@@ -22,6 +23,7 @@ void RegisterBuiltinEnvs() {
   Register(CarRacing::Spec(), [] { return std::make_unique<CarRacing>(); });
   Register(CarRacing::DiscreteSpec(),
            [] { return std::make_unique<CarRacing>(CarRacingOptions{.continuous = false}); });
+  minatar::RegisterMinAtarEnvs();
 }
 
 }  // namespace asyncrl::env::detail

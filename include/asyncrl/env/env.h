@@ -72,6 +72,10 @@ struct EnvSpec {
   // Observation elements whose declared bounds are nominal ones the dynamics may leave
   // (LunarLander's unwrapped angle): check-env checks them only for being finite.
   std::vector<int> nominal_bound_elements = {};
+  // The first observation of an episode depends on the seed little or not at all (MinAtar:
+  // most games start in one fixed state): check-env's seeded_reset then asks that another
+  // seed, or an unseeded Reset, changes the random-play trajectory instead.
+  bool deterministic_reset = false;
 };
 
 class Env {
