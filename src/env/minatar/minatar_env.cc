@@ -70,6 +70,8 @@ const std::vector<GameEntry>& Games() {
       {"Breakout", &MakeBreakout, {kNoop, kLeft, kRight}},
       // the clock as asyncrl's time limit (freeway.h)
       {"Freeway", &MakeFreewayWithoutClock, {kNoop, kUp, kDown}, kFreewaySteps},
+      {"Seaquest", &MakeSeaquest, {kNoop, kLeft, kUp, kRight, kDown, kFire}},
+      {"SpaceInvaders", &MakeSpaceInvaders, {kNoop, kLeft, kRight, kFire}},
   };
   return kGames;
 }
