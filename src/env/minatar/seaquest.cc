@@ -252,7 +252,10 @@ int Seaquest::Act(int action, Stream& rng) {
 
 void Seaquest::Observe(std::span<float> chw) const {
   const SeaquestState& s = s_;
-  auto set = [&](int k, int r, int c) { chw[static_cast<std::size_t>(k * 100 + r * 10 + c)] = 1.0f; };
+  auto set = [&](int k, int r, int c) {
+    const int i = k * 100 + r * 10 + c;
+    chw[static_cast<std::size_t>(i)] = 1.0f;
+  };
   set(0, s.y, s.x);
   set(1, s.y, s.facing_right ? s.x - 1 : s.x + 1);
   for (const SeaquestObject& t : s.torpedoes) set(2, t.y, t.x);

@@ -151,7 +151,8 @@ void SpaceInvaders::Observe(std::span<float> chw) const {
   auto put = [&](const Rows& g, int k) {
     for (int r = 0; r < kGrid; ++r) {
       for (uint32_t bits = g[r]; bits != 0; bits &= bits - 1) {
-        chw[static_cast<std::size_t>(k * 100 + r * 10 + std::countr_zero(bits))] = 1.0f;
+        const int i = k * 100 + r * 10 + std::countr_zero(bits);
+        chw[static_cast<std::size_t>(i)] = 1.0f;
       }
     }
   };
