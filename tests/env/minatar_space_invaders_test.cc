@@ -552,6 +552,7 @@ TEST(MinAtarSpaceInvadersState, SaveRestoreRoundTripsMidEpisode) {
   ASSERT_FALSE(g->terminal());
   const std::vector<uint8_t> saved = g->SaveState();
   std::vector<int> actions;
+  actions.reserve(20);
   for (int t = 0; t < 20; ++t) actions.push_back(static_cast<int>(policy() % 6));
   auto run = [&](Game& game) {
     std::vector<std::vector<float>> grids;
