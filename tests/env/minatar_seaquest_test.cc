@@ -187,6 +187,32 @@ TEST_F(MinAtarSeaquestRules, ADiverSpawnDrawsDirectionAndRowAfterTheEnemyDraws) 
   }
 }
 
+// 5.5: an enemy spawned at step t moves at t + 5, then every 6 steps; a sub fires at t + 10,
+// then every 11 steps.
+TEST_F(MinAtarSeaquestRules, ASpawnedSubMovesAndFiresOnTheSpecsSchedule) {
+  for (uint32_t seed = 1;; ++seed) {
+    ASSERT_LT(seed, 100u) << "no seed spawned a sub";
+    rng_.Seed(seed);
+    SeaquestState s = Quiet();
+    s.y = 0, s.at_surface = true, s.spawn_countdown = 0, s.diver_countdown = 30;
+    Load(s);
+    Act(kNoop);  // step 1: the spawn
+    if (Peek().subs.empty()) continue;
+    std::vector<int> moves, shots;
+    int column = Peek().subs[0].x;
+    for (int t = 2; t <= 23; ++t) {
+      Act(kNoop);
+      const SeaquestObject sub = Peek().subs.at(0);
+      if (sub.x != column) moves.push_back(t);
+      if (sub.fire_countdown == 10) shots.push_back(t);
+      column = sub.x;
+    }
+    EXPECT_EQ(moves, (std::vector<int>{6, 12, 18})) << seed;
+    EXPECT_EQ(shots, (std::vector<int>{11, 22})) << seed;
+    return;
+  }
+}
+
 // 5.3.4
 TEST_F(MinAtarSeaquestRules, MovesStayInBoundsAndLeftRightSetTheFacing) {
   SeaquestState s = Quiet();
