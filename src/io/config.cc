@@ -167,8 +167,11 @@ std::vector<Field> EnvFields() {
              "Keeps value targets of envs with large returns (CarRacing's ~900) near 1-100."),
       Number("noop_max", S::At<&EnvConfig::noop_max>, Closed(0, 1000),
              "Pixels: up to this many no-op steps after reset, for envs with a no-op action (30)."),
-      Number("sticky_actions", S::At<&EnvConfig::sticky_actions>, RightOpen(0, 1),
-             "Pixels: probability of repeating the previous action (Machado et al. 2018 use 0.25)."),
+      NumberOrAuto("sticky_actions", S::At<&EnvConfig::sticky_actions>,
+                   "Probability of repeating the previous action instead of the chosen one "
+                   "(Machado et al. 2018 use 0.25), for pixels (in [0, 1)) and the MinAtar ids "
+                   "(in [0, 1], drawn as the original does, docs/ENVS.md). `auto`: 0.1 for "
+                   "MinAtar (its default), 0 (off) for pixels."),
       Number("gravity", S::At<&EnvConfig::gravity>, Open(-12, 0),
              "LunarLander-v3 and LunarLanderContinuous-v3 only: gravity in m/s^2, as "
              "Gymnasium's `gym.make(\"LunarLander-v3\", gravity=...)`, which requires (-12, 0)."),
@@ -182,21 +185,25 @@ std::vector<Field> EnvFields() {
       Number("turbulence_power", S::At<&EnvConfig::turbulence_power>, Closed(0, 2),
              "LunarLander with `enable_wind`: peak rotational turbulence (Gymnasium: 1.5, "
              "recommended range [0, 2], the range allowed here)."),
+      Flag("ramping", S::At<&EnvConfig::ramping>,
+           "MinAtar only: difficulty ramping (Asterix speeds up over time, Seaquest on each "
+           "surfacing, SpaceInvaders on each cleared wave), on in the original."),
   };
 }
 
 std::vector<Field> ModelFields() {
   using S = In<&Config::model>;
   return {
-      Choice("torso", S::At<&ModelConfig::torso>, {"mlp", "nature_cnn", "a3c_cnn"},
+      Choice("torso", S::At<&ModelConfig::torso>, {"mlp", "nature_cnn", "a3c_cnn", "minatar_cnn"},
              "Network body shared by the policy and value heads. `mlp`: fully connected "
              "layers of `model.hidden` on vector observations. `nature_cnn`: the conv stack "
              "of Mnih et al. 2015 (32 8x8/4, 64 4x4/2, 64 3x3/1) on stacked 84x84 frames. "
-             "`a3c_cnn`: the smaller stack of Mnih et al. 2016 (16 8x8/4, 32 4x4/2)."),
+             "`a3c_cnn`: the smaller stack of Mnih et al. 2016 (16 8x8/4, 32 4x4/2). "
+             "`minatar_cnn`: the MinAtar network of Young & Tian 2019 (16 3x3/1) for 10x10 grids."),
       Number("hidden", S::At<&ModelConfig::hidden>, Closed(1, 65536),
              "Widths of the fully connected hidden layers of the `mlp` torso, input to output; "
              "must not be empty for `mlp`. The CNN torsos ignore it: they end in the papers' "
-             "own fully connected layer (512 units for nature_cnn, 256 for a3c_cnn). "
+             "own fully connected layer (512 units for nature_cnn, 256 for a3c_cnn, 128 for minatar_cnn). "
              "On the command line: `--set model.hidden=[64,64]`."),
       Choice("activation", S::At<&ModelConfig::activation>, {"relu", "tanh"},
              "Nonlinearity after every hidden layer of the torso. The A3C paper uses "
@@ -1023,6 +1030,12 @@ void ValidateWith(const Config& config, const Origins& origins, const std::strin
     Fail(origin("env.pixels"), "env.pixels",
          "the LunarLander variant keys (env.gravity, env.enable_wind, ...) "
          "are for the state-vector env; set env.pixels to false");
+  }
+  // NaN is auto; pixels need a chance to act ([0, 1)), MinAtar allows the original's p = 1
+  const double sticky = config.env.sticky_actions;
+  if (!std::isnan(sticky) && !(sticky >= 0 && (config.env.pixels ? sticky < 1 : sticky <= 1))) {
+    Fail(origin("env.sticky_actions"), "env.sticky_actions",
+         config.env.pixels ? "must be in [0, 1) or auto" : "must be in [0, 1] or auto");
   }
   if (!config.model.init_from.empty() && config.model.init_layers.empty()) {
     Fail(origin("model.init_layers"), "model.init_layers", "must name something to load from model.init_from");

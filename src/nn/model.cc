@@ -136,7 +136,7 @@ Model::Model(const ModelSpec& spec, const Shape& obs_shape, int num_actions)
       }
       features = h;
     }
-  } else if (spec.torso == "nature_cnn" || spec.torso == "a3c_cnn") {
+  } else if (spec.torso == "nature_cnn" || spec.torso == "a3c_cnn" || spec.torso == "minatar_cnn") {
     if (obs_shape.dims.size() != 3) {
       throw InputError(Format("ModelSpec.torso: ", spec.torso, " needs an image observation (CxHxW), got shape ",
                               obs_shape.ToString()));
@@ -148,10 +148,13 @@ Model::Model(const ModelSpec& spec, const Shape& obs_shape, int num_actions)
       AddConv(torso, spec, obs_shape, c, h, w, 64, 4, 2, 2);
       AddConv(torso, spec, obs_shape, c, h, w, 64, 3, 1, 3);
       fc = 512;
-    } else {  // Mnih et al. 2013, 2016
+    } else if (spec.torso == "a3c_cnn") {  // Mnih et al. 2013, 2016
       AddConv(torso, spec, obs_shape, c, h, w, 16, 8, 4, 1);
       AddConv(torso, spec, obs_shape, c, h, w, 32, 4, 2, 2);
       fc = 256;
+    } else {  // Young & Tian 2019, for MinAtar's 10x10 grids: 16 3x3/1, no padding
+      AddConv(torso, spec, obs_shape, c, h, w, 16, 3, 1, 1);
+      fc = 128;
     }
     features = c * h * w;
     torso.push_back(std::make_unique<Flatten>(Format(c, "x", h, "x", w, "(hwc)"), features));
@@ -159,7 +162,8 @@ Model::Model(const ModelSpec& spec, const Shape& obs_shape, int num_actions)
     torso.push_back(std::make_unique<ReLU>(fc));
     features = fc;
   } else {
-    throw InputError(Format("ModelSpec.torso: unknown torso '", spec.torso, "' (expected mlp, nature_cnn or a3c_cnn)"));
+    throw InputError(
+        Format("ModelSpec.torso: unknown torso '", spec.torso, "' (expected mlp, nature_cnn, a3c_cnn or minatar_cnn)"));
   }
 
   for (auto& layer : torso) impl_->all.push_back(layer.get());
@@ -221,7 +225,8 @@ std::string Model::Signature() const {
   return s;
 }
 
-const MatrixMap& Model::Forward(const Eigen::Ref<const Matrix>& obs, RecurrentState* state, const uint8_t* episode_start) {
+const MatrixMap& Model::Forward(const Eigen::Ref<const Matrix>& obs, RecurrentState* state,
+                                const uint8_t* episode_start) {
   const int expected = obs_shape_.Size();
   if (obs.rows() != expected) {
     throw InputError(Format("Model::Forward: observation has ", obs.rows(), " rows, model expects ", expected,

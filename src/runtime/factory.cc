@@ -1,10 +1,13 @@
 #include "asyncrl/runtime/factory.h"
 
+#include <cmath>
+
 #include "asyncrl/algo/a3c.h"
 #include "asyncrl/algo/acer.h"
 #include "asyncrl/algo/dqn.h"
 #include "asyncrl/env/guard.h"
 #include "asyncrl/env/lunar_lander.h"
+#include "asyncrl/env/minatar/minatar_env.h"
 #include "asyncrl/env/pixels.h"
 #include "asyncrl/env/time_limit.h"
 #include "asyncrl/util/error.h"
@@ -39,6 +42,20 @@ std::unique_ptr<env::Env> MakeLanderVariant(const io::EnvConfig& e) {
   return std::make_unique<env::TimeLimit>(std::move(env), steps);
 }
 
+// A MinAtar id with env.sticky_actions and env.ramping, under the registry's time limit (or
+// env.max_episode_steps); null for every other id
+std::unique_ptr<env::Env> MakeMinAtarEnv(const io::EnvConfig& e) {
+  if (!env::minatar::IsMinAtarId(e.id)) return nullptr;
+  const env::EnvSpec spec = env::SpecOf(e.id);  // an unknown id fails here, naming the nearest
+  env::minatar::MinAtarOptions o;
+  if (std::isfinite(e.sticky_actions)) o.sticky_actions = e.sticky_actions;
+  o.ramping = e.ramping;
+  std::unique_ptr<env::Env> env = env::minatar::MakeMinAtar(e.id, o);
+  const int steps = e.max_episode_steps > 0 ? e.max_episode_steps : spec.max_episode_steps;
+  if (steps == 0) return env;
+  return std::make_unique<env::TimeLimit>(std::move(env), steps);
+}
+
 algo::A3COptions MakeA3COptions(const io::Config& config) {
   algo::A3COptions o;
   o.t_max = config.a3c.t_max;
@@ -56,7 +73,7 @@ algo::DqnOptions MakeDqnOptions(const io::Config& config) {
   const io::DqnConfig& d = config.dqn;
   algo::DqnOptions o;
   o.replay = AlgoOf(config.algo) == Algo::kDqn;
-  o.target = d.target == "double" ? algo::DqnTarget::kDouble
+  o.target = d.target == "double"  ? algo::DqnTarget::kDouble
              : d.target == "sarsa" ? algo::DqnTarget::kSarsa
                                    : algo::DqnTarget::kMax;
   o.loss = d.loss == "mse" ? algo::DqnLoss::kMse : algo::DqnLoss::kHuber;
@@ -134,6 +151,7 @@ Algo AlgoOf(const std::string& name) {
 std::unique_ptr<env::Env> MakeEnv(const io::Config& config) {
   if (!config.env.pixels) {
     std::unique_ptr<env::Env> env = MakeLanderVariant(config.env);
+    if (!env) env = MakeMinAtarEnv(config.env);
     if (!env) env = env::Make(config.env.id, config.env.max_episode_steps);
     if (config.env.reward_scale != 1.0) {
       env = std::make_unique<env::ClipReward>(std::move(env), /*sign=*/false, config.env.reward_scale);
@@ -147,7 +165,7 @@ std::unique_ptr<env::Env> MakeEnv(const io::Config& config) {
   o.clip_reward = config.env.clip_reward;
   o.reward_scale = config.env.reward_scale;
   o.noop_max = config.env.noop_max;
-  o.sticky_actions = config.env.sticky_actions;
+  o.sticky_actions = std::isfinite(config.env.sticky_actions) ? config.env.sticky_actions : 0.0;
   o.max_episode_steps = config.env.max_episode_steps;
   return env::MakePixelEnv(config.env.id, o);
 }
@@ -241,9 +259,8 @@ RunPlan MakeRunPlan(const io::Config& resolved) {
   // then, which costs nothing next to a CNN iteration but would copy a whole replay (ACER,
   // DQN) each time; those workers pause between iterations.
   const std::string& within = resolved.checkpoint.pause_within_iteration;
-  plan.pause_within_iteration =
-      within == "on" ||
-      (within == "auto" && plan.algo == Algo::kA3C && (resolved.env.pixels || resolved.model.torso != "mlp"));
+  plan.pause_within_iteration = within == "on" || (within == "auto" && plan.algo == Algo::kA3C &&
+                                                   (resolved.env.pixels || resolved.model.torso != "mlp"));
   return plan;
 }
 

@@ -90,6 +90,42 @@ TEST(CheckEnv, FailsANondeterministicResetNamingTheStep) {
               "its reset\\): observation element 0");
 }
 
+// A fixed-start env (EnvSpec.deterministic_reset) whose trajectory ignores the seed too: the
+// seeded_reset check must notice that the seed changes nothing.
+class SeedBlind final : public Env {
+ public:
+  const EnvSpec& spec() const override { return spec_; }
+  const Space& observation_space() const override { return obs_; }
+  const Space& action_space() const override { return act_; }
+  void Reset(std::optional<uint64_t>, std::span<float> obs) override { obs[0] = static_cast<float>(t_ = 0); }
+  StepResult Step(const Action& a, std::span<float> obs) override {
+    obs[0] = static_cast<float>(++t_ + a.index);
+    return {.reward = 0.0, .terminated = t_ == 10};
+  }
+  cv::Mat Render() const override { return cv::Mat(400, 600, CV_8UC3, cv::Scalar(t_, 0, 0)); }
+  std::vector<uint8_t> SaveState() const override { return {}; }
+  void RestoreState(std::span<const uint8_t>) override {}
+
+ private:
+  EnvSpec spec_{.id = "test/SeedBlind-v0", .max_episode_steps = 50, .deterministic_reset = true};
+  Space obs_ = Space::Box({1}, {-100.0f}, {100.0f});
+  Space act_ = Space::Discrete(2);
+  int t_ = 0;
+};
+
+TEST(CheckEnv, FailsAFixedStartEnvWhoseTrajectoryIgnoresTheSeed) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  const auto run = [] {
+    Register({.id = "test/SeedBlind-v0", .max_episode_steps = 50, .deterministic_reset = true},
+             [] { return std::make_unique<SeedBlind>(); });
+    for (const CheckResult& r : CheckEnv("test/SeedBlind-v0", {.steps = 200, .seed = 3})) {
+      if (r.name == "seeded_reset") std::fprintf(stderr, "%s: %s\n", r.passed ? "pass" : "FAIL", r.detail.c_str());
+    }
+    std::exit(0);
+  };
+  EXPECT_EXIT(run(), ::testing::ExitedWithCode(0), "FAIL: seeds 3 and 4 give the same 200 steps of random play");
+}
+
 // An env under another id (everything else forwarded): the windy landers below register
 // under test ids, and the checks require spec().id to be the id the env was made by.
 class Renamed final : public Env {

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <map>
 #include <memory>
 #include <random>
 
@@ -109,12 +110,12 @@ TEST(MinAtar, V1MapsTheAgentsIndexToTheFullSetBeforeTheStickyRule) {
   auto& m = dynamic_cast<MinAtarEnv&>(*env);
   std::vector<float> obs = testing::ObsOf(m);
   m.Reset(3, obs);
-  m.Step({.index = 2}, obs);  // v1 index 2 = r
+  m.Step(testing::Act(2), obs);  // v1 index 2 = r
   EXPECT_EQ(m.last_action(), kRight);
   EXPECT_EQ(DecodeBreakout(m.game().SaveState()).paddle, 5);
-  m.Step({.index = 1}, obs);  // l
+  m.Step(testing::Act(1), obs);  // l
   EXPECT_EQ(m.last_action(), kLeft);
-  EXPECT_THROW(m.Step({.index = 3}, obs), InputError);
+  EXPECT_THROW(m.Step(testing::Act(3), obs), InputError);
 }
 
 TEST(MinAtar, StepAfterTheEndIsAnErrorAndTheTerminalObservationShowsTheEnd) {
@@ -123,7 +124,7 @@ TEST(MinAtar, StepAfterTheEndIsAnErrorAndTheTerminalObservationShowsTheEnd) {
   env->Reset(1, obs);
   StepResult r;
   int t = 0;
-  do r = env->Step({.index = 0}, obs), ++t;
+  do r = env->Step(testing::Act(0), obs), ++t;
   while (!r.done());
   EXPECT_TRUE(r.terminated);
   EXPECT_FALSE(r.truncated);
@@ -131,7 +132,7 @@ TEST(MinAtar, StepAfterTheEndIsAnErrorAndTheTerminalObservationShowsTheEnd) {
   float ball_row9 = 0;
   for (int c = 0; c < 10; ++c) ball_row9 += obs[100 + 90 + c];
   EXPECT_EQ(ball_row9, 1.0f);
-  EXPECT_THROW(env->Step({.index = 0}, obs), InternalError);
+  EXPECT_THROW(env->Step(testing::Act(0), obs), InternalError);
 }
 
 TEST(MinAtar, ResetWithASeedReseedsTheOneStreamAsStdMt19937) {
@@ -173,7 +174,9 @@ TEST(MinAtar, SaveRestoreCarriesGameStreamAndLastActionAndRejectsBadBytes) {
     } catch (const InputError&) {
       threw = true;
     }
-    if (threw) EXPECT_EQ(c->SaveState(), fresh);
+    if (threw) {
+      EXPECT_EQ(c->SaveState(), fresh);
+    }
   }
 }
 

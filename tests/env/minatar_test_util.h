@@ -112,3 +112,27 @@ inline void ExpectInvariants(const std::string& game, const std::vector<float>& 
 }
 
 }  // namespace asyncrl::env::testing
+
+namespace asyncrl::env::testing {
+
+// The observation of `game` as one picture per channel: ten rows of '.' and '#'.
+inline std::vector<std::string> Picture(const minatar::Game& game, int channel) {
+  std::vector<float> chw(static_cast<std::size_t>(game.channels() * 100), 0.0f);
+  game.Observe(chw);
+  std::vector<std::string> rows(10, std::string(10, '.'));
+  for (int r = 0; r < 10; ++r) {
+    for (int c = 0; c < 10; ++c) {
+      if (chw[static_cast<std::size_t>(channel * 100 + r * 10 + c)] != 0.0f) rows[r][c] = '#';
+    }
+  }
+  return rows;
+}
+
+// A picture with '#' at the given cells.
+inline std::vector<std::string> Cells(std::initializer_list<std::pair<int, int>> cells) {
+  std::vector<std::string> rows(10, std::string(10, '.'));
+  for (const auto& [r, c] : cells) rows[r][c] = '#';
+  return rows;
+}
+
+}  // namespace asyncrl::env::testing

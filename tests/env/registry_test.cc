@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "asyncrl/env/cartpole.h"
+#include "asyncrl/env/minatar/minatar_env.h"
 #include "asyncrl/env/pixels.h"
 #include "asyncrl/env/time_limit.h"
 #include "asyncrl/util/error.h"
@@ -15,10 +16,27 @@
 namespace asyncrl::env {
 namespace {
 
+// The built-in ids in registration order: the classic ones, then MinAtar's two per game of
+// this build (minatar::Games()).
+std::vector<std::string> BuiltinIds() {
+  std::vector<std::string> ids = {
+      "CartPole-v1",  "Acrobot-v1",          "MountainCar-v0", "LunarLander-v3", "LunarLanderContinuous-v3",
+      "CarRacing-v3", "CarRacingDiscrete-v3"};
+  for (const minatar::GameEntry& g : minatar::Games()) {
+    for (const char* v : {"-v0", "-v1"}) ids.push_back(std::string("MinAtar/") + g.name + v);
+  }
+  return ids;
+}
+
+std::string BuiltinList() {
+  std::string list;
+  for (const std::string& id : BuiltinIds()) list += (list.empty() ? "" : ", ") + id;
+  return list;
+}
+
 TEST(Registry, ListsTheRegisteredEnvs) {
-  EXPECT_EQ(RegisteredIds(),
-            (std::vector<std::string>{"CartPole-v1", "Acrobot-v1", "MountainCar-v0", "LunarLander-v3",
-                                      "LunarLanderContinuous-v3", "CarRacing-v3", "CarRacingDiscrete-v3"}));
+  EXPECT_EQ(RegisteredIds(), BuiltinIds());
+  EXPECT_GE(minatar::Games().size(), 3u);
 }
 
 TEST(Registry, SpecOfGivesLimitsAndThresholds) {
@@ -60,18 +78,14 @@ TEST(Registry, UnknownIdNamesTheNearestAndAll) {
     Make("CartPol-v1");
     FAIL() << "expected InputError";
   } catch (const InputError& e) {
-    EXPECT_STREQ(
-        e.what(),
-        "unknown env id 'CartPol-v1' (did you mean CartPole-v1?); registered: CartPole-v1, "
-        "Acrobot-v1, MountainCar-v0, LunarLander-v3, LunarLanderContinuous-v3, CarRacing-v3, CarRacingDiscrete-v3");
+    EXPECT_EQ(std::string(e.what()),
+              "unknown env id 'CartPol-v1' (did you mean CartPole-v1?); registered: " + BuiltinList());
   }
   try {
     SpecOf("Pong-v5");
     FAIL() << "expected InputError";
   } catch (const InputError& e) {
-    EXPECT_STREQ(e.what(),
-                 "unknown env id 'Pong-v5'; registered: CartPole-v1, Acrobot-v1, MountainCar-v0, LunarLander-v3, "
-                 "LunarLanderContinuous-v3, CarRacing-v3, CarRacingDiscrete-v3");
+    EXPECT_EQ(std::string(e.what()), "unknown env id 'Pong-v5'; registered: " + BuiltinList());
   }
   EXPECT_THROW(MakeUnwrapped("acrobot"), InputError);
 }
@@ -95,9 +109,14 @@ TEST(Registry, SpecsCarryTheNoopTheRenderRateAndTheNominalBounds) {
   EXPECT_EQ(SpecOf("LunarLander-v3").nominal_bound_elements, std::vector<int>{4});
   for (const Registration& r : Registrations()) {
     EXPECT_EQ(r.origin, kBuiltinOrigin) << r.spec.id;
-    EXPECT_EQ(r.spec.render_height, 400) << r.spec.id;
-    EXPECT_EQ(r.spec.render_width, 600) << r.spec.id;
+    // MinAtar draws its 10x10 grid at 16 pixels a cell
+    const int height = r.spec.id.starts_with("MinAtar/") ? 160 : 400;
+    const int width = r.spec.id.starts_with("MinAtar/") ? 160 : 600;
+    EXPECT_EQ(r.spec.render_height, height) << r.spec.id;
+    EXPECT_EQ(r.spec.render_width, width) << r.spec.id;
   }
+  EXPECT_TRUE(SpecOf("MinAtar/Breakout-v1").has_noop);
+  EXPECT_EQ(NoopActionOf("MinAtar/Breakout-v1")->index, 0);
 }
 
 TEST(Registry, RegisteringAnIdTwiceOrABadSpecIsAnInputErrorNamingIt) {
@@ -130,7 +149,7 @@ TEST(Registry, RegisteringAnIdTwiceOrABadSpecIsAnInputErrorNamingIt) {
     EXPECT_NE(std::string(e.what()).find("the factory is empty"), std::string::npos) << e.what();
   }
   // none of them was registered
-  EXPECT_EQ(RegisteredIds().size(), 7u);
+  EXPECT_EQ(RegisteredIds().size(), BuiltinIds().size());
 }
 
 // In a child process (a death test), so that the ids stay out of this process's registry:
@@ -158,9 +177,9 @@ TEST(Registry, ConcurrentRegistrationIsSafe) {
     for (std::thread& th : threads) th.join();
     const std::size_t n = RegisteredIds().size();
     std::fprintf(stderr, "ids %zu duplicates %d\n", n, duplicates.load());
-    std::exit(n == 7u + kThreads * kEach + kEach && duplicates == (kThreads - 1) * kEach ? 0 : 1);
+    std::exit(n == BuiltinIds().size() + kThreads * kEach + kEach && duplicates == (kThreads - 1) * kEach ? 0 : 1);
   };
-  EXPECT_EXIT(run(), ::testing::ExitedWithCode(0), "ids 457 duplicates 350");
+  EXPECT_EXIT(run(), ::testing::ExitedWithCode(0), "ids [0-9]+ duplicates 350");
 }
 
 }  // namespace

@@ -245,6 +245,14 @@ TEST(GradCheck, ModelA3cCnnSmall) {
   CheckModel(spec, Shape{{2, 28, 28}}, 4, 3, TestSeed(143), true);
 }
 
+TEST(GradCheck, ModelMinAtarCnn) {
+  ModelSpec spec;
+  spec.torso = "minatar_cnn";
+  spec.policy_gain = 1.0f;
+  // a 10x10 grid of 4 channels, as MinAtar's Breakout: an 8x8x16 map, then 128 units
+  CheckModel(spec, Shape{{4, 10, 10}}, 3, 3, TestSeed(146), true);
+}
+
 TEST(GradCheck, ModelMlpLstm) {
   ModelSpec spec;
   spec.hidden = {8};

@@ -65,6 +65,16 @@ TEST(Model, SignatureNatureCnn) {
   EXPECT_EQ(m.num_params(), 1687719u);
 }
 
+TEST(Model, SignatureMinAtarCnn) {
+  Model m(Cnn("minatar_cnn"), Shape{{4, 10, 10}}, 6);
+  EXPECT_EQ(m.Signature(),
+            "minatar_cnn[conv 4x10x10->16x8x8 k3 s1 p0, relu, flatten 16x8x8(hwc)->1024, linear 1024->128, relu] "
+            "policy_value(6) params=132695");
+  // 592 + 131200 + 903
+  EXPECT_EQ(m.num_params(), 132695u);
+  EXPECT_THROW(Model(Cnn("minatar_cnn"), Shape{{4, 2, 2}}, 6), InputError);
+}
+
 TEST(Model, SignatureA3cCnnLstmAndHeads) {
   ModelSpec spec = Cnn("a3c_cnn");
   spec.lstm = 256;

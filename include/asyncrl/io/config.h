@@ -22,12 +22,13 @@ struct EnvConfig {
   bool clip_reward = true;
   double reward_scale = 1.0;  // training reward x this (after clipping); logged returns unscaled
   int noop_max = 30;
-  double sticky_actions = 0.0;
+  double sticky_actions = NAN;  // NaN (YAML "auto"): 0.1 for MinAtar, 0 for pixels
   // LunarLander-v3 / LunarLanderContinuous-v3 variants, as gym.make("LunarLander-v3", ...)
   double gravity = -10.0;
   bool enable_wind = false;
   double wind_power = 15.0;
   double turbulence_power = 1.5;
+  bool ramping = true;  // MinAtar's difficulty ramp
 };
 
 struct ModelConfig {
