@@ -87,9 +87,6 @@ set(ASYNCRL_PRESENT_AREAS)
 foreach(area ${ASYNCRL_AREAS})
   file(GLOB area_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${area}/*.cc)
   list(REMOVE_ITEM area_sources ${PROJECT_SOURCE_DIR}/src/cli/main.cc)
-  if(area STREQUAL "env")  # MinAtar Seaquest and Space Invaders (src/env/minatar/)
-    list(APPEND area_sources ${PROJECT_SOURCE_DIR}/src/env/minatar/seaquest.cc ${PROJECT_SOURCE_DIR}/src/env/minatar/space_invaders.cc)
-  endif()
   if(NOT area_sources)
     continue()
   endif()
@@ -109,7 +106,9 @@ target_sources(asyncrl_obj_env PRIVATE
   ${PROJECT_SOURCE_DIR}/src/env/minatar/minatar_env.cc
   ${PROJECT_SOURCE_DIR}/src/env/minatar/asterix.cc
   ${PROJECT_SOURCE_DIR}/src/env/minatar/breakout.cc
-  ${PROJECT_SOURCE_DIR}/src/env/minatar/freeway.cc)
+  ${PROJECT_SOURCE_DIR}/src/env/minatar/freeway.cc
+  ${PROJECT_SOURCE_DIR}/src/env/minatar/seaquest.cc
+  ${PROJECT_SOURCE_DIR}/src/env/minatar/space_invaders.cc)
 add_library(asyncrl STATIC ${ASYNCRL_AREA_OBJECTS})
 add_dependencies(asyncrl_obj_util asyncrl_build_info)
 add_library(asyncrl::asyncrl ALIAS asyncrl)
