@@ -122,7 +122,7 @@ Field NumberOrAuto(std::string key, RefFn ref, std::string description) {
 
 std::vector<Field> TopFields() {
   return {
-      Choice("algo", Top<&Config::algo>, {"a3c", "acer", "dqn", "async_q"},
+      Choice("algo", Top<&Config::algo>, {"a3c", "acer", "dqn", "async_q", "reinforce"},
              "Learning algorithm; its section (e.g. `a3c`) holds its hyperparameters, the "
              "other sections are shared. `a3c`: asynchronous advantage actor-critic, "
              "Mnih et al. 2016, \"Asynchronous Methods for Deep Reinforcement Learning\". "
@@ -131,7 +131,9 @@ std::vector<Field> TopFields() {
              "`dqn`: DQN with a per-worker transition replay (Mnih et al. 2015) and its "
              "Double, Dueling, n-step and prioritized variants; `async_q`: the same Q-learning "
              "without replay, asynchronous one-step Q, n-step Q or one-step Sarsa (Mnih et al. "
-             "2016). Both read the `dqn` section (docs/DQN.md)."),
+             "2016). Both read the `dqn` section (docs/DQN.md). `reinforce`: Monte Carlo policy "
+             "gradient (Williams 1992), one update per episode, with or without a learned value "
+             "baseline (the `reinforce` section)."),
   };
 }
 
@@ -387,6 +389,36 @@ std::vector<Field> DqnFields() {
   };
 }
 
+std::vector<Field> ReinforceFields() {
+  using S = In<&Config::reinforce>;
+  return {
+      Number("max_steps_per_update", S::At<&ReinforceConfig::max_steps_per_update>, Closed(1, 1000000),
+             "The trajectory cap: each worker plays one whole episode and then applies one "
+             "update from its Monte Carlo returns; an episode longer than this is cut into "
+             "updates of this many steps (the buffer holds this many observations, allocated "
+             "once). A cut bootstraps from V(s) with `baseline: value`; without a baseline the "
+             "returns of the cut segment stop at the cut, so keep this at or above the env's "
+             "step limit (1000 covers every built-in env)."),
+      Number("gamma", S::At<&ReinforceConfig::gamma>, Closed(0, 1), "Discount factor of the returns G_t."),
+      Choice("baseline", S::At<&ReinforceConfig::baseline>, {"none", "value"},
+             "`value`: REINFORCE with baseline (Williams 1992; Sutton & Barto 2018, 13.4): the "
+             "policy term weighs log pi(a_t|s_t) by G_t - V(s_t), and the value head is trained "
+             "on G_t with weight `value_coef`; an episode truncated by its time limit (or cut at "
+             "max_steps_per_update) bootstraps G from V of its last state. `none`: plain "
+             "REINFORCE, weighted by G_t; the value head is not trained, and a truncated or cut "
+             "episode is treated as terminal (its last returns miss what would have followed)."),
+      Flag("normalize", S::At<&ReinforceConfig::normalize>,
+           "Standardise the policy-gradient weights (G_t, or G_t - V(s_t) with the baseline) "
+           "over each update to mean 0 and standard deviation 1, a common variance reduction; "
+           "the value targets stay unnormalised."),
+      Number("entropy_beta", S::At<&ReinforceConfig::entropy_beta>, AtLeast(0),
+             "Weight beta of the policy-entropy bonus, as in A3C (Williams & Peng 1991)."),
+      Number("value_coef", S::At<&ReinforceConfig::value_coef>, AtLeast(0),
+             "With `baseline: value`: weight of the value regression loss (G_t - V(s_t))^2 "
+             "against the policy loss, for the torso they share; ignored without a baseline."),
+  };
+}
+
 std::vector<Field> OptimFields() {
   using S = In<&Config::optim>;
   return {
@@ -495,7 +527,7 @@ std::vector<Field> CheckpointFields() {
              "(a worker first finishes its rollout and update). `on`: also between env steps "
              "inside a rollout; each worker then serialises its state at every iteration start, "
              "so the snapshot holds that state and a resumed run redoes the iteration. `auto`: "
-             "`on` for A3C with pixel envs or CNN torsos, where one iteration costs milliseconds "
+             "`on` for A3C and REINFORCE with pixel envs or CNN torsos, where one iteration costs milliseconds "
              "and waiting for 16 of them would pause training for tens of ms; `off` otherwise "
              "(MLP iterations take microseconds; ACER and DQN workers would serialise their "
              "replay at every iteration start)."),
@@ -547,6 +579,10 @@ const std::vector<Section>& Sections() {
          "with Double, Dueling, n-step and prioritized replay) or `async_q` (no replay: the "
          "asynchronous one-step Q, n-step Q and one-step Sarsa of Mnih et al. 2016).",
          DqnFields()},
+        {"reinforce",
+         "Monte Carlo policy gradient (Williams 1992; algo/reinforce.h): one update per "
+         "episode; used when `algo` is `reinforce`.",
+         ReinforceFields()},
         {"optim",
          "The shared RMSProp that every worker applies its gradients to without locks "
          "(Mnih et al. 2016, \"shared RMSProp\").",

@@ -3,6 +3,7 @@
 #include "asyncrl/algo/a3c.h"
 #include "asyncrl/algo/acer.h"
 #include "asyncrl/algo/dqn.h"
+#include "asyncrl/algo/reinforce.h"
 #include "asyncrl/env/guard.h"
 #include "asyncrl/env/lunar_lander.h"
 #include "asyncrl/env/pixels.h"
@@ -47,6 +48,18 @@ algo::A3COptions MakeA3COptions(const io::Config& config) {
   o.value_coef = config.a3c.value_coef;
   o.entropy_final = config.a3c.entropy_final;
   o.entropy_horizon = config.optim.lr_anneal_steps > 0 ? config.optim.lr_anneal_steps : config.runtime.max_steps;
+  return o;
+}
+
+algo::ReinforceOptions MakeReinforceOptions(const io::Config& config) {
+  const io::ReinforceConfig& r = config.reinforce;
+  algo::ReinforceOptions o;
+  o.max_steps_per_update = r.max_steps_per_update;
+  o.gamma = r.gamma;
+  o.baseline = r.baseline == "value";
+  o.normalize = r.normalize;
+  o.entropy_beta = r.entropy_beta;
+  o.value_coef = r.value_coef;
   return o;
 }
 
@@ -119,7 +132,7 @@ std::unique_ptr<env::Env> WorkerEnv(const io::Config& config, int i) {
 }  // namespace
 
 const std::vector<std::string>& Algorithms() {
-  static const std::vector<std::string> kAlgorithms = {"a3c", "acer", "dqn", "async_q"};
+  static const std::vector<std::string> kAlgorithms = {"a3c", "acer", "dqn", "async_q", "reinforce"};
   return kAlgorithms;
 }
 
@@ -128,6 +141,7 @@ Algo AlgoOf(const std::string& name) {
   if (name == "acer") return Algo::kAcer;
   if (name == "dqn") return Algo::kDqn;
   if (name == "async_q") return Algo::kAsyncQ;
+  if (name == "reinforce") return Algo::kReinforce;
   UnknownAlgo(name);
 }
 
@@ -180,6 +194,10 @@ nn::ModelSpec MakeModelSpec(const io::Config& config, const env::Space& action_s
       }
       spec.head = config.dqn.dueling ? nn::HeadKind::kDuelingQ : nn::HeadKind::kQ;
       break;
+    case Algo::kReinforce:
+      if (config.model.lstm > 0) throw InputError("model.lstm: reinforce needs 0 (its workers keep no recurrent state)");
+      spec.head = algo::HeadFor(action_space);
+      break;
   }
   return spec;
 }
@@ -187,6 +205,7 @@ nn::ModelSpec MakeModelSpec(const io::Config& config, const env::Space& action_s
 optim::AuxOptions AuxFor(const io::Config& config) {
   switch (AlgoOf(config.algo)) {
     case Algo::kA3C:
+    case Algo::kReinforce:
       return {};
     case Algo::kAcer:
       // the average policy network of the trust region
@@ -220,6 +239,9 @@ std::unique_ptr<algo::Worker> MakeWorker(const io::Config& config, const nn::Mod
     case Algo::kAsyncQ:
       return std::make_unique<algo::DqnWorker>(MakeDqnOptions(config), spec, WorkerEnv(config, i), env_seed,
                                                worker_seed);
+    case Algo::kReinforce:
+      return std::make_unique<algo::ReinforceWorker>(MakeReinforceOptions(config), spec, WorkerEnv(config, i),
+                                                     env_seed, worker_seed);
   }
   UnknownAlgo(config.algo);
 }
@@ -237,13 +259,14 @@ RunPlan MakeRunPlan(const io::Config& resolved) {
   plan.num_params = model.num_params();
   plan.frozen = FrozenRanges(resolved, model);
   plan.aux = AuxFor(resolved);
-  // auto: A3C with pixels or a CNN. The worker state is serialised at every iteration start
+  // auto: A3C or REINFORCE with pixels or a CNN. The worker state is serialised at every iteration start
   // then, which costs nothing next to a CNN iteration but would copy a whole replay (ACER,
   // DQN) each time; those workers pause between iterations.
   const std::string& within = resolved.checkpoint.pause_within_iteration;
   plan.pause_within_iteration =
       within == "on" ||
-      (within == "auto" && plan.algo == Algo::kA3C && (resolved.env.pixels || resolved.model.torso != "mlp"));
+      (within == "auto" && (plan.algo == Algo::kA3C || plan.algo == Algo::kReinforce) &&
+       (resolved.env.pixels || resolved.model.torso != "mlp"));
   return plan;
 }
 

@@ -165,6 +165,7 @@ TEST(ConfigDefaults, TableCoversEveryStructMember) {
   EXPECT_EQ(KeysIn("model"), MemberCount<ModelConfig>());
   EXPECT_EQ(KeysIn("a3c"), MemberCount<A3CConfig>());
   EXPECT_EQ(KeysIn("dqn"), MemberCount<DqnConfig>());
+  EXPECT_EQ(KeysIn("reinforce"), MemberCount<ReinforceConfig>());
   EXPECT_EQ(KeysIn("optim"), MemberCount<OptimConfig>());
   EXPECT_EQ(KeysIn("runtime"), MemberCount<RuntimeConfig>());
   EXPECT_EQ(KeysIn("checkpoint"), MemberCount<CheckpointConfig>());
@@ -503,7 +504,7 @@ TEST(ConfigErrors, OutOfRangeListElement) {
 TEST(ConfigErrors, EnumNotOneOf) {
   EXPECT_EQ(ParseError("optim:\n  lr_schedule: cosine\n"),
             "configs/x.yaml: optim.lr_schedule: 'cosine' is not one of constant, linear");
-  EXPECT_EQ(ParseError("algo: ppo"), "configs/x.yaml: algo: 'ppo' is not one of a3c, acer, dqn, async_q");
+  EXPECT_EQ(ParseError("algo: ppo"), "configs/x.yaml: algo: 'ppo' is not one of a3c, acer, dqn, async_q, reinforce");
   EXPECT_EQ(ParseError("model: {activation: Tanh}"),
             "configs/x.yaml: model.activation: 'Tanh' is not one of relu, tanh (did you mean tanh?)");
 }

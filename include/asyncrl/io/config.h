@@ -98,6 +98,16 @@ struct DqnConfig {
   std::string anneal_from = "start";  // start | learning: the clock of epsilon and PER beta
 };
 
+// REINFORCE (algo reinforce): Monte Carlo policy gradient, algo/reinforce.h.
+struct ReinforceConfig {
+  int max_steps_per_update = 1000;  // the trajectory cap
+  double gamma = 0.99;
+  std::string baseline = "value";  // none | value
+  bool normalize = false;          // standardise the policy-gradient weights per update
+  double entropy_beta = 0.01;
+  double value_coef = 0.5;
+};
+
 struct OptimConfig {
   double lr = 7e-4;
   std::string lr_schedule = "constant";  // constant | linear
@@ -150,6 +160,7 @@ struct Config {
   A3CConfig a3c;
   AcerConfig acer;
   DqnConfig dqn;
+  ReinforceConfig reinforce;
   OptimConfig optim;
   RuntimeConfig runtime;
   CheckpointConfig checkpoint;

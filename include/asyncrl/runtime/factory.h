@@ -27,7 +27,7 @@ inline constexpr uint64_t kStreamEpisodeLog = 20000000;  // which episodes episo
 
 // The algorithms this build implements (config key `algo`).
 const std::vector<std::string>& Algorithms();
-enum class Algo { kA3C, kAcer, kDqn, kAsyncQ };
+enum class Algo { kA3C, kAcer, kDqn, kAsyncQ, kReinforce };
 // The algorithm a config's `algo` names; throws InputError listing Algorithms() otherwise.
 Algo AlgoOf(const std::string& name);
 
@@ -38,7 +38,7 @@ std::unique_ptr<env::Env> MakeEnv(const io::Config& config);
 nn::ModelSpec MakeModelSpec(const io::Config& config, const env::Space& action_space);
 
 // The shared auxiliary network the algorithm keeps beside the global parameters: none for
-// A3C, the average policy network for ACER, the target network for the DQN family.
+// A3C and REINFORCE, the average policy network for ACER, the target network for the DQN family.
 optim::AuxOptions AuxFor(const io::Config& config);
 
 // The epsilon of an epsilon-greedy evaluation of a run: dqn.eval_epsilon for the DQN
@@ -54,7 +54,7 @@ struct RunPlan {
   std::string model_signature;
   size_t num_params = 0;
   optim::AuxOptions aux;
-  // checkpoint.pause_within_iteration resolved: auto is on for A3C with pixels or a CNN
+  // checkpoint.pause_within_iteration resolved: auto is on for A3C and REINFORCE with pixels or a CNN
   bool pause_within_iteration = false;
   // model.freeze: the parameter ranges whose gradients are zeroed (runtime/transfer.h)
   std::vector<ParamRange> frozen;
