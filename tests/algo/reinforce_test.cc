@@ -13,6 +13,22 @@
 #include "asyncrl/util/error.h"
 #include "asyncrl/util/rng.h"
 
+// malloc is counted by interposing it, as in tests/nn/alloc_test.cc (glibc, no sanitizer)
+#if defined(__GLIBC__) && !defined(ASYNCRL_SANITIZE_address) && !defined(ASYNCRL_SANITIZE_thread) && \
+    !defined(ASYNCRL_SANITIZE_undefined)
+#define ASYNCRL_REINFORCE_TEST_COUNTS_MALLOC 1
+#include <atomic>
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_mallocs{0};
+}  // namespace
+extern "C" void* __libc_malloc(size_t size) noexcept;  // NOLINT: glibc's own malloc
+extern "C" void* malloc(size_t size) noexcept {
+  if (g_counting.load(std::memory_order_relaxed)) g_mallocs.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(size);
+}
+#endif
+
 namespace asyncrl::algo {
 namespace {
 
@@ -342,6 +358,59 @@ TEST(ReinforceWorker, RestoredMidEpisodeStateContinuesExactly) {
   A3COptions a3c;
   A3CWorker other(a3c, spec, std::make_unique<ScriptedEnv>(8, false, true), 1, 9);
   EXPECT_THROW(test_util::RestoreState(*b, test_util::SavedState(other)), InputError);
+}
+
+// Serves fixed parameters and keeps nothing: what an iteration allocates is the worker's.
+class NullContext : public WorkerContext {
+ public:
+  explicit NullContext(std::vector<float> params) : params_(std::move(params)) {}
+  void SyncParams(float* dst) override { std::copy(params_.begin(), params_.end(), dst); }
+  void SyncAux(float*) override { ADD_FAILURE() << "reinforce has no auxiliary network"; }
+  bool SubmitGradient(float*, int64_t env_steps, const LossStats&) override {
+    t_ += env_steps;
+    return true;
+  }
+  void EpisodeFinished(double, int64_t) override { ++episodes; }
+  int64_t GlobalSteps() override { return t_; }
+  int episodes = 0;
+
+ private:
+  std::vector<float> params_;
+  int64_t t_ = 0;
+};
+
+// The trajectory buffer is allocated once: after one episode (updates of 16, 16 and 8 steps
+// under the cap of 16), further episodes call malloc zero times.
+TEST(ReinforceWorker, NoAllocationAfterTheFirstEpisode) {
+#ifndef ASYNCRL_REINFORCE_TEST_COUNTS_MALLOC
+  GTEST_SKIP() << "malloc is not counted in this build (sanitizer or not glibc)";
+#else
+  for (const bool baseline : {true, false}) {
+    SCOPED_TRACE(baseline ? "baseline" : "no baseline");
+    ReinforceOptions options;
+    options.max_steps_per_update = 16;
+    options.baseline = baseline;
+    options.normalize = !baseline;
+    nn::ModelSpec spec;
+    spec.hidden = {32, 32};
+    ReinforceWorker worker(options, spec, std::make_unique<ScriptedEnv>(40, true), 1, 2);
+    worker.model().Init(3);
+    NullContext ctx(std::vector<float>(worker.model().params(), worker.model().params() + worker.num_params()));
+    g_mallocs = 0;
+    g_counting = true;
+    worker.RunIteration(ctx);
+    g_counting = false;
+    EXPECT_GT(g_mallocs.load(), 0) << "the first update sizes the activations: the count works";
+    for (int i = 0; i < 2; ++i) worker.RunIteration(ctx);
+    ASSERT_EQ(ctx.episodes, 1);
+    g_mallocs = 0;
+    g_counting = true;
+    for (int i = 0; i < 6; ++i) worker.RunIteration(ctx);
+    g_counting = false;
+    EXPECT_EQ(ctx.episodes, 3);
+    EXPECT_EQ(g_mallocs.load(), 0) << "malloc calls in two episodes after the first";
+  }
+#endif
 }
 
 TEST(ReinforceWorker, RecurrentModelsAreBadInput) {
