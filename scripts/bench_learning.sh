@@ -11,8 +11,19 @@
 #           scripts/bench_learning.sh configs/cartpole_a3c.yaml configs/cartpole_acer.yaml --seeds 3
 # Exit status: 0 when every seed of every config solved, 1 otherwise, 2 for bad arguments.
 # ASYNCRL_BIN=path runs another asyncrl binary (default ./build/asyncrl).
+#
+#   scripts/bench_learning.sh --table [--seeds N] [--max-seconds S] [--only REGEX] [--long]
+#                                     [--render-only] [--dry-run]
+# runs every (env, algorithm) cell of docs/RESULTS.md over N seeds (3), each seed under
+# min(S, the row's budget) seconds, keeping finished seeds in out/results/cells.jsonl
+# (resumable), and rewrites docs/RESULTS.md; scripts/results_table.py documents it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+if [ "${1:-}" = "--table" ]; then
+  shift
+  [ -x "${ASYNCRL_BIN:-build/asyncrl}" ] || ./scripts/build.sh
+  exec python3 scripts/results_table.py "$@"
+fi
 usage="usage: $0 CONFIG [CONFIG...] [--seeds N] [--first-seed S] [--out DIR] [-- extra train args]"
 configs=()
 seeds=3; first=0; out=""

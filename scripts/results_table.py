@@ -1,0 +1,321 @@
+#!/usr/bin/env python3
+"""The results table: every algorithm on every environment over seeds (docs/RESULTS.md).
+
+    scripts/results_table.py [--seeds N] [--max-seconds S] [--only PATTERN] [--out DIR]
+                             [--doc FILE] [--render-only] [--dry-run] [--long] [--redo]
+
+(`scripts/bench_learning.sh --table ...` runs this.) Each cell (env row, algorithm column)
+is a shipped config in configs/ plus the `--set` overrides that make the column's variant
+of it, or "n/a" with the reason. For every cell matching --only (a regular expression on
+"ROW/COLUMN", e.g. 'CartPole-v1/' or '/dqn$') and every seed 0..N-1 not yet in
+DIR/cells.jsonl, it trains once (`asyncrl train CONFIG --seed S --max-seconds S' --quiet`,
+S' = the smaller of --max-seconds and the cell's own budget) and appends one JSON line:
+
+    {"row", "col", "seed", "config", "overrides", "max_seconds", "solved", "solved_at_s",
+     "solved_at_steps", "final_mean100", "best_mean100", "global_steps", "wall_s",
+     "threads", "date", "machine"}
+
+so an interrupted table resumes where it stopped (delete a line, or the file, to redo).
+Then it writes the table from every line of cells.jsonl: per cell, seeds solved / seeds
+run, the median wall seconds and env steps to the threshold over the solved seeds, the
+threads and the config; unsolved seeds add their best mean100; a cell with no line says
+"not run yet" with the CPU time it needs (seeds x budget x 2 cores). Run directories:
+DIR/runs/ROW_SLUG/COLUMN_SLUG-seedS (the folder names plot_run.py's legend shows).
+ASYNCRL_BIN=path runs another asyncrl binary (default ./build/asyncrl). Exit status 0,
+2 for bad arguments.
+"""
+import argparse
+import csv
+import datetime
+import json
+import math
+import os
+import platform
+import re
+import statistics
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+LONG_S = 1800  # rows with a longer budget per seed run only with --long
+# rows: (name, config prefix, budget seconds per seed, discrete actions)
+ROWS = [
+    ("CartPole-v1", "cartpole", 120, True),
+    ("Acrobot-v1", "acrobot", 300, True),
+    ("MountainCar-v0", "mountaincar", 600, True),
+    ("LunarLander-v3", "lunarlander", 600, True),
+    ("LunarLanderContinuous-v3", "lunarlandercontinuous", 900, False),
+    ("CartPole-v1 (pixels)", "cartpole_pixels", 1800, True),
+    ("CarRacing-v3 (pixels)", "carracing", 7200, True),
+]
+
+# the DQN columns: the shipped dqn config with the variant's switches (the shipped
+# configs are Double + dueling + 3-step + prioritized, the "prioritized" column as is)
+PLAIN = ["dqn.dueling=false", "dqn.prioritized=false", "dqn.n_step=1"]
+# columns: (name, slug, config suffix, overrides, needs discrete actions)
+COLS = [
+    ("a3c", "a3c", "a3c", [], False),
+    ("a3c + LSTM", "a3c_lstm", "a3c", ["model.lstm=128"], False),
+    ("acer", "acer", "acer", [], True),
+    ("dqn", "dqn", "dqn", ["dqn.target=max"] + PLAIN, True),
+    ("double dqn", "double_dqn", "dqn", ["dqn.target=double"] + PLAIN, True),
+    ("dueling double dqn", "dueling_double_dqn", "dqn",
+     ["dqn.target=double", "dqn.dueling=true", "dqn.prioritized=false", "dqn.n_step=1"], True),
+    ("prioritized (+ dueling double 3-step)", "prioritized", "dqn", [], True),
+    ("async one-step Q", "onestep_q", "nstepq", ["dqn.n_step=1"], True),
+    ("async n-step Q", "nstep_q", "nstepq", [], True),
+    ("async one-step Sarsa", "onestep_sarsa", "nstepq", ["dqn.n_step=1", "dqn.target=sarsa"], True),
+    ("reinforce + baseline", "reinforce", "reinforce", [], False),
+    ("reinforce, no baseline", "reinforce_nobaseline", "reinforce_nobaseline", [], False),
+]
+
+# cells that cannot be run, with the reason
+NA = {}
+for row, _, _, discrete in ROWS:
+    if not discrete:
+        for col, _, _, _, needs_discrete in COLS:
+            if needs_discrete:
+                NA[(row, col)] = ("n/a: " + ("ACER here is the discrete ACER of Wang et al. 2017"
+                                             if col == "acer" else "Q-learning needs discrete actions")
+                                  + " (LunarLanderContinuous has a Box(2) action)")
+
+NOTES = {
+    "CarRacing-v3 (pixels)": (
+        "CarRacing needs ~2 h per seed on 2 cores (issue 22 item 5): not run in the session that "
+        "built this table. The best so far is A3C, configs/carracing_a3c.yaml, 30 min per seed: "
+        "mean100 720.3 / 765.5 / 760.0 at 1800 s (best mean100 767.7 / 811.5 / 799.4), 0/3 "
+        "reaching Gymnasium's 900 (docs/BENCHMARKS.md, \"CarRacing from pixels\")."),
+}
+
+
+def slug(text):
+    return re.sub(r"[^a-z0-9]+", "_", text.lower()).strip("_")
+
+
+def cell_plan(row, prefix, col, suffix, overrides):
+    config = f"configs/{prefix}_{suffix}.yaml"
+    return config, overrides, os.path.exists(os.path.join(ROOT, config))
+
+
+def machine():
+    model = ""
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{os.cpu_count()} cores, {model or platform.processor()}"
+
+
+def best_mean100(run_dir):
+    best = -math.inf
+    try:
+        with open(os.path.join(run_dir, "metrics.csv")) as f:
+            for r in csv.DictReader(f):
+                try:
+                    v = float(r["mean_return_100"])
+                except (KeyError, ValueError):
+                    continue
+                if not math.isnan(v):
+                    best = max(best, v)
+    except OSError:
+        pass
+    return None if best == -math.inf else best
+
+
+def load(path):
+    cells = []
+    if os.path.exists(path):
+        for line in open(path):
+            line = line.strip()
+            if line:
+                try:
+                    cells.append(json.loads(line))
+                except json.JSONDecodeError:
+                    pass  # a line cut off by a kill: that seed runs again
+    return cells
+
+
+def run_cell(args, row, prefix, budget, col, cslug, config, overrides, seed, out):
+    run_dir = os.path.join(out, "runs", slug(row), f"{cslug}-seed{seed}")
+    if os.path.exists(run_dir):
+        subprocess.run(["rm", "-rf", run_dir], check=True)
+    seconds = min(args.max_seconds, budget) if args.max_seconds else budget
+    cmd = [os.environ.get("ASYNCRL_BIN", os.path.join(ROOT, "build", "asyncrl")), "train", config,
+           "--seed", str(seed), "--max-seconds", str(seconds), "--run-dir", run_dir, "--quiet"]
+    for o in overrides:
+        cmd += ["--set", o]
+    print(f"[{datetime.datetime.utcnow():%H:%M:%S}] {row} / {col} seed {seed}: {' '.join(cmd[1:])}", flush=True)
+    os.makedirs(os.path.dirname(run_dir), exist_ok=True)
+    # no curves.png / report.md per seed (a matplotlib start costs tens of seconds on a
+    # loaded machine): `asyncrl report RUN_DIR` draws them afterwards
+    env = dict(os.environ, ASYNCRL_PYTHON="/bin/true")
+    with open(run_dir + ".log", "w") as log:
+        subprocess.run(cmd, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, env=env)
+    summary = os.path.join(run_dir, "summary.json")
+    if not os.path.exists(summary):
+        print(f"  no summary.json (see {run_dir}.log)", flush=True)
+        return None
+    j = json.load(open(summary))
+    rec = {"row": row, "col": col, "seed": seed, "config": config, "overrides": overrides,
+           "max_seconds": seconds, "solved": bool(j["solved"]), "solved_at_s": j.get("solved_at_s"),
+           "solved_at_steps": j.get("solved_at_steps"), "final_mean100": j.get("final_mean_return_100"),
+           "best_mean100": best_mean100(run_dir), "global_steps": j.get("global_steps"),
+           "wall_s": j.get("wall_s"), "threads": j.get("threads"),
+           "date": f"{datetime.datetime.utcnow():%Y-%m-%d %H:%M} UTC", "machine": machine()}
+    print(f"  solved {rec['solved']} at {rec['solved_at_s']} s, {rec['solved_at_steps']} steps; "
+          f"best mean100 {rec['best_mean100']}", flush=True)
+    return rec
+
+
+def fmt_num(v):
+    if v is None:
+        return "?"
+    if v >= 1e6:
+        return f"{v / 1e6:.2f}M"
+    if v >= 1e4:
+        return f"{v / 1e3:.0f}k"
+    return f"{v:.0f}"
+
+
+def render_cell(recs, seeds, budget, config, overrides, exists):
+    cfg = f"`{config}`" + (" " + " ".join(f"`{o}`" for o in overrides) if overrides else "")
+    if not recs:
+        need = seeds * budget * 2 / 60
+        if not exists:
+            return f"not run yet: no config yet ({cfg} to be tuned); ~{need:.0f} CPU-min for {seeds} seeds"
+        return f"not run yet: needs ~{need:.0f} CPU-min ({seeds} x {budget} s x 2 cores); {cfg}"
+    solved = [r for r in recs if r["solved"]]
+    threads = sorted({r["threads"] for r in recs})
+    parts = [f"**{len(solved)}/{len(recs)}**"]
+    if solved:
+        parts.append(f"{statistics.median(r['solved_at_s'] for r in solved):.1f} s, "
+                     f"{fmt_num(statistics.median(r['solved_at_steps'] for r in solved))} steps")
+    unsolved = [r for r in recs if not r["solved"]]
+    if unsolved:
+        bests = ", ".join((f"{r['best_mean100']:.1f}" if r["best_mean100"] is not None else "?") +
+                          f" ({fmt_num(r['global_steps'])} steps)" for r in unsolved)
+        parts.append(f"unsolved within {max(r['max_seconds'] for r in unsolved):.0f} s or the config's "
+                     f"max_steps: best mean100 {bests}")
+    parts.append(f"{'/'.join(str(t) for t in threads)} thr")
+    parts.append(cfg)
+    return "; ".join(parts)
+
+
+def render(cells, seeds, doc):
+    by = {}
+    for r in cells:
+        by.setdefault((r["row"], r["col"]), {})[r["seed"]] = r  # the newest line of a seed wins
+    dates = sorted(r["date"] for r in cells)
+    machines = sorted({r["machine"] for r in cells})
+    lines = [
+        "# Results: every algorithm on every environment",
+        "",
+        "Generated by `scripts/bench_learning.sh --table` (scripts/results_table.py) from",
+        "`out/results/cells.jsonl`; do not edit by hand. Each cell: **seeds solved / seeds run**",
+        "(solved: the mean return of the last 100 episodes reached the env's threshold, CartPole",
+        "475, Acrobot -100, MountainCar -110, LunarLander 200, CarRacing 900); the median wall",
+        "seconds and env steps to the threshold over the solved seeds; for unsolved seeds the",
+        "best mean100 within the cell's time budget; the worker threads; the shipped config and",
+        "the `--set` overrides that make the column's variant. Env steps of pixel envs are agent",
+        "steps (4 frames each).",
+        "",
+        f"Runs: {dates[0] if dates else '-'} to {dates[-1] if dates else '-'}, on "
+        f"{'; '.join(machines) or '-'}, a machine **shared with other engineers' builds and runs**: "
+        "the seconds are upper bounds of what an idle 2-core machine gives, the env steps are",
+        "what to compare.",
+        "",
+        "Regenerate (resumable: finished seeds are kept in out/results/cells.jsonl):",
+        "",
+        "```",
+        "scripts/bench_learning.sh --table                              # every runnable cell, 3 seeds",
+        "scripts/bench_learning.sh --table --only 'CartPole-v1/' --max-seconds 120",
+        "scripts/bench_learning.sh --table --render-only                # the table from cells.jsonl",
+        "```",
+        "",
+        "The DQN columns use each env's shipped DQN config (Double + dueling + 3-step +",
+        "prioritized replay: the \"prioritized\" column) with those switched off one by one;",
+        "`dqn` is then Nature DQN with that config's replay, optimiser and exploration.",
+        "",
+    ]
+    for row, prefix, budget, _ in ROWS:
+        lines.append(f"## {row}")
+        lines.append("")
+        lines.append("| algorithm | result |")
+        lines.append("| --- | --- |")
+        for col, cslug, suffix, overrides, _ in COLS:
+            if (row, col) in NA:
+                text = NA[(row, col)]
+            else:
+                config, ov, exists = cell_plan(row, prefix, col, suffix, overrides)
+                recs = [by[(row, col)][s] for s in sorted(by.get((row, col), {}))]
+                text = render_cell(recs, seeds, budget, config, ov, exists)
+            lines.append(f"| {col} | {text} |")
+        lines.append("")
+        if row in NOTES:
+            lines.append(NOTES[row])
+            lines.append("")
+    extra = os.path.join(ROOT, "docs", "RESULTS_NOTES.md")
+    if os.path.exists(extra):
+        lines.append(open(extra).read().rstrip())
+        lines.append("")
+    tmp = doc + ".tmp"
+    with open(tmp, "w") as f:
+        f.write("\n".join(lines))
+    os.replace(tmp, doc)
+    print(f"wrote {doc}")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--max-seconds", type=float, default=0, help="per seed; 0: each row's own budget")
+    ap.add_argument("--only", default="", help="regular expression on ROW/COLUMN")
+    ap.add_argument("--out", default=os.path.join(ROOT, "out", "results"))
+    ap.add_argument("--doc", default=os.path.join(ROOT, "docs", "RESULTS.md"))
+    ap.add_argument("--render-only", action="store_true")
+    ap.add_argument("--long", action="store_true", help=f"also the rows whose budget exceeds {LONG_S} s (CarRacing)")
+    ap.add_argument("--dry-run", action="store_true", help="list the runs it would do")
+    ap.add_argument("--redo", action="store_true", help="run the --only cells again even if done (newest line wins)")
+    args = ap.parse_args()
+    if args.seeds < 1:
+        print("results_table.py: --seeds must be >= 1", file=sys.stderr)
+        return 2
+    try:
+        only = re.compile(args.only)
+    except re.error as e:
+        print(f"results_table.py: --only: {e}", file=sys.stderr)
+        return 2
+    os.makedirs(args.out, exist_ok=True)
+    path = os.path.join(args.out, "cells.jsonl")
+    cells = load(path)
+    done = {(r["row"], r["col"], r["seed"]) for r in cells}
+    if not args.render_only:
+        for row, prefix, budget, _ in ROWS:
+            for col, cslug, suffix, overrides, _ in COLS:
+                if (row, col) in NA or not only.search(f"{row}/{col}") or (budget > LONG_S and not args.long):
+                    continue
+                config, ov, exists = cell_plan(row, prefix, col, suffix, overrides)
+                if not exists:
+                    continue
+                for seed in range(args.seeds):
+                    if (row, col, seed) in done and not args.redo:
+                        continue
+                    if args.dry_run:
+                        print(f"would run {row} / {col} seed {seed}: {config} {' '.join(ov)}")
+                        continue
+                    rec = run_cell(args, row, prefix, budget, col, cslug, config, ov, seed, args.out)
+                    if rec:
+                        with open(path, "a") as f:
+                            f.write(json.dumps(rec) + "\n")
+                        cells.append(rec)
+    if not args.dry_run:
+        render(cells, args.seeds, args.doc)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
