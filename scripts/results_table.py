@@ -241,6 +241,21 @@ def render(cells, seeds, doc):
         "`dqn` is then Nature DQN with that config's replay, optimiser and exploration.",
         "",
     ]
+    # what is left: the CPU time of the cells without a line, by whether a config exists
+    left = {True: [0, 0.0], False: [0, 0.0]}
+    for row, prefix, budget, _ in ROWS:
+        for col, cslug, suffix, overrides, _ in COLS:
+            if (row, col) in NA or by.get((row, col)):
+                continue
+            exists = cell_plan(row, prefix, col, suffix, overrides)[2]
+            left[exists][0] += 1
+            left[exists][1] += seeds * budget * 2 / 60
+    lines += [
+        f"**Left to run:** {left[True][0]} cells with a shipped config, ~{left[True][1] / 60:.0f} CPU-hours "
+        f"at their budgets ({seeds} seeds each, 2 cores); {left[False][0]} cells without a config yet "
+        f"(to be written and tuned), ~{left[False][1] / 60:.0f} CPU-hours at the same budgets before any tuning.",
+        "",
+    ]
     for row, prefix, budget, _ in ROWS:
         lines.append(f"## {row}")
         lines.append("")
