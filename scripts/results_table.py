@@ -89,6 +89,13 @@ NOTES = {
 }
 
 
+# what is known of a cell from before this table, shown while it has no line of its own
+PRIOR = {
+    ("CarRacing-v3 (pixels)", "a3c"): "earlier 30-min runs (not this table's 2 h): 0/3, mean100 720.3 / 765.5 / "
+                                      "760.0 at 1800 s, 16 thr, docs/BENCHMARKS.md",
+}
+
+
 def slug(text):
     return re.sub(r"[^a-z0-9]+", "_", text.lower()).strip("_")
 
@@ -268,6 +275,8 @@ def render(cells, seeds, doc):
                 config, ov, exists = cell_plan(row, prefix, col, suffix, overrides)
                 recs = [by[(row, col)][s] for s in sorted(by.get((row, col), {}))]
                 text = render_cell(recs, seeds, budget, config, ov, exists)
+                if not recs and (row, col) in PRIOR:
+                    text += "; " + PRIOR[(row, col)]
             lines.append(f"| {col} | {text} |")
         lines.append("")
         if row in NOTES:
