@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <ctime>
 #include <memory>
 #include <string>
 #include <vector>
@@ -20,7 +21,14 @@ struct Throughput {
   int64_t steps = 0;
   int64_t episodes = 0;
   double seconds = 0.0;
+  double cpu_seconds = 0.0;  // this thread's CPU time: the per-core rate on a shared machine
 };
+
+double ThreadCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
 
 // Steps `id` with random actions for about `seconds`, rendering after each step if asked.
 Throughput Measure(const std::string& id, double seconds, bool render) {
@@ -31,6 +39,7 @@ Throughput Measure(const std::string& id, double seconds, bool render) {
   Rng rng(DeriveSeed(1, 0));
   env->Reset(1, obs);
   Throughput t;
+  const double cpu_start = ThreadCpuSeconds();
   const auto start = Clock::now();
   const auto end = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
   for (auto now = start; now < end; now = Clock::now()) {
@@ -55,23 +64,35 @@ Throughput Measure(const std::string& id, double seconds, bool render) {
     }
   }
   t.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  t.cpu_seconds = ThreadCpuSeconds() - cpu_start;
   return t;
 }
 
-void Report(std::ostream& out, const std::string& name, const Throughput& t) {
-  char line[256];
-  std::snprintf(line, sizeof line, "%-34s %12.0f steps/s  %10lld steps  %7lld episodes  %.2f s\n", name.c_str(),
-                static_cast<double>(t.steps) / t.seconds, static_cast<long long>(t.steps),
-                static_cast<long long>(t.episodes), t.seconds);
-  out << line;
+// One line; `reference` (CartPole-v1's steps per CPU second in this run, 0 if none) gives the
+// ratio column, comparable across runs on a shared machine where steps/s are not.
+void Report(std::ostream& out, const std::string& name, const Throughput& t, double reference) {
+  char line[320];
+  const double per_cpu = t.cpu_seconds > 0 ? static_cast<double>(t.steps) / t.cpu_seconds : 0.0;
+  int n = std::snprintf(line, sizeof line, "%-34s %12.0f steps/s  %10lld steps  %7lld episodes  %.2f s  %12.0f steps/cpu-s",
+                        name.c_str(), static_cast<double>(t.steps) / t.seconds, static_cast<long long>(t.steps),
+                        static_cast<long long>(t.episodes), t.seconds, per_cpu);
+  if (reference > 0 && n > 0 && n < static_cast<int>(sizeof line)) {
+    std::snprintf(line + n, sizeof line - static_cast<std::size_t>(n), "  %.3fx CartPole-v1", per_cpu / reference);
+  }
+  out << line << "\n";
 }
 
 }  // namespace
 
 void RunEnvBenchmark(std::ostream& out, double seconds_per_case) {
   out << "env steps per second, 1 thread, random actions, reset at episode ends\n";
-  for (const std::string& id : RegisteredIds()) Report(out, id, Measure(id, seconds_per_case, false));
-  Report(out, "LunarLander-v3 + Render()", Measure("LunarLander-v3", seconds_per_case, true));
+  double reference = 0.0;
+  for (const std::string& id : RegisteredIds()) {
+    const Throughput t = Measure(id, seconds_per_case, false);
+    if (id == "CartPole-v1" && t.cpu_seconds > 0) reference = static_cast<double>(t.steps) / t.cpu_seconds;
+    Report(out, id, t, reference);
+  }
+  Report(out, "LunarLander-v3 + Render()", Measure("LunarLander-v3", seconds_per_case, true), reference);
 }
 
 }  // namespace asyncrl::env

@@ -225,8 +225,7 @@ std::string Model::Signature() const {
   return s;
 }
 
-const MatrixMap& Model::Forward(const Eigen::Ref<const Matrix>& obs, RecurrentState* state,
-                                const uint8_t* episode_start) {
+const MatrixMap& Model::Forward(const Eigen::Ref<const Matrix>& obs, RecurrentState* state, const uint8_t* episode_start) {
   const int expected = obs_shape_.Size();
   if (obs.rows() != expected) {
     throw InputError(Format("Model::Forward: observation has ", obs.rows(), " rows, model expects ", expected,

@@ -73,7 +73,7 @@ algo::DqnOptions MakeDqnOptions(const io::Config& config) {
   const io::DqnConfig& d = config.dqn;
   algo::DqnOptions o;
   o.replay = AlgoOf(config.algo) == Algo::kDqn;
-  o.target = d.target == "double"  ? algo::DqnTarget::kDouble
+  o.target = d.target == "double" ? algo::DqnTarget::kDouble
              : d.target == "sarsa" ? algo::DqnTarget::kSarsa
                                    : algo::DqnTarget::kMax;
   o.loss = d.loss == "mse" ? algo::DqnLoss::kMse : algo::DqnLoss::kHuber;
@@ -259,8 +259,9 @@ RunPlan MakeRunPlan(const io::Config& resolved) {
   // then, which costs nothing next to a CNN iteration but would copy a whole replay (ACER,
   // DQN) each time; those workers pause between iterations.
   const std::string& within = resolved.checkpoint.pause_within_iteration;
-  plan.pause_within_iteration = within == "on" || (within == "auto" && plan.algo == Algo::kA3C &&
-                                                   (resolved.env.pixels || resolved.model.torso != "mlp"));
+  plan.pause_within_iteration =
+      within == "on" ||
+      (within == "auto" && plan.algo == Algo::kA3C && (resolved.env.pixels || resolved.model.torso != "mlp"));
   return plan;
 }
 

@@ -20,6 +20,12 @@ TEST(EnvBenchmark, OneLinePerRegisteredEnvAndTheRenderCase) {
     ASSERT_TRUE(std::getline(lines, line));
     EXPECT_EQ(line.rfind(id + " ", 0), 0u) << line;
     EXPECT_NE(line.find(" steps/s"), std::string::npos) << line;
+    EXPECT_NE(line.find(" steps/cpu-s"), std::string::npos) << line;
+    // the per-CPU-second ratio to CartPole-v1 of the same run (CartPole itself: 1)
+    if (id == "CartPole-v1") {
+      EXPECT_NE(line.find("  1.000x CartPole-v1"), std::string::npos) << line;
+    }
+    EXPECT_NE(line.find("x CartPole-v1"), std::string::npos) << line;
   }
   ASSERT_TRUE(std::getline(lines, line));
   EXPECT_EQ(line.rfind("LunarLander-v3 + Render()", 0), 0u) << line;

@@ -1,7 +1,9 @@
 // `asyncrl bench env`: single-thread environment throughput. Every registered env (with
 // its TimeLimit, as Make builds it) is stepped with uniformly random actions, resetting
 // at episode ends, for `seconds_per_case`; LunarLander-v3 is timed once more with a
-// Render() after every step. One line per case: id, steps/s, steps, episodes, seconds.
+// Render() after every step. One line per case: id, steps/s, steps, episodes, seconds,
+// steps per CPU second of the stepping thread (the per-core rate, which a shared machine does
+// not dilute) and its ratio to CartPole-v1's in the same run.
 #pragma once
 
 #include <ostream>
