@@ -73,9 +73,9 @@ Throughput Measure(const std::string& id, double seconds, bool render) {
 void Report(std::ostream& out, const std::string& name, const Throughput& t, double reference) {
   char line[320];
   const double per_cpu = t.cpu_seconds > 0 ? static_cast<double>(t.steps) / t.cpu_seconds : 0.0;
-  int n = std::snprintf(line, sizeof line, "%-34s %12.0f steps/s  %10lld steps  %7lld episodes  %.2f s  %12.0f steps/cpu-s",
-                        name.c_str(), static_cast<double>(t.steps) / t.seconds, static_cast<long long>(t.steps),
-                        static_cast<long long>(t.episodes), t.seconds, per_cpu);
+  const char* format = "%-34s %12.0f steps/s  %10lld steps  %7lld episodes  %.2f s  %12.0f steps/cpu-s";
+  const int n = std::snprintf(line, sizeof line, format, name.c_str(), static_cast<double>(t.steps) / t.seconds,
+                              static_cast<long long>(t.steps), static_cast<long long>(t.episodes), t.seconds, per_cpu);
   if (reference > 0 && n > 0 && n < static_cast<int>(sizeof line)) {
     std::snprintf(line + n, sizeof line - static_cast<std::size_t>(n), "  %.3fx CartPole-v1", per_cpu / reference);
   }

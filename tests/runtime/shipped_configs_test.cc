@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "asyncrl/env/minatar/minatar_env.h"
 #include "asyncrl/env/pixels.h"
 #include "asyncrl/io/config.h"
 #include "asyncrl/runtime/factory.h"
@@ -39,6 +40,42 @@ TEST(ShippedConfigs, EveryOneReadsChecksAndBuildsItsWorkers) {
     const nn::ModelSpec spec = MakeModelSpec(c, env->action_space());
     EXPECT_NO_THROW(MakeWorker(c, spec, 0));
   }
+}
+
+// The MinAtar ids get env.sticky_actions (auto: 0.1), env.ramping and the registry's limit
+// (Freeway's 2501) or env.max_episode_steps.
+TEST(MakeEnv, MinAtarGetsStickyActionsRampingAndItsLimit) {
+  const auto trajectory = [](env::Env& e) {
+    std::vector<float> obs(static_cast<std::size_t>(e.observation_space().Size()));
+    std::vector<float> all;
+    e.Reset(5, obs);
+    for (int t = 0; t < 300; ++t) {
+      env::Action a;
+      a.index = t % 2 == 0 ? 1 : 3;  // l, r: a replaced action shows in the paddle
+      if (e.Step(a, obs).done()) e.Reset(std::nullopt, obs);
+      all.insert(all.end(), obs.begin(), obs.end());
+    }
+    return all;
+  };
+  io::Config c;
+  c.env.id = "MinAtar/Breakout-v0";
+  const auto by_default = MakeEnv(c);
+  // fresh envs each time: the last executed action survives Reset (minatar.md 1.4)
+  const auto with = [&](double p) { return trajectory(*env::minatar::MakeMinAtar(c.env.id, {.sticky_actions = p})); };
+  const std::vector<float> a = trajectory(*by_default);
+  EXPECT_EQ(a, with(0.1)) << "auto is 0.1";
+  EXPECT_NE(a, with(0.3));
+  c.env.sticky_actions = 0.3;
+  EXPECT_EQ(trajectory(*MakeEnv(c)), with(0.3));
+  c.env.ramping = false;
+  const auto flat = MakeEnv(c);
+  EXPECT_FALSE(dynamic_cast<env::minatar::MinAtarEnv&>(*flat).game().ramping());
+  EXPECT_TRUE(dynamic_cast<env::minatar::MinAtarEnv&>(*by_default).game().ramping());
+  c.env.max_episode_steps = 100;
+  EXPECT_EQ(MakeEnv(c)->spec().max_episode_steps, 100);
+  c.env = io::EnvConfig{};
+  c.env.id = "MinAtar/Freeway-v1";
+  EXPECT_EQ(MakeEnv(c)->spec().max_episode_steps, 2501);
 }
 
 // env.reward_scale reaches the env without pixels too: the agent trains on the scaled
