@@ -86,7 +86,7 @@ algo::DqnOptions MakeDqnOptions(const io::Config& config) {
   const io::DqnConfig& d = config.dqn;
   algo::DqnOptions o;
   o.replay = AlgoOf(config.algo) == Algo::kDqn;
-  o.target = d.target == "double"  ? algo::DqnTarget::kDouble
+  o.target = d.target == "double" ? algo::DqnTarget::kDouble
              : d.target == "sarsa" ? algo::DqnTarget::kSarsa
                                    : algo::DqnTarget::kMax;
   o.loss = d.loss == "mse" ? algo::DqnLoss::kMse : algo::DqnLoss::kHuber;
