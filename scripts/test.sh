@@ -6,7 +6,18 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/install_deps.sh
-./scripts/build.sh
+# the ALE adapter and its Tetris tests (docs/ENVS.md, Atari): the ALE built from its source
+# tarball into build/ale-prefix once (about 3-6 minutes on 2 cores; later runs reuse it), when
+# the tarball is there: $ASYNCRL_ALE_TARBALL, else ../shared/third_party/ale-*.tar.gz
+ale_args=()
+ale_tarball=${ASYNCRL_ALE_TARBALL:-$(ls -1 ../shared/third_party/ale-*.tar.gz 2>/dev/null | tail -n 1 || true)}
+if [[ -n "$ale_tarball" && -f "$ale_tarball" ]]; then
+  ASYNCRL_ALE_TARBALL=$ale_tarball ./scripts/build_ale.sh build
+  ale_args=(-DCMAKE_PREFIX_PATH="$PWD/build/ale-prefix")
+else
+  echo "test.sh: ALE tests skipped: no ALE source tarball (set ASYNCRL_ALE_TARBALL or put ale-*.tar.gz in ../shared/third_party)"
+fi
+./scripts/build.sh "${ale_args[@]}"
 (cd build && ctest --output-on-failure -j "$(nproc 2>/dev/null || echo 2)")
 
 # the installed package: examples/custom_env built against a temporary prefix, its plugin

@@ -184,6 +184,8 @@ int RunTrain(const TrainArgs& args) {
   for (const std::string& p : args.plugins) config.env.plugins.push_back(p);
   config.env.plugins = AbsolutePluginPaths(config.env.plugins);
   LoadPluginsFor("env.plugins", config.env.plugins);
+  // config.yaml records the ROM's absolute path, for resume and eval from elsewhere
+  if (!config.env.rom_path.empty()) config.env.rom_path = AbsolutePluginPaths({config.env.rom_path})[0];
 
   runtime::TrainOptions options;
   options.config_path = args.config;

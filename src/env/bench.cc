@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "asyncrl/env/env.h"
+#include "asyncrl/env/pixels.h"
 #include "asyncrl/util/rng.h"
 
 namespace asyncrl::env {
@@ -23,8 +24,7 @@ struct Throughput {
 };
 
 // Steps `id` with random actions for about `seconds`, rendering after each step if asked.
-Throughput Measure(const std::string& id, double seconds, bool render) {
-  const std::unique_ptr<Env> env = Make(id);
+Throughput Measure(const std::unique_ptr<Env>& env, double seconds, bool render) {
   const Space& actions = env->action_space();
   std::vector<float> obs(static_cast<std::size_t>(env->observation_space().Size()));
   std::vector<float> values(static_cast<std::size_t>(actions.Size()));
@@ -58,6 +58,8 @@ Throughput Measure(const std::string& id, double seconds, bool render) {
   return t;
 }
 
+Throughput Measure(const std::string& id, double seconds, bool render) { return Measure(Make(id), seconds, render); }
+
 void Report(std::ostream& out, const std::string& name, const Throughput& t) {
   char line[256];
   std::snprintf(line, sizeof line, "%-34s %12.0f steps/s  %10lld steps  %7lld episodes  %.2f s\n", name.c_str(),
@@ -72,6 +74,12 @@ void RunEnvBenchmark(std::ostream& out, double seconds_per_case) {
   out << "env steps per second, 1 thread, random actions, reset at episode ends\n";
   for (const std::string& id : RegisteredIds()) Report(out, id, Measure(id, seconds_per_case, false));
   Report(out, "LunarLander-v3 + Render()", Measure("LunarLander-v3", seconds_per_case, true));
+  // Atari games (ALE_ROMS_DIR): above, one emulator frame per step; here whole agent steps of
+  // the DQN/A3C pixel pipeline (4 frames, max-pooled, 84x84 grayscale, 4 stacked, no-op starts)
+  for (const std::string& id : RegisteredIds()) {
+    if (!id.starts_with("ALE/")) continue;
+    Report(out, id + " pixels (4 frames/step)", Measure(MakePixelEnv(id), seconds_per_case, false));
+  }
 }
 
 }  // namespace asyncrl::env

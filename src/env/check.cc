@@ -156,6 +156,7 @@ void CheckSeededReset(const Context& c) {
   a->Step(Constant(*a, values), again);
   a->Reset(seed, again);
   if (again != oa) Fail("a second Reset(", seed, ") observes ", Show(again), ", the first ", Show(oa));
+  if (c.spec.seed_independent_start) return;  // Atari: every seed starts the same (env.h)
   std::vector<float> other = c.Obs(*a);
   a->Reset(seed + 1, other);
   if (other == oa) Fail("seeds ", seed, " and ", seed + 1, " give the same first observation ", Show(oa));
@@ -361,7 +362,9 @@ struct Check {
 
 constexpr Check kChecks[] = {
     {"spec", "the env's spec, spaces and no-op agree with its registration", &CheckSpec},
-    {"seeded_reset", "Reset(seed) reproduces its observation; another seed and an unseeded Reset differ",
+    {"seeded_reset",
+     "Reset(seed) reproduces its observation; another seed and an unseeded Reset differ (unless the spec "
+     "has seed_independent_start)",
      &CheckSeededReset},
     {"same_seed_same_trajectory", "the same seed and actions give the same trajectory", &CheckTrajectory},
     {"observations_in_space", "observations are finite, of the declared size and in the space; rewards finite",

@@ -4,6 +4,7 @@
 #include "asyncrl/env/registry.h"
 
 #include "asyncrl/env/acrobot.h"
+#include "asyncrl/env/ale.h"
 #include "asyncrl/env/car_racing.h"
 #include "asyncrl/env/cartpole.h"
 #include "asyncrl/env/lunar_lander.h"
@@ -22,6 +23,8 @@ void RegisterBuiltinEnvs() {
   Register(CarRacing::Spec(), [] { return std::make_unique<CarRacing>(); });
   Register(CarRacing::DiscreteSpec(),
            [] { return std::make_unique<CarRacing>(CarRacingOptions{.continuous = false}); });
+  // Atari games: the supported ROMs in $ALE_ROMS_DIR (none without the ALE)
+  RegisterAleRomsDir();
 }
 
 }  // namespace asyncrl::env::detail

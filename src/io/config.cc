@@ -182,6 +182,21 @@ std::vector<Field> EnvFields() {
       Number("turbulence_power", S::At<&EnvConfig::turbulence_power>, Closed(0, 2),
              "LunarLander with `enable_wind`: peak rotational turbulence (Gymnasium: 1.5, "
              "recommended range [0, 2], the range allowed here)."),
+      Text("rom_path", S::At<&EnvConfig::rom_path>,
+           "ALE ids only: an Atari 2600 ROM file (e.g. `roms/pong.bin`); registers its "
+           "`ALE/<Game>-v5` id, before a ROM of the same game in the folder $ALE_ROMS_DIR. The "
+           "ALE must support the file's MD5 (README, Atari). config.yaml records the absolute path."),
+      Flag("full_action_space", S::At<&EnvConfig::full_action_space>,
+           "ALE ids only: all 18 joystick actions instead of the game's minimal set (Gymnasium's "
+           "`full_action_space`, false in v5)."),
+      Flag("episodic_life", S::At<&EnvConfig::episodic_life>,
+           "ALE ids only: a lost life ends the episode (terminated) and the next episode goes on "
+           "with the same game; the game resets at game over (baselines' EpisodicLifeEnv, the "
+           "DQN papers' training protocol). Episode returns are then per life."),
+      Choice("ale_obs_type", S::At<&EnvConfig::ale_obs_type>, {"grayscale", "rgb"},
+             "ALE ids only: the screen the env observes, the ALE's grayscale palette (Gymnasium's "
+             "`obs_type=\"grayscale\"`) or RGB; with `pixels` it is what the frames are made of "
+             "(grayscale: exactly the ALE's luminance), without, the observation (1 or 3 x 210 x 160)."),
   };
 }
 

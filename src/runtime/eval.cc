@@ -152,6 +152,11 @@ Policy LoadPolicy(const std::string& target) {
   } catch (const InputError& e) {
     throw InputError(what + " (config) env.plugins: " + e.what());
   }
+  try {
+    ConfigureAleFor(policy.config);  // the ROM of an ALE run
+  } catch (const InputError& e) {
+    throw InputError(what + " (config): " + e.what());
+  }
   policy.params = ReadParams(c, what);
   policy.header = c.header;
   return policy;

@@ -5,6 +5,7 @@
 #include "asyncrl/algo/dqn.h"
 #include "asyncrl/env/guard.h"
 #include "asyncrl/env/lunar_lander.h"
+#include "asyncrl/env/ale.h"
 #include "asyncrl/env/pixels.h"
 #include "asyncrl/env/time_limit.h"
 #include "asyncrl/util/error.h"
@@ -129,6 +130,14 @@ Algo AlgoOf(const std::string& name) {
   if (name == "dqn") return Algo::kDqn;
   if (name == "async_q") return Algo::kAsyncQ;
   UnknownAlgo(name);
+}
+
+void ConfigureAleFor(const io::Config& config) {
+  env::ConfigureAle({.rom_path = config.env.rom_path,
+                     .full_action_space = config.env.full_action_space,
+                     .episodic_life = config.env.episodic_life,
+                     .obs_type = config.env.ale_obs_type},
+                    config.env.id);
 }
 
 std::unique_ptr<env::Env> MakeEnv(const io::Config& config) {

@@ -51,6 +51,7 @@ io::Config Resolve(const io::Config& config) {
 
 void CheckRunnable(const io::Config& config) {
   io::Validate(config);
+  ConfigureAleFor(config);  // an ALE id's ROM, before the id is looked up
   std::unique_ptr<env::Env> env;
   try {
     env::SpecOf(config.env.id);

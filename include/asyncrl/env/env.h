@@ -72,6 +72,11 @@ struct EnvSpec {
   // Observation elements whose declared bounds are nominal ones the dynamics may leave
   // (LunarLander's unwrapped angle): check-env checks them only for being finite.
   std::vector<int> nominal_bound_elements = {};
+  // The first observation after Reset is the same whatever the seed (an Atari cartridge's
+  // power-on state: the ALE's games start deterministically, and randomness comes from
+  // sticky actions and no-op starts around them): check-env's seeded_reset then checks only
+  // that a seed reproduces it, not that other seeds and unseeded resets differ.
+  bool seed_independent_start = false;
 };
 
 class Env {

@@ -28,6 +28,11 @@ struct EnvConfig {
   bool enable_wind = false;
   double wind_power = 15.0;
   double turbulence_power = 1.5;
+  // the ALE's Atari games (include/asyncrl/env/ale.h)
+  std::string rom_path;              // a ROM file registering its ALE/<Game>-v5 (absolute in config.yaml)
+  bool full_action_space = false;    // all 18 actions instead of the game's minimal set
+  bool episodic_life = false;        // a lost life ends the episode (the game goes on)
+  std::string ale_obs_type = "grayscale";  // grayscale | rgb screen
 };
 
 struct ModelConfig {

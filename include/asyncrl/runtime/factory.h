@@ -34,6 +34,11 @@ Algo AlgoOf(const std::string& name);
 // The env of a worker: the registered env, or its pixel version (env.pixels).
 std::unique_ptr<env::Env> MakeEnv(const io::Config& config);
 
+// Hands the config's ALE keys (env.rom_path, env.full_action_space, env.episodic_life,
+// env.ale_obs_type) to env::ConfigureAle (include/asyncrl/env/ale.h), registering the ROM's
+// id. CheckRunnable and LoadPolicy call it before env.id is looked up.
+void ConfigureAleFor(const io::Config& config);
+
 // The network: config.model with the head the algorithm needs for the env's action space.
 nn::ModelSpec MakeModelSpec(const io::Config& config, const env::Space& action_space);
 
