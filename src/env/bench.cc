@@ -1,5 +1,8 @@
 #include "asyncrl/env/bench.h"
 
+#include <time.h>
+
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -21,7 +24,14 @@ struct Throughput {
   int64_t steps = 0;
   int64_t episodes = 0;
   double seconds = 0.0;
+  double cpu_seconds = 0.0;  // this thread's CPU time: the figure that holds on a shared machine
 };
+
+double ThreadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 
 // Steps `id` with random actions for about `seconds`, rendering after each step if asked.
 Throughput Measure(const std::unique_ptr<Env>& env, double seconds, bool render) {
@@ -31,6 +41,7 @@ Throughput Measure(const std::unique_ptr<Env>& env, double seconds, bool render)
   Rng rng(DeriveSeed(1, 0));
   env->Reset(1, obs);
   Throughput t;
+  const double cpu_start = ThreadCpuSeconds();
   const auto start = Clock::now();
   const auto end = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
   for (auto now = start; now < end; now = Clock::now()) {
@@ -55,6 +66,7 @@ Throughput Measure(const std::unique_ptr<Env>& env, double seconds, bool render)
     }
   }
   t.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  t.cpu_seconds = ThreadCpuSeconds() - cpu_start;
   return t;
 }
 
@@ -62,9 +74,10 @@ Throughput Measure(const std::string& id, double seconds, bool render) { return 
 
 void Report(std::ostream& out, const std::string& name, const Throughput& t) {
   char line[256];
-  std::snprintf(line, sizeof line, "%-34s %12.0f steps/s  %10lld steps  %7lld episodes  %.2f s\n", name.c_str(),
-                static_cast<double>(t.steps) / t.seconds, static_cast<long long>(t.steps),
-                static_cast<long long>(t.episodes), t.seconds);
+  std::snprintf(line, sizeof line, "%-34s %12.0f steps/s  %10lld steps  %7lld episodes  %.2f s  %12.0f steps/cpu-s\n",
+                name.c_str(), static_cast<double>(t.steps) / t.seconds, static_cast<long long>(t.steps),
+                static_cast<long long>(t.episodes), t.seconds,
+                static_cast<double>(t.steps) / std::max(t.cpu_seconds, 1e-9));
   out << line;
 }
 

@@ -23,6 +23,12 @@ TEST(EnvBenchmark, OneLinePerRegisteredEnvAndTheRenderCase) {
   }
   ASSERT_TRUE(std::getline(lines, line));
   EXPECT_EQ(line.rfind("LunarLander-v3 + Render()", 0), 0u) << line;
+  // with $ALE_ROMS_DIR: each Atari game once more through the pixel pipeline
+  for (const std::string& id : RegisteredIds()) {
+    if (id.rfind("ALE/", 0) != 0) continue;
+    ASSERT_TRUE(std::getline(lines, line));
+    EXPECT_EQ(line.rfind(id + " pixels", 0), 0u) << line;
+  }
   EXPECT_FALSE(std::getline(lines, line)) << "unexpected line: " << line;
 }
 
