@@ -66,6 +66,9 @@ TEST(StepAllocations, NoneInStepOrReset) {
     EXPECT_EQ(in_step, 0);
     if (NewWorldPerReset(id)) {
       EXPECT_LE(in_reset, resets + 1) << "one allocation (the world) per Reset";
+    } else if (id.starts_with("ALE/")) {
+      // the ALE's reset_game builds its starting-action list (a std::vector) inside the emulator
+      EXPECT_LE(in_reset, 4 * (resets + 1)) << "a few allocations inside the ALE per Reset";
     } else {
       EXPECT_EQ(in_reset, 0);
     }

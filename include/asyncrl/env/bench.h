@@ -1,7 +1,9 @@
 // `asyncrl bench env`: single-thread environment throughput. Every registered env (with
 // its TimeLimit, as Make builds it) is stepped with uniformly random actions, resetting
 // at episode ends, for `seconds_per_case`; LunarLander-v3 is timed once more with a
-// Render() after every step. One line per case: id, steps/s, steps, episodes, seconds.
+// Render() after every step, and each ALE id once more through MakePixelEnv's defaults (whole
+// agent steps of 4 frames). One line per case: id, steps/s, steps, episodes, seconds, and
+// steps per second of the thread's CPU time (steps/cpu-s: the figure on a shared machine).
 #pragma once
 
 #include <ostream>
