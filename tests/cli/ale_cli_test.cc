@@ -105,7 +105,8 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(BadRom{"missing", "<missing>", "--set env.id=ALE/Tetris-v5", "no such file"},
                       BadRom{"text", "this is a text file, not an Atari cartridge\n", "--set env.id=ALE/Tetris-v5",
                              "not an Atari 2600 ROM image"},
-                      BadRom{"cut", "<cut>", "--set env.id=ALE/Tetris-v5", "not an Atari 2600 ROM"},  // 1 KiB: too short
+                      BadRom{"cut", "<cut>", "--set env.id=ALE/Tetris-v5",
+                             "not an Atari 2600 ROM"},  // 1 KiB: too short
                       BadRom{"tetris_named_junk", std::string(4096, 'x'), "--set env.id=ALE/Tetris-v5",
                              "not an Atari 2600 ROM the ALE supports"},
                       // the shipped config asks for ALE/Pong-v5; the folder has only Tetris
