@@ -1,5 +1,8 @@
 #include "asyncrl/env/bench.h"
 
+#include <time.h>
+
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -10,6 +13,7 @@
 #include <vector>
 
 #include "asyncrl/env/env.h"
+#include "asyncrl/env/pixels.h"
 #include "asyncrl/util/rng.h"
 
 namespace asyncrl::env {
@@ -31,8 +35,7 @@ double ThreadCpuSeconds() {
 }
 
 // Steps `id` with random actions for about `seconds`, rendering after each step if asked.
-Throughput Measure(const std::string& id, double seconds, bool render) {
-  const std::unique_ptr<Env> env = Make(id);
+Throughput Measure(const std::unique_ptr<Env>& env, double seconds, bool render) {
   const Space& actions = env->action_space();
   std::vector<float> obs(static_cast<std::size_t>(env->observation_space().Size()));
   std::vector<float> values(static_cast<std::size_t>(actions.Size()));
@@ -68,6 +71,8 @@ Throughput Measure(const std::string& id, double seconds, bool render) {
   return t;
 }
 
+Throughput Measure(const std::string& id, double seconds, bool render) { return Measure(Make(id), seconds, render); }
+
 // One line; `reference` (CartPole-v1's steps per CPU second in this run, 0 if none) gives the
 // ratio column, comparable across runs on a shared machine where steps/s are not.
 void Report(std::ostream& out, const std::string& name, const Throughput& t, double reference) {
@@ -93,6 +98,12 @@ void RunEnvBenchmark(std::ostream& out, double seconds_per_case) {
     Report(out, id, t, reference);
   }
   Report(out, "LunarLander-v3 + Render()", Measure("LunarLander-v3", seconds_per_case, true), reference);
+  // Atari games (ALE_ROMS_DIR): above, one emulator frame per step; here whole agent steps of
+  // the DQN/A3C pixel pipeline (4 frames, max-pooled, 84x84 grayscale, 4 stacked, no-op starts)
+  for (const std::string& id : RegisteredIds()) {
+    if (!id.starts_with("ALE/")) continue;
+    Report(out, id + " pixels (4 frames/step)", Measure(MakePixelEnv(id), seconds_per_case, false), reference);
+  }
 }
 
 }  // namespace asyncrl::env

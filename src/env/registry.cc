@@ -4,6 +4,7 @@
 #include "asyncrl/env/registry.h"
 
 #include "asyncrl/env/acrobot.h"
+#include "asyncrl/env/ale.h"
 #include "asyncrl/env/car_racing.h"
 #include "asyncrl/env/cartpole.h"
 #include "asyncrl/env/lunar_lander.h"
@@ -24,6 +25,8 @@ void RegisterBuiltinEnvs() {
   Register(CarRacing::DiscreteSpec(),
            [] { return std::make_unique<CarRacing>(CarRacingOptions{.continuous = false}); });
   minatar::RegisterMinAtarEnvs();
+  // Atari games: the supported ROMs in $ALE_ROMS_DIR (none without the ALE)
+  RegisterAleRomsDir();
 }
 
 }  // namespace asyncrl::env::detail

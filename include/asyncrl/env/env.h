@@ -76,6 +76,11 @@ struct EnvSpec {
   // most games start in one fixed state): check-env's seeded_reset then asks that another
   // seed, or an unseeded Reset, changes the random-play trajectory instead.
   bool deterministic_reset = false;
+  // The first observation after Reset is the same whatever the seed (an Atari cartridge's
+  // power-on state: the ALE's games start deterministically, and randomness comes from
+  // sticky actions and no-op starts around them): check-env's seeded_reset then checks only
+  // that a seed reproduces it, not that other seeds and unseeded resets differ.
+  bool seed_independent_start = false;
 };
 
 class Env {
