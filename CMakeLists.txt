@@ -29,6 +29,19 @@ find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)    # CRC-32 of checkpoint sections, zlib-compressed sections
 find_package(zstd REQUIRED)    # zstd-compressed checkpoint sections (replays)
 
+# MPI (issue 21, docs/DISTRIBUTED.md): optional. On when OpenMPI's C++ bindings are found;
+# without it `asyncrl` is the single-process trainer it always was.
+option(ASYNCRL_WITH_MPI "Build the multi-process (MPI) trainer when MPI is found" ON)
+if(ASYNCRL_WITH_MPI)
+  find_package(MPI COMPONENTS CXX QUIET)
+  if(MPI_CXX_FOUND)
+    message(STATUS "asyncrl: MPI ${MPI_CXX_VERSION} found: multi-process training on")
+  else()
+    message(STATUS "asyncrl: MPI not found: multi-process training off (apt install libopenmpi-dev openmpi-bin)")
+    set(ASYNCRL_WITH_MPI OFF)
+  endif()
+endif()
+
 # warnings and optimisation flags for our own targets only
 add_library(asyncrl_flags INTERFACE)
 # -fno-math-errno: nothing reads errno after math calls, and it lets sqrt vectorise (the
@@ -100,7 +113,14 @@ foreach(area ${ASYNCRL_AREAS})
   list(APPEND ASYNCRL_AREA_OBJECTS $<TARGET_OBJECTS:asyncrl_obj_${area}>)
   list(APPEND ASYNCRL_PRESENT_AREAS ${area})
 endforeach()
+if(ASYNCRL_WITH_MPI)
+  target_link_libraries(asyncrl_obj_runtime PUBLIC MPI::MPI_CXX)
+  target_compile_definitions(asyncrl_obj_runtime PUBLIC ASYNCRL_WITH_MPI=1)
+endif()
 add_library(asyncrl STATIC ${ASYNCRL_AREA_OBJECTS})
+if(ASYNCRL_WITH_MPI)
+  target_link_libraries(asyncrl PUBLIC MPI::MPI_CXX)
+endif()
 add_dependencies(asyncrl_obj_util asyncrl_build_info)
 add_library(asyncrl::asyncrl ALIAS asyncrl)
 target_include_directories(asyncrl PUBLIC
@@ -245,3 +265,23 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/asyncrlConfigVersion.cmak
   COMPATIBILITY SameMinorVersion)  # 0.x: only the same minor version is compatible
 install(FILES ${PROJECT_BINARY_DIR}/asyncrlConfig.cmake ${PROJECT_BINARY_DIR}/asyncrlConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/asyncrl)
+
+# multi-process tests (issue 21, label mpi): mpirun over shared memory and over TCP on
+# loopback, each case with a hard timeout (tests/mpi/mpi_case.sh); off without MPI
+if(ASYNCRL_BUILD_TESTS AND ASYNCRL_WITH_MPI)
+  find_program(ASYNCRL_MPIRUN NAMES mpirun mpiexec)
+  add_executable(test_mpi_ps_arith tests/mpi/ps_arith.cc)
+  target_link_libraries(test_mpi_ps_arith PRIVATE asyncrl asyncrl_flags MPI::MPI_CXX)
+  if(ASYNCRL_MPIRUN)
+    set(mpi_case ${PROJECT_SOURCE_DIR}/tests/mpi/mpi_case.sh)
+    foreach(transport shm tcp)
+      foreach(case ps_arith_np2 ps_arith_np3 a3c_solve_np2 dqn_solve_np2 acer_solve_np2 resume_np2_np3 kill_rank mismatch)
+        add_test(NAME mpi.${transport}.${case}
+          COMMAND ${mpi_case} ${ASYNCRL_MPIRUN} $<TARGET_FILE:asyncrl_cli> $<TARGET_FILE:test_mpi_ps_arith>
+            ${transport} ${case} ${PROJECT_BINARY_DIR}/mpi_scratch/${transport}.${case})
+        set_tests_properties(mpi.${transport}.${case} PROPERTIES LABELS mpi TIMEOUT 180 RUN_SERIAL ON)
+      endforeach()
+    endforeach()
+    add_dependencies(test_mpi_ps_arith asyncrl_cli)
+  endif()
+endif()

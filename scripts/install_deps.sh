@@ -22,6 +22,8 @@ packages=(
   libbenchmark-dev     # bench/
   python3              # scripts/
   python3-matplotlib   # scripts/plot_run.py
+  libopenmpi-dev       # multi-process training (optional: ASYNCRL_WITH_MPI, docs/DISTRIBUTED.md)
+  openmpi-bin          # mpirun, for the mpi tests
 )
 
 missing=()

@@ -21,6 +21,7 @@
 #include "asyncrl/io/run_dir.h"
 #include "asyncrl/nn/bench.h"
 #include "asyncrl/optim/bench.h"
+#include "asyncrl/runtime/distributed.h"
 #include "asyncrl/runtime/eval.h"
 #include "asyncrl/runtime/report.h"
 #include "asyncrl/runtime/scale.h"
@@ -193,7 +194,19 @@ int RunTrain(const TrainArgs& args) {
 
   runtime::CheckRunnable(config);
   runtime::CheckTransfer(config);     // a bad source leaves no run directory either
+  const runtime::World& world = runtime::TheWorld();
+  if (world.size > 1) {
+    // several MPI ranks: rank 0's run directory (the default name has a timestamp), which
+    // only rank 0 writes
+    options.run_dir = runtime::BroadcastFromRoot(options.run_dir);
+    config.runtime.run_dir = runtime::BroadcastFromRoot(config.runtime.run_dir);
+    runtime::CheckSameJob(runtime::Resolve(config));  // before rank 0 creates anything
+    if (world.rank != 0) return runtime::ExitCode(runtime::Train(config, options));
+  }
   io::CreateRunDir(options.run_dir);  // before the banner: an unwritable folder is then the only line
+  if (world.size > 1) {
+    std::fprintf(stderr, "asyncrl train: %d MPI ranks x %d threads\n", world.size, config.runtime.threads);
+  }
   std::fprintf(stderr, "asyncrl train: %s on %s, %d %s, seed %llu -> %s\n", config.algo.c_str(),
                config.env.id.c_str(), config.runtime.threads, config.runtime.threads == 1 ? "thread" : "threads",
                static_cast<unsigned long long>(config.runtime.seed),
@@ -486,6 +499,9 @@ int Main(int argc, char** argv) {
     if (*resume_cmd) {
       if (resume_quiet) resume.console = runtime::TrainOptions::Console::kQuiet;
       else if (resume_plain) resume.console = runtime::TrainOptions::Console::kPlain;
+      if (runtime::TheWorld().size > 1 && runtime::TheWorld().rank != 0) {
+        return runtime::ExitCode(runtime::Resume(resume));  // rank 0 reports the job
+      }
       LoadRunPlugins(resume.run_dir);
       std::fprintf(stderr, "asyncrl resume: %s\n", resume.run_dir.c_str());
       return Finish(runtime::Resume(resume), resume.run_dir, resume.run_dir);

@@ -528,6 +528,25 @@ std::vector<Field> EvalFields() {
   };
 }
 
+std::vector<Field> MpiFields() {
+  using S = In<&Config::mpi>;
+  return {
+      Number("exchange_every_ms", S::At<&MpiConfig::exchange_every_ms>, Closed(1, 60000),
+             "Milliseconds between two exchanges of a rank > 0 with rank 0: it sends the change "
+             "its workers made to its copy of the parameters since the last one (with its steps, "
+             "episodes and loss statistics) and gets the global parameters back. No worker waits "
+             "for it. Shorter: fresher parameters across ranks, more bytes (2 x 4 bytes x "
+             "parameters per exchange); docs/DISTRIBUTED.md has the figures."),
+      Number("peer_timeout_s", S::At<&MpiConfig::peer_timeout_s>, Closed(1, 3600),
+             "A rank not heard from for this many seconds is lost: the job stops with a message "
+             "naming it and exit code 1, without writing a final checkpoint (the newest complete "
+             "one stays). Also bounds how long rank 0 waits for the others at a checkpoint."),
+      Number("start_timeout_s", S::At<&MpiConfig::start_timeout_s>, Closed(1, 86400),
+             "Seconds a rank > 0 waits for rank 0's first answer (rank 0 may still be building "
+             "its workers or reading a large checkpoint) before it gives up."),
+  };
+}
+
 const std::vector<Section>& Sections() {
   static const std::vector<Section> sections = [] {
     std::vector<Section> s = {
@@ -560,6 +579,10 @@ const std::vector<Section>& Sections() {
          "Evaluation during training: rows of RUN_DIR/eval.csv (`asyncrl eval` evaluates a "
          "checkpoint afterwards).",
          EvalFields()},
+        {"mpi",
+         "Several processes (MPI ranks, `mpirun -np R asyncrl train ...`) training one model; "
+         "ignored by a run of one process (docs/DISTRIBUTED.md).",
+         MpiFields()},
     };
     for (Section& section : s) {
       for (Field& f : section.fields) {

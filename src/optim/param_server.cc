@@ -107,6 +107,32 @@ void AverageRacy(float* avg, const float* src, size_t n, float alpha) {
   for (size_t i = 0; i < n; ++i) a[i] = alpha * a[i] + beta * s[i];
 }
 
+ASYNCRL_RACY_BY_DESIGN
+void AddRacy(float* dst, const float* delta, size_t n) {
+  float* __restrict o = dst;
+  const float* __restrict d = delta;
+#pragma GCC ivdep
+  for (size_t i = 0; i < n; ++i) o[i] += d[i];
+}
+
+ASYNCRL_RACY_BY_DESIGN
+void DeltaRacy(float* delta, const float* now, const float* base, size_t n) {
+  float* __restrict o = delta;
+  const float* __restrict a = now;
+  const float* __restrict b = base;
+#pragma GCC ivdep
+  for (size_t i = 0; i < n; ++i) o[i] = a[i] - b[i];
+}
+
+ASYNCRL_RACY_BY_DESIGN
+void RebaseRacy(float* local, const float* pulled, const float* snapshot, size_t n) {
+  float* __restrict o = local;
+  const float* __restrict g = pulled;
+  const float* __restrict s = snapshot;
+#pragma GCC ivdep
+  for (size_t i = 0; i < n; ++i) o[i] = g[i] + (o[i] - s[i]);
+}
+
 namespace {
 float* AllocateOrThrow(size_t n) { return MakeAlignedFloats(n).release(); }
 }  // namespace
@@ -153,7 +179,11 @@ void ParamServer::UpdateAux(int64_t steps_before, int64_t steps_after) {
 }
 
 void ParamServer::CopyIfPeriodPassed(int64_t steps_before, int64_t steps_after) {
-  if (steps_after / aux_options_.period > steps_before / aux_options_.period) CopyRacy(aux_, params_, size_);
+  if (aux_external_) return;
+  if (steps_after / aux_options_.period > steps_before / aux_options_.period) {
+    CopyRacy(aux_, params_, size_);
+    aux_copies_.fetch_add(1, std::memory_order_relaxed);
+  }
 }
 
 void ParamServer::Initialise(const float* params) {

@@ -78,7 +78,7 @@ void Checkpointer::Snapshot(bool paused, io::Checkpoint& c) {
   c.header.global_steps = state_.server.global_steps();
   c.header.updates = state_.server.updates();
   c.header.wall_s = state_.Elapsed();
-  c.header.threads = threads;
+  c.header.threads = comm_ != nullptr ? total_workers_ : threads;
   c.header.metrics_rows = logger_.metrics_rows();
   c.header.episode_rows = logger_.episode_rows();
   std::memcpy(params_bytes_.data(), state_.server.params(), params_bytes_.size());
@@ -92,6 +92,13 @@ void Checkpointer::Snapshot(bool paused, io::Checkpoint& c) {
   c.sections.emplace_back("episodes", state_.episodes.Save(state_.nonfinite_updates.load()));
   if (evaluator_ != nullptr) c.sections.emplace_back("eval", evaluator_->SaveState());
   const int64_t generation = state_.control.pause_generation();
+  if (comm_ != nullptr) {
+    ByteWriter w;
+    w.WriteI32(TheWorld().size);
+    w.WriteI32(threads);
+    c.sections.emplace_back("mpi", w.Take());
+  }
+  first_local_worker_ = c.sections.size();
   for (int i = 0; i < threads; ++i) {
     std::vector<uint8_t> bytes;
     // a worker that had already stopped (or no pause: all stopped) is serialised here
@@ -159,14 +166,29 @@ void Checkpointer::Write(io::Checkpoint& c) {
 void Checkpointer::Periodic() {
   const auto t0 = Clock::now();
   state_.control.PauseAll();
+  Sections remote;
+  if (comm_ != nullptr) {
+    std::string why;
+    if (!comm_->Gather(false, state_.control.pause_generation(), &remote, &why)) {
+      comm_->Release();
+      state_.control.ReleaseAll();
+      std::fprintf(stderr, "asyncrl: warning: checkpoint skipped: %s\n", why.c_str());
+      ++totals_.skipped;
+      ScheduleNext();
+      return;
+    }
+  }
   const auto t_paused = Clock::now();
   io::Checkpoint c;
   try {
     Snapshot(true, c);
   } catch (...) {
+    if (comm_ != nullptr) comm_->Release();
     state_.control.ReleaseAll();
     throw;
   }
+  if (comm_ != nullptr) comm_->Release();
+  for (auto& section : remote) c.sections.push_back(std::move(section));
   // the snapshot is complete: from here the workers may go on (the time the OS then takes
   // to run the woken threads, and to come back to this one, is not part of the pause)
   const auto t_released = Clock::now();
@@ -179,16 +201,26 @@ void Checkpointer::Periodic() {
   params_bytes_ = std::move(c.sections[0].second);
   rmsprop_bytes_ = std::move(c.sections[1].second);
   if (plan_.aux.enabled()) aux_bytes_ = std::move(c.sections[2].second);
-  const size_t first_worker = c.sections.size() - static_cast<size_t>(plan_.config.runtime.threads);
-  for (size_t i = first_worker; i < c.sections.size(); ++i) {
+  const size_t first_worker = first_local_worker_;
+  for (size_t i = first_worker; i < first_worker + static_cast<size_t>(plan_.config.runtime.threads); ++i) {
     links_[i - first_worker]->ReturnSnapshotBuffer(std::move(c.sections[i].second));
   }
   ScheduleNext();
 }
 
 void Checkpointer::Final() {
+  Sections remote;
+  if (comm_ != nullptr) {
+    std::string why;
+    if (!comm_->Gather(true, 0, &remote, &why)) {
+      std::fprintf(stderr, "asyncrl: the final checkpoint is not written (%s); the newest complete one stays%s%s\n",
+                   why.c_str(), totals_.last.empty() ? "" : ": ", totals_.last.c_str());
+      return;
+    }
+  }
   io::Checkpoint c;
   Snapshot(false, c);
+  for (auto& section : remote) c.sections.push_back(std::move(section));
   Write(c);
 }
 

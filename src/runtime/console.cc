@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "asyncrl/util/error.h"
+
 namespace asyncrl::runtime {
 
 std::string HumanCount(double v) {
@@ -44,6 +46,7 @@ std::string StatusLine::Render(const Figures& f) {
                 HumanDuration(f.wall_s).c_str(), HumanCount(static_cast<double>(f.global_steps)).c_str(),
                 HumanCount(f.steps_per_s).c_str(), HumanCount(static_cast<double>(f.episodes)).c_str(), mean,
                 static_cast<double>(f.lr), HumanDuration(eta).c_str());
+  if (f.ranks > 1) return Format("[", f.ranks, " ranks] ", buf);
   return buf;
 }
 

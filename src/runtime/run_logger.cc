@@ -59,6 +59,22 @@ const std::vector<std::string>& EpisodesHeader() {
   return kHeader;
 }
 
+const std::vector<std::string>& EpisodesHeaderWithRank() {
+  static const std::vector<std::string> kHeader = [] {
+    std::vector<std::string> h = EpisodesHeader();
+    h.emplace_back("rank");
+    return h;
+  }();
+  return kHeader;
+}
+
+const std::vector<std::string>& EpisodesHeaderOf(const std::string& path) {
+  std::ifstream in(path);
+  std::string first;
+  if (in && std::getline(in, first) && first == Joined(EpisodesHeaderWithRank())) return EpisodesHeaderWithRank();
+  return EpisodesHeader();
+}
+
 const std::vector<std::string>& MetricsHeaderOf(const std::string& path) {
   std::ifstream in(path);
   std::string first;
@@ -115,13 +131,14 @@ const std::vector<bool>& EpisodeSampler::Choose(size_t n, double dt) {
 
 RunLogger::RunLogger(const io::Config& config, const std::string& run_dir, StatusLine::Mode console, bool resume,
                      int64_t metrics_rows, int64_t episode_rows, double wall_now, int64_t steps_now,
-                     int64_t updates_now)
+                     int64_t updates_now, bool rank_column)
     : config_(config),
       metrics_columns_(resume ? MetricsHeaderOf((fs::path(run_dir) / "metrics.csv").string()).size()
                               : MetricsHeader().size()),
       metrics_((fs::path(run_dir) / "metrics.csv").string(),
                metrics_columns_ == MetricsHeader().size() ? MetricsHeader() : LegacyMetricsHeader(), resume),
-      episodes_((fs::path(run_dir) / "episodes.csv").string(), EpisodesHeader(), resume),
+      episodes_((fs::path(run_dir) / "episodes.csv").string(), rank_column ? EpisodesHeaderWithRank() : EpisodesHeader(),
+                resume),
       status_(console),
       sampler_(config.runtime.episode_log, config.runtime.episode_log_rate,
                DeriveSeed(config.runtime.seed, kStreamEpisodeLog)),
@@ -130,7 +147,8 @@ RunLogger::RunLogger(const io::Config& config, const std::string& run_dir, Statu
       last_wall_(wall_now),
       last_drain_wall_(wall_now),
       last_steps_(steps_now),
-      last_updates_(updates_now) {}
+      last_updates_(updates_now),
+      rank_column_(rank_column) {}
 
 EpisodeBook::Snapshot RunLogger::DrainEpisodes(RunState& state) {
   const double wall = state.Elapsed();
@@ -142,6 +160,11 @@ EpisodeBook::Snapshot RunLogger::DrainEpisodes(RunState& state) {
     interval_returns_.push_back(r.ret);
     interval_length_sum_ += static_cast<double>(r.length);
     if (!keep[i]) continue;
+    if (rank_column_) {
+      episodes_.Row({io::FormatDouble(r.wall_s), std::to_string(r.global_steps), std::to_string(r.worker),
+                     io::FormatDouble(r.ret), std::to_string(r.length), std::to_string(r.rank)});
+      continue;
+    }
     episodes_.Row({io::FormatDouble(r.wall_s), std::to_string(r.global_steps), std::to_string(r.worker),
                    io::FormatDouble(r.ret), std::to_string(r.length)});
   }
@@ -156,6 +179,7 @@ void RunLogger::LogInterval(RunState& state, std::vector<std::unique_ptr<WorkerL
   const EpisodeBook::Snapshot ep = DrainEpisodes(state);
   IntervalStats sum;
   for (auto& link : links) sum.Add(link->TakeStats());
+  if (remote_stats_) sum.Add(remote_stats_());
   const double dt = wall - last_wall_;
   const double rate = dt > 0 ? static_cast<double>(steps - last_steps_) / dt : 0.0;
   const double n = std::max<double>(1.0, static_cast<double>(sum.samples));
@@ -193,6 +217,7 @@ void RunLogger::LogInterval(RunState& state, std::vector<std::unique_ptr<WorkerL
   f.lr = lr;
   f.max_steps = config_.runtime.max_steps;
   f.max_seconds = config_.runtime.max_seconds;
+  f.ranks = ranks_;
   status_.Show(f);
   last_wall_ = wall;
   last_steps_ = steps;

@@ -67,9 +67,9 @@ void RunControl::ReleaseAll() {
   pause_worker_cv_.notify_all();
 }
 
-void EpisodeBook::Finished(int worker, double ret, int64_t length, int64_t steps, double wall_s) {
+void EpisodeBook::Finished(int worker, double ret, int64_t length, int64_t steps, double wall_s, int rank) {
   std::lock_guard<std::mutex> lock(mu_);
-  pending_.push_back({wall_s, steps, worker, ret, length});
+  pending_.push_back({wall_s, steps, worker, ret, length, rank});
   last100_.push_back(ret);
   sum100_ += ret;
   if (last100_.size() > 100) {

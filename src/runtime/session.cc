@@ -62,6 +62,7 @@ Session::Session(const RunPlan& plan, const TrainOptions& options, const io::Che
       resume_what_(CheckResumable(plan, resume, std::move(resume_what))),
       notes_(std::move(notes)),
       dir_(options.run_dir),
+      world_(TheWorld()),
       workers_(static_cast<size_t>(plan.config.runtime.threads)),
       state_(plan.config, plan.num_params, resume != nullptr ? resume->header.wall_s : 0.0),
       // Each worker thread builds its own worker (env, model, buffers) and then waits at the
@@ -81,25 +82,87 @@ Session::Session(const RunPlan& plan, const TrainOptions& options, const io::Che
     // model.init_from: the matched layers of a trained network, before the server (and
     // ACER's average or DQN's target network) starts from these parameters
     InitFromSource(config_, workers_[0]->model(), &notes_);
-    io::CreateRunDir(options_.run_dir);
+    // only rank 0 writes the run directory (a follower's parameters come from rank 0)
+    if (!follower()) io::CreateRunDir(options_.run_dir);
     state_.server.Initialise(workers_[0]->model().params());
   }
-  io::WriteFileAtomic((dir_ / "config.yaml").string(), io::ToYaml(config_));
-  OpenEvaluator();
   for (int i = 0; i < config_.runtime.threads; ++i) {
     links_.push_back(std::make_unique<WorkerLink>(state_, i, config_, plan_.pause_within_iteration, plan_.frozen));
   }
+  if (follower()) {
+    state_.StartClock();
+    OpenComm();
+    return;
+  }
+  io::WriteFileAtomic((dir_ / "config.yaml").string(), io::ToYaml(config_));
+  OpenEvaluator();
   state_.StartClock();
+  // episodes.csv gets a rank column in a run of several ranks (and keeps it once it has one)
+  const std::string episodes_csv = (dir_ / "episodes.csv").string();
+  const bool rank_column =
+      resume_ != nullptr ? &EpisodesHeaderOf(episodes_csv) == &EpisodesHeaderWithRank() : world_.size > 1;
   logger_ = std::make_unique<RunLogger>(config_, options_.run_dir, ConsoleMode(options_.console), resume_ != nullptr,
                                         metrics_rows_, episode_rows_, state_.Elapsed(), state_.server.global_steps(),
-                                        state_.server.updates());
+                                        state_.server.updates(), rank_column);
   checkpointer_ =
       std::make_unique<Checkpointer>(plan_, options_.run_dir, state_, workers_, links_, *logger_, evaluator_.get());
+  OpenComm();
+}
+
+// Ranks > 1: the communication thread; rank 0's logs and checkpoints take in the others'.
+void Session::OpenComm() {
+  if (world_.size <= 1) return;
+  auto save = [this](bool paused, int64_t generation, Sections* out) {
+    const int offset = world_.rank * config_.runtime.threads;
+    for (int i = 0; i < config_.runtime.threads; ++i) {
+      std::vector<uint8_t> bytes;
+      if (!paused || !links_[static_cast<size_t>(i)]->TakeSnapshot(generation, &bytes)) {
+        ByteWriter w;
+        workers_[static_cast<size_t>(i)]->SaveState(w);
+        bytes = w.Take();
+      }
+      out->emplace_back("worker/" + std::to_string(offset + i), std::move(bytes));
+    }
+  };
+  auto stats = [this] {
+    IntervalStats sum;
+    for (auto& link : links_) sum.Add(link->TakeStats());
+    return sum;
+  };
+  comm_ = std::make_unique<Comm>(config_, state_, world_, save, stats);
+  if (!follower()) {
+    logger_->SetRemote(world_.size, [this] { return comm_->TakeRemoteStats(); });
+    checkpointer_->SetRemote(comm_.get(), world_.size * config_.runtime.threads);
+  }
 }
 
 void Session::RestoreWorkers() {
   const int saved = resume_->header.threads;
   const int threads = config_.runtime.threads;
+  if (world_.size > 1 || resume_->Has("mpi")) {
+    // several ranks, now or when saved: the checkpoint's workers by global id (rank *
+    // threads + i), re-dealt over this job's ranks and threads; ids beyond the saved ones
+    // start fresh, saved ones beyond this job's are dropped
+    const int offset = world_.rank * threads;
+    for (int i = 0; i < threads; ++i) {
+      const int id = offset + i;
+      if (id >= saved) break;
+      const auto& bytes = resume_->Section("worker/" + std::to_string(id), resume_what_);
+      ByteReader r(bytes, resume_what_ + " (worker " + std::to_string(id) + ")");
+      workers_[static_cast<size_t>(i)]->RestoreState(r);
+      r.ExpectEnd();
+    }
+    const int total = world_.size * threads;
+    if (world_.rank == 0 && total != saved) {
+      notes_.push_back(Format("ranks x threads: the checkpoint has ", saved, " workers, this job ", world_.size, " x ",
+                              threads, " = ", total, "; workers ",
+                              total > saved ? Format(saved, "..", total - 1, " start fresh")
+                                            : Format(total, "..", saved - 1, " are dropped"),
+                              " (global worker id = rank x threads + i; parameters, RMSProp statistics and "
+                              "counters carry over)"));
+    }
+    return;
+  }
   for (int i = 0; i < std::min(saved, threads); ++i) {
     const auto& bytes = resume_->Section("worker/" + std::to_string(i), resume_what_);
     ByteReader r(bytes, resume_what_ + " (worker " + std::to_string(i) + ")");
@@ -128,9 +191,11 @@ void Session::RestoreState() {
   }
   state_.server.SetCounters(h.global_steps, h.updates);
   state_.nonfinite_updates.store(state_.episodes.Restore(resume_->Section("episodes", resume_what_), resume_what_));
+  if (follower()) return;  // rank 0 keeps the logs
   const std::string metrics = (dir_ / "metrics.csv").string();
   metrics_rows_ = io::TruncateCsv(metrics, MetricsHeaderOf(metrics), h.metrics_rows);
-  episode_rows_ = io::TruncateCsv((dir_ / "episodes.csv").string(), EpisodesHeader(), h.episode_rows);
+  const std::string episodes = (dir_ / "episodes.csv").string();
+  episode_rows_ = io::TruncateCsv(episodes, EpisodesHeaderOf(episodes), h.episode_rows);
   if (episode_rows_ < h.episode_rows) {
     notes_.push_back(Format("episodes.csv had ", episode_rows_, " of the checkpoint's ", h.episode_rows, " rows"));
   }
@@ -172,19 +237,22 @@ void Session::OpenEvaluator() {
 }
 
 void Session::StartWorkers() {
-  signals_ = std::make_unique<SignalGuard>(options_.handle_signals);
+  signals_ = std::make_unique<SignalGuard>(options_.handle_signals, world_.size > 1);
   // a resumed run may already be past a limit
   state_.CheckStepLimit(state_.server.global_steps());
   if (config_.runtime.stop_on_target && state_.episodes.solved()) state_.control.RequestStop(StopReason::kTarget);
   if (config_.runtime.max_seconds > 0 && state_.Elapsed() >= config_.runtime.max_seconds) {
     state_.control.RequestStop(StopReason::kMaxSeconds);
   }
+  // a follower's first exchange: its parameters and counters become the global ones
+  if (comm_) comm_->Start();
   pool_.Start([this](int i) { RunWorkerLoop(state_, *links_[i], *workers_[i], i); },
               [this] {
                 state_.control.RequestStop(StopReason::kError);
                 state_.control.ReleaseAll();
               });
   if (evaluator_) evaluator_->Start();
+  if (follower()) return;
   for (const auto& n : notes_) std::fprintf(stderr, "asyncrl: %s\n", n.c_str());
   checkpointer_->CheckSpaceAtStart();
 }
@@ -200,6 +268,7 @@ void Session::MainLoop() {
       state_.control.RequestStop(StopReason::kMaxSeconds);
     }
     if (state_.control.stopping()) break;
+    if (follower()) continue;  // rank 0 logs and checkpoints for the job
     if (Clock::now() >= next_log) {
       logger_->LogInterval(state_, links_, false);
       next_log += log_every;
@@ -221,6 +290,13 @@ TrainResult Session::Run() {
 
 TrainResult Session::Finish() {
   pool_.Join();
+  if (follower()) {
+    // the last exchange carries this rank's workers to rank 0's final checkpoint
+    comm_->Finish();
+    MarkSessionEnded();
+    signals_.reset();
+    return Collect();
+  }
   // the evaluator evaluates a multiple passed but not yet evaluated, with the final
   // parameters, unless the run was interrupted or failed
   if (evaluator_) {
@@ -230,14 +306,24 @@ TrainResult Session::Finish() {
   logger_->LogInterval(state_, links_, true);
   logger_->FinishConsole();
   checkpointer_->Final();
+  if (comm_) {
+    comm_->Finish();
+    MarkSessionEnded();
+  }
   signals_.reset();
-  const TrainResult result = Collect();
+  TrainResult result = Collect();
+  if (comm_) result.distributed = comm_->Figures();
   WriteSummary(options_.run_dir, config_, plan_.model_signature, resume_ != nullptr, result);
   return result;
 }
 
 void Session::Abort(const std::string& error) {
   pool_.StopAndJoin();
+  if (comm_) comm_->Finish();
+  if (follower()) {
+    signals_.reset();
+    return;
+  }
   if (evaluator_) evaluator_->Stop(false);
   logger_->FinishConsole();
   signals_.reset();
@@ -271,6 +357,9 @@ TrainResult Session::Collect() {
   r.steps_per_s = session_s > 0 ? static_cast<double>(r.global_steps - steps_before) / session_s : 0.0;
   r.updates_per_s = session_s > 0 ? static_cast<double>(r.updates - updates_before) / session_s : 0.0;
   r.threads = config_.runtime.threads;
+  r.stop_reason = StopName(state_.control.reason());
+  r.error = state_.control.error();
+  if (follower()) return r;  // rank 0 reports the job
   const IntervalStats& stats = logger_->session_stats();
   r.staleness_mean = stats.StalenessMean();
   r.staleness_p95 = stats.StalenessQuantile(0.95);

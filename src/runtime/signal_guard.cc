@@ -11,7 +11,7 @@ extern "C" void OnStopSignal(int signum) { g_signal.store(signum, std::memory_or
 
 }  // namespace
 
-SignalGuard::SignalGuard(bool active) : active_(active) {
+SignalGuard::SignalGuard(bool active, bool usr1) : active_(active), usr1_(active && usr1) {
   if (!active_) return;
   g_signal.store(0);
   struct sigaction sa {};
@@ -19,12 +19,14 @@ SignalGuard::SignalGuard(bool active) : active_(active) {
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, &old_int_);
   sigaction(SIGTERM, &sa, &old_term_);
+  if (usr1_) sigaction(SIGUSR1, &sa, &old_usr1_);
 }
 
 SignalGuard::~SignalGuard() {
   if (!active_) return;
   sigaction(SIGINT, &old_int_, nullptr);
   sigaction(SIGTERM, &old_term_, nullptr);
+  if (usr1_) sigaction(SIGUSR1, &old_usr1_, nullptr);
 }
 
 int SignalGuard::received() const { return active_ ? g_signal.load(std::memory_order_relaxed) : 0; }

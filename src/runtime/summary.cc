@@ -50,6 +50,25 @@ std::string SummaryJson(const io::Config& config, const std::string& model_signa
       .Add("stop_reason", result.stop_reason)
       .Add("params_sha256", result.params_sha256);
   AddTransferSummary(summary, config);
+  if (const DistributedFigures& d = result.distributed; d.ranks > 1) {
+    // several MPI ranks (docs/DISTRIBUTED.md): `threads` above is per rank
+    summary.Add("ranks", d.ranks)
+        .Add("threads_per_rank", d.threads_per_rank)
+        .Add("total_workers", d.ranks * d.threads_per_rank)
+        .Add("rank_steps_per_s", d.rank_steps_per_s)
+        .Add("rank_bytes_per_s", d.rank_bytes_per_s)
+        .Add("rank_comm_cpu_share", d.rank_comm_cpu_share)
+        .Add("rank_exchange_ms", d.rank_exchange_ms)
+        .Add("cross_rank_staleness_mean", d.cross_rank_staleness_mean)
+        .Add("cross_rank_staleness_p95", d.cross_rank_staleness_p95)
+        .Add("cross_rank_staleness_max", d.cross_rank_staleness_max)
+        .Add("exchanges", d.exchanges)
+        .Add("bytes_exchanged", d.bytes_exchanged)
+        .Add("exchange_every_ms", d.exchange_every_ms)
+        // workers never call MPI: their time on communication is zero by construction; the
+        // cost is the communication thread's CPU (rank_comm_cpu_share) and the checkpoint waits
+        .Add("worker_comm_s", 0.0);
+  }
   if (!result.error.empty()) summary.Add("error", result.error);
   // the build and machine that trained this session (report.md shows them)
   const Provenance& build = ThisBuild();

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <span>
 #include <memory>
 #include <string>
 #include <vector>
@@ -12,6 +15,7 @@
 #include "asyncrl/env/env.h"
 #include "asyncrl/io/checkpoint.h"
 #include "asyncrl/nn/model.h"
+#include "asyncrl/runtime/distributed.h"
 #include "asyncrl/runtime/factory.h"
 #include "asyncrl/runtime/session.h"
 #include "asyncrl/runtime/transfer.h"
@@ -28,7 +32,23 @@ TrainResult RunSession(const io::Config& config, const TrainOptions& options, co
                        const std::string& resume_what, std::vector<std::string> notes) {
   // the workers are the parallelism: OpenCV (pixel preprocessing) runs on the calling thread
   cv::setNumThreads(0);
-  const RunPlan plan = MakeRunPlan(config);
+  RunPlan plan = MakeRunPlan(config);
+  const World& world = TheWorld();
+  if (world.size > 1) {
+    CheckSameJob(config);
+    if (world.rank != 0) {
+      // rank 0 decides when the job stops, checkpoints and evaluates: a follower stops when
+      // rank 0 tells it (or on its own error or signal)
+      io::Config& c = plan.config;
+      c.runtime.max_steps = 0;
+      c.runtime.max_seconds = 0.0;
+      c.runtime.target_return = NAN;
+      c.runtime.stop_on_target = false;
+      c.eval.every_steps = 0;
+      c.checkpoint.every_seconds = 0.0;
+      c.checkpoint.every_steps = 0;
+    }
+  }
   Session session(plan, options, resume, resume_what, std::move(notes));
   return session.Run();
 }
@@ -83,7 +103,26 @@ bool IsRunLengthKey(const std::string& key) {
          key == "runtime.stop_on_target" || key == "runtime.threads";
 }
 
+namespace {
+// A follower rank's part of `resume`: rank 0 has found the checkpoint and the config it
+// resumes with (RUN_DIR need not be on this rank's disk) and sends both.
+TrainResult ResumeFollower(const ResumeOptions& options) {
+  const std::string yaml = BroadcastFromRoot({});
+  const std::string what = BroadcastFromRoot({});
+  const std::string file = BroadcastFromRoot({});
+  const io::Config config = io::ParseConfig(yaml, what + " (config from rank 0)");
+  const io::Checkpoint ckpt = io::DecodeCheckpoint(
+      std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(file.data()), file.size()), what + " (from rank 0)");
+  TrainOptions train;
+  train.run_dir = options.run_dir;
+  train.console = options.console;
+  train.handle_signals = options.handle_signals;
+  return RunSession(config, train, &ckpt, what, {});
+}
+}  // namespace
+
 TrainResult Resume(const ResumeOptions& options) {
+  if (TheWorld().size > 1 && TheWorld().rank != 0) return ResumeFollower(options);
   std::error_code ec;
   const fs::path dir(options.run_dir);
   if (!fs::is_directory(dir, ec)) throw InputError("run directory '" + options.run_dir + "' does not exist");
@@ -136,7 +175,15 @@ TrainResult Resume(const ResumeOptions& options) {
   train.run_dir = options.run_dir;
   train.console = options.console;
   train.handle_signals = options.handle_signals;
-  return RunSession(Resolve(config), train, &ckpt, what, notes);
+  const io::Config resolved = Resolve(config);
+  if (TheWorld().size > 1) {
+    BroadcastFromRoot(io::ToYaml(resolved));
+    BroadcastFromRoot(what);
+    std::ifstream in(path, std::ios::binary);
+    const std::string file((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    BroadcastFromRoot(file);
+  }
+  return RunSession(resolved, train, &ckpt, what, notes);
 }
 
 }  // namespace asyncrl::runtime

@@ -143,6 +143,14 @@ struct EvalConfig {
   uint64_t seed = 0;  // start states as `asyncrl eval --seed` draws them
 };
 
+// Multi-process training (runtime/distributed.h, docs/DISTRIBUTED.md): used only when the
+// job runs on more than one MPI rank (`mpirun -np R asyncrl train ...`).
+struct MpiConfig {
+  double exchange_every_ms = 20.0;  // a follower's exchange with rank 0
+  double peer_timeout_s = 10.0;     // silence after which a rank is lost
+  double start_timeout_s = 120.0;   // the first exchange (rank 0 still building its workers)
+};
+
 struct Config {
   std::string algo = "a3c";
   EnvConfig env;
@@ -154,6 +162,7 @@ struct Config {
   RuntimeConfig runtime;
   CheckpointConfig checkpoint;
   EvalConfig eval;
+  MpiConfig mpi;
 };
 
 // Parses YAML text (source names the file in messages), then applies "key.path=value"

@@ -110,6 +110,19 @@ class ParamServer {
   }
   int64_t global_steps() const { return counters_.global_steps.load(std::memory_order_relaxed); }
   int64_t updates() const { return counters_.updates.load(std::memory_order_relaxed); }
+  // Multi-rank runs (runtime/distributed.h): steps and updates other ranks made, added to
+  // this rank's counters without any aux copy (rank 0 uses AddSteps for followers' steps,
+  // which makes the target copy every rank then receives).
+  void AddForeign(int64_t env_steps, int64_t updates) {
+    counters_.updates.fetch_add(updates, std::memory_order_relaxed);
+    counters_.global_steps.fetch_add(env_steps, std::memory_order_relaxed);
+  }
+  // The number of periodic aux copies made so far (atomic): a follower rank asks rank 0 for
+  // the target network when its own count is behind.
+  int64_t aux_copies() const { return aux_copies_.load(std::memory_order_relaxed); }
+  // A follower rank: the periodic copy is never made here; the aux vector is rank 0's copy,
+  // written by the communication thread (SetAuxExternal before workers start).
+  void SetAuxExternal(bool external) { aux_external_ = external; }
   void SetCounters(int64_t global_steps, int64_t updates) {
     counters_.global_steps.store(global_steps, std::memory_order_relaxed);
     counters_.updates.store(updates, std::memory_order_relaxed);
@@ -134,6 +147,8 @@ class ParamServer {
     std::atomic<int64_t> updates{0};
   };
   Counters counters_;
+  std::atomic<int64_t> aux_copies_{0};  // atomic: periodic copies made
+  bool aux_external_ = false;           // immutable once workers run
 };
 
 // The element-wise kernels, exposed for the benchmark and tests.
@@ -145,6 +160,16 @@ void ApplyAtomicRef(float* params, float* square_avg, const float* grad, size_t 
 void CopyRacy(float* dst, const float* src, size_t n);
 // avg <- alpha * avg + (1 - alpha) * src
 void AverageRacy(float* avg, const float* src, size_t n, float alpha);
+// Multi-rank exchange kernels (runtime/distributed.h), racy by design like Apply: the
+// workers of the rank go on applying while they run.
+// dst += delta
+void AddRacy(float* dst, const float* delta, size_t n);
+// delta = now - base
+void DeltaRacy(float* delta, const float* now, const float* base, size_t n);
+// local = pulled + (local - snapshot): the global parameters replace the snapshot of the
+// local ones the delta was taken from, and the local updates made since the snapshot are
+// kept (with none, local becomes exactly the pulled parameters)
+void RebaseRacy(float* local, const float* pulled, const float* snapshot, size_t n);
 
 // Learning rate at global step t: constant, or linear from lr at t = 0 to 0 at t = horizon;
 // times t / warmup while t < warmup (warmup 0: no warm-up).

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "asyncrl/algo/worker.h"
+#include "asyncrl/runtime/distributed.h"
 #include "asyncrl/runtime/factory.h"
 #include "asyncrl/runtime/periodic_eval.h"
 #include "asyncrl/runtime/run_logger.h"
@@ -48,6 +49,15 @@ class Checkpointer {
 
   const CheckpointTotals& totals() const { return totals_; }
 
+  // Rank 0 of several (runtime/distributed.h): every checkpoint also holds the other ranks'
+  // workers (sections worker/<rank * threads + i>, total_workers in all), gathered with their
+  // last deltas applied while this rank's workers wait; a checkpoint that cannot gather
+  // every rank is not written.
+  void SetRemote(Comm* comm, int total_workers) {
+    comm_ = comm;
+    total_workers_ = total_workers;
+  }
+
  private:
   // copies the state into c (workers paused or stopped)
   void Snapshot(bool paused, io::Checkpoint& c);
@@ -75,6 +85,9 @@ class Checkpointer {
   bool warned_short_ = false;
   std::chrono::steady_clock::time_point last_skip_warning_{};
   CheckpointTotals totals_;
+  Comm* comm_ = nullptr;
+  int total_workers_ = 0;
+  size_t first_local_worker_ = 0;  // index of worker/0's section in the last snapshot
 };
 
 }  // namespace asyncrl::runtime

@@ -21,6 +21,7 @@ class StatusLine {
     float lr = 0.0f;
     int64_t max_steps = 0;
     double max_seconds = 0.0;
+    int ranks = 1;  // MPI ranks training the model; > 1 is shown
   };
 
   explicit StatusLine(Mode mode, std::FILE* out = stderr);

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,11 @@ namespace asyncrl::runtime {
 const std::vector<std::string>& MetricsHeader();
 const std::vector<std::string>& LegacyMetricsHeader();
 const std::vector<std::string>& EpisodesHeader();
+// episodes.csv of a run of several MPI ranks: EpisodesHeader() and a `rank` column at the end
+const std::vector<std::string>& EpisodesHeaderWithRank();
+// The header episodes.csv at path has: with the rank column if its first line is that one,
+// else EpisodesHeader() (for TruncateCsv to check)
+const std::vector<std::string>& EpisodesHeaderOf(const std::string& path);
 // The header metrics.csv at path has: the legacy one if its first line is that, else the
 // current one (a missing or different file: the current one, for TruncateCsv to reject).
 const std::vector<std::string>& MetricsHeaderOf(const std::string& path);
@@ -61,7 +67,15 @@ class RunLogger {
   // resume: metrics_rows and episode_rows are the rows the files keep (cut back to the
   // checkpoint's); the files are appended to
   RunLogger(const io::Config& config, const std::string& run_dir, StatusLine::Mode console, bool resume,
-            int64_t metrics_rows, int64_t episode_rows, double wall_now, int64_t steps_now, int64_t updates_now);
+            int64_t metrics_rows, int64_t episode_rows, double wall_now, int64_t steps_now, int64_t updates_now,
+            bool rank_column = false);
+
+  // Rank 0 of several: the other ranks' statistics join every interval's (metrics.csv
+  // aggregates all ranks), and the status line shows the ranks.
+  void SetRemote(int ranks, std::function<IntervalStats()> remote_stats) {
+    ranks_ = ranks;
+    remote_stats_ = std::move(remote_stats);
+  }
 
   // Drains the finished episodes into episodes.csv (and the interval's statistics).
   EpisodeBook::Snapshot DrainEpisodes(RunState& state);
@@ -93,6 +107,9 @@ class RunLogger {
   std::vector<double> interval_returns_;   // every episode of the interval
   double interval_length_sum_ = 0.0;
   IntervalStats session_stats_;
+  const bool rank_column_;
+  int ranks_ = 1;
+  std::function<IntervalStats()> remote_stats_;
 };
 
 }  // namespace asyncrl::runtime

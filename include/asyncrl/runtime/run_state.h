@@ -73,6 +73,7 @@ struct EpisodeRow {
   int worker;
   double ret;
   int64_t length;
+  int rank = 0;  // the MPI rank whose worker it was (runtime/distributed.h)
 };
 
 // Finished episodes: the exact running mean of the last 100 returns, when the target was
@@ -84,7 +85,8 @@ class EpisodeBook {
   EpisodeBook(double target, bool stop_on_target, RunControl& control)
       : target_(target), stop_on_target_(stop_on_target), control_(control) {}
 
-  void Finished(int worker, double ret, int64_t length, int64_t steps, double wall_s);
+  // rank: the MPI rank of the worker (0 in a single-process run)
+  void Finished(int worker, double ret, int64_t length, int64_t steps, double wall_s, int rank = 0);
 
   struct Snapshot {
     int64_t episodes = 0;

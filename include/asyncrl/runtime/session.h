@@ -19,6 +19,7 @@
 
 #include "asyncrl/io/checkpoint.h"
 #include "asyncrl/runtime/checkpointer.h"
+#include "asyncrl/runtime/distributed.h"
 #include "asyncrl/runtime/factory.h"
 #include "asyncrl/runtime/periodic_eval.h"
 #include "asyncrl/runtime/run_logger.h"
@@ -52,6 +53,9 @@ class Session {
   // after an I/O failure: workers and evaluator stopped, summary.json attempted
   void Abort(const std::string& error);
   TrainResult Collect();
+  // a multi-rank session (runtime/distributed.h): this rank's communication thread
+  void OpenComm();
+  bool follower() const { return world_.size > 1 && world_.rank != 0; }
 
   const RunPlan& plan_;
   const io::Config& config_;
@@ -60,6 +64,7 @@ class Session {
   const std::string resume_what_;
   std::vector<std::string> notes_;
   const std::filesystem::path dir_;
+  const World world_;  // one rank: the single-process session, unchanged
 
   std::vector<std::unique_ptr<algo::Worker>> workers_;  // built by the pool's threads
   RunState state_;
@@ -69,6 +74,7 @@ class Session {
   std::unique_ptr<RunLogger> logger_;
   std::unique_ptr<Checkpointer> checkpointer_;
   std::unique_ptr<SignalGuard> signals_;
+  std::unique_ptr<Comm> comm_;  // ranks > 1 only; joined before the pool is destroyed
   WorkerPool pool_;  // last: destroyed first
 };
 

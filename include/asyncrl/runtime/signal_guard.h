@@ -10,7 +10,10 @@ namespace asyncrl::runtime {
 class SignalGuard {
  public:
   // active = false: a guard that does nothing (TrainOptions::handle_signals off)
-  explicit SignalGuard(bool active);
+  // usr1: SIGUSR1 stops the session too (a job of several MPI ranks: mpirun forwards
+  // SIGUSR1 to every rank, while a SIGTERM or SIGINT to mpirun makes it end the job itself;
+  // docs/DISTRIBUTED.md, scripts/mpirun.sh)
+  explicit SignalGuard(bool active, bool usr1 = false);
   ~SignalGuard();
   SignalGuard(const SignalGuard&) = delete;
   SignalGuard& operator=(const SignalGuard&) = delete;
@@ -22,6 +25,8 @@ class SignalGuard {
   bool active_;
   struct sigaction old_int_ {};
   struct sigaction old_term_ {};
+  bool usr1_ = false;
+  struct sigaction old_usr1_ {};
 };
 
 }  // namespace asyncrl::runtime

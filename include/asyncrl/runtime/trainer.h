@@ -27,6 +27,23 @@ struct TrainOptions {
   bool handle_signals = true;  // SIGINT/SIGTERM stop the run gracefully
 };
 
+// What summary.json records about a session of several MPI ranks (runtime/distributed.h);
+// ranks == 1: a single-process run, none of it is written.
+struct DistributedFigures {
+  int ranks = 1;
+  int threads_per_rank = 0;
+  std::vector<double> rank_steps_per_s;     // each rank's own env steps per second
+  std::vector<double> rank_bytes_per_s;     // bytes of each follower's exchanges, both directions
+  std::vector<double> rank_comm_cpu_share;  // CPU seconds of each rank's communication thread / wall seconds
+  std::vector<double> rank_exchange_ms;     // mean round trip of a follower's exchange
+  // global updates applied by others between a follower's pull of the parameters and the
+  // application of its delta (one sample per exchange)
+  double cross_rank_staleness_mean = 0.0, cross_rank_staleness_p95 = 0.0, cross_rank_staleness_max = 0.0;
+  int64_t exchanges = 0;
+  int64_t bytes_exchanged = 0;  // all followers, both directions
+  double exchange_every_ms = 0.0;
+};
+
 struct TrainResult {
   bool solved = false;
   double solved_at_s = 0.0;
@@ -61,6 +78,7 @@ struct TrainResult {
   // the process's peak resident set size in MiB (getrusage), read as the run ends and
   // before the report is drawn; in a process that ran several trainers, the peak of all
   double peak_rss_mb = 0.0;
+  DistributedFigures distributed;  // ranks > 1 only
 };
 
 // `asyncrl resume`: the run-length keys that may change, everything else comes from
