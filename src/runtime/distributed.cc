@@ -1,12 +1,16 @@
 #include "asyncrl/runtime/distributed.h"
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cerrno>
 #include <cstring>
 #include <stdexcept>
 
@@ -152,6 +156,18 @@ int ReceiveBytes(std::vector<uint8_t>* bytes, int from, int tag, double timeout_
 }
 #endif
 
+// The communication thread is latency-bound and nearly idle: on a node whose cores the
+// workers keep busy, each of its wake-ups otherwise waits behind them for a time slice (an
+// exchange round trip of ~250 ms instead of ~1 ms on this 2-core machine under load). It
+// asks for a nice value 10 below the workers'; without the privilege to lower it (not root,
+// no CAP_SYS_NICE) it stays where it is, which is only slower.
+void RaiseThreadPriority() {
+  const auto tid = static_cast<id_t>(syscall(SYS_gettid));
+  errno = 0;
+  const int nice_now = getpriority(PRIO_PROCESS, tid);
+  if (errno == 0) setpriority(PRIO_PROCESS, tid, std::max(-20, nice_now - 10));
+}
+
 }  // namespace
 
 // ---- the world ----
@@ -290,7 +306,10 @@ void Comm::Start() {
   if (leader()) {
     steps_start_ = state_.server.global_steps();
     for (auto& p : peers_) p.last_heard = session_start_;
-    thread_ = std::thread([this] { LeaderLoop(); });
+    thread_ = std::thread([this] {
+      RaiseThreadPriority();
+      LeaderLoop();
+    });
     return;
   }
   // the first exchange, before the workers start: nothing to send yet, the global
@@ -304,7 +323,10 @@ void Comm::Start() {
     throw std::runtime_error(Format("rank ", world_.rank, ": rank 0 did not answer within mpi.start_timeout_s = ",
                                     config_.mpi.start_timeout_s, " s"));
   }
-  thread_ = std::thread([this] { FollowerLoop(); });
+  thread_ = std::thread([this] {
+    RaiseThreadPriority();
+    FollowerLoop();
+  });
 #endif
 }
 

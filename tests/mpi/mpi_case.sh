@@ -76,9 +76,14 @@ case $case in
   resume_np2_np3)
     # 2 ranks, stopped by SIGTERM to the launcher (scripts/mpirun.sh): one checkpoint of the
     # whole job, exit 130; resumed with 2 ranks, then with 3 (workers 8..11 start fresh)
-    timeout -k 5 60 "$src/scripts/mpirun.sh" -np 2 "${btl[@]}" "$asyncrl" train "$src/configs/cartpole_a3c.yaml" \
+    # no `timeout` around the launcher: timeout signals its whole process group, mpirun
+    # included, and a SIGTERM straight to mpirun is what the launcher is there to avoid;
+    # a watchdog of our own instead
+    "$src/scripts/mpirun.sh" -np 2 "${btl[@]}" "$asyncrl" train "$src/configs/cartpole_a3c.yaml" \
       --threads 4 --target-return 1e9 --max-seconds 40 --quiet --run-dir "$scratch/run" >>"$log" 2>&1 &
     pid=$!
+    (sleep 90 && kill -KILL "$pid" 2>/dev/null) &
+    watchdog=$!
     for _ in $(seq 1 100); do
       [ -s "$scratch/run/metrics.csv" ] && [ "$(wc -l <"$scratch/run/metrics.csv")" -ge 3 ] && break
       sleep 0.2
@@ -86,16 +91,17 @@ case $case in
     kill -TERM "$pid"
     wait "$pid"
     rc=$?
+    kill "$watchdog" 2>/dev/null
     [ "$rc" -eq 130 ] || fail "SIGTERM: exit $rc, expected 130"
     [ "$(json "$scratch/run/summary.json" stop_reason)" = signal ] || fail "stop_reason"
     "$asyncrl" inspect "$scratch/run" >"$scratch/inspect1.txt" || fail "checkpoint after SIGTERM does not load"
     grep -q "threads: 8" "$scratch/inspect1.txt" || fail "checkpoint does not hold 2 x 4 workers"
     steps1=$(json "$scratch/run/summary.json" global_steps)
-    run 2 60 "$asyncrl" resume "$scratch/run" --max-seconds 1 --quiet
+    run 2 60 "$asyncrl" resume "$scratch/run" --max-steps $((steps1 + 200000)) --quiet
     [ "$rc" -eq 0 ] || fail "resume with 2 ranks: exit $rc"
     steps2=$(json "$scratch/run/summary.json" global_steps)
     [ "$steps2" -gt "$steps1" ] || fail "resume did not continue ($steps1 -> $steps2)"
-    run 3 60 "$asyncrl" resume "$scratch/run" --max-seconds 1 --quiet
+    run 3 60 "$asyncrl" resume "$scratch/run" --max-steps $((steps2 + 200000)) --quiet
     [ "$rc" -eq 0 ] || fail "resume with 3 ranks: exit $rc"
     grep -q "workers 8..11 start fresh" "$log" || fail "no re-deal note"
     [ "$(json "$scratch/run/summary.json" ranks)" = 3 ] || fail "summary ranks after resume with 3"
@@ -116,7 +122,8 @@ case $case in
     done
     [ -s "$scratch/run/checkpoints/latest" ] || fail "no checkpoint within 30 s"
     victim=""
-    for p in $(pgrep -P "$pid"); do
+    launcher=$(pgrep -P "$pid" -x mpirun)
+    for p in $(pgrep -P "$launcher"); do
       if tr '\0' '\n' <"/proc/$p/environ" 2>/dev/null | grep -qx OMPI_COMM_WORLD_RANK=1; then victim=$p; fi
     done
     [ -n "$victim" ] || fail "rank 1 not found among mpirun's children"
@@ -129,8 +136,10 @@ case $case in
     python3 -c "import sys; sys.exit(float(sys.argv[1]) > 30)" "$ended" || fail "the job took $ended s to end"
     grep -q "rank 1" "$log" || fail "no message naming rank 1"
     "$asyncrl" inspect "$scratch/run" >"$scratch/inspect.txt" || fail "the newest checkpoint does not load"
-    run 2 60 "$asyncrl" resume "$scratch/run" --max-seconds 1 --quiet
+    ckpt_steps=$(sed -n 's/^global_steps: //p' "$scratch/inspect.txt")
+    run 2 60 "$asyncrl" resume "$scratch/run" --max-steps $((ckpt_steps + 200000)) --quiet
     [ "$rc" -eq 0 ] || fail "resume after the kill: exit $rc"
+    [ "$(json "$scratch/run/summary.json" stop_reason)" = max_steps ] || fail "resumed run did not reach max_steps"
     echo "kill_rank: job ended $ended s after SIGKILL on rank 1 (exit non-zero), resumed from $(head -1 "$scratch/run/checkpoints/latest" 2>/dev/null)"
     grep -m1 "rank 1" "$log"
     ;;
