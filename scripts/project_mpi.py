@@ -9,7 +9,8 @@ are to be checked on a real cluster.
   node compute   16 worker threads on 16 cores at the measured per-thread rate, minus the
                  core share the rank's communication thread takes
   follower       one exchange every E ms: 2 x 4 x params bytes (+ 1 KB of counters, episodes,
-                 statistics); its thread's CPU per exchange measured
+                 statistics); its thread takes a measured constant share of a core (it
+                 polls: --comm-share)
   rank 0         handles every follower's exchange in one thread: busy = (R-1)/E' x cost;
                  when that would pass one core, or its NIC's bandwidth, the exchanges slow
                  down: E' = max(E, (R-1) x cost, (R-1) x bytes / bandwidth)
@@ -19,7 +20,7 @@ are to be checked on a real cluster.
                  growth of steps to target per 1000 updates of staleness (0: none assumed)
 
 Usage: project_mpi.py --thread-rate STEPS_PER_S --steps-per-update U --params N
-       [--exchange-ms 20] [--follower-cost-us C] [--leader-cost-us C] [--latency-us 5]
+       [--exchange-ms 20] [--comm-share 0.08] [--leader-cost-us C] [--latency-us 5]
        [--bandwidth-gbit 100] [--steps-to-target S] [--k 0] [--cores 16]
 """
 import argparse
@@ -31,7 +32,7 @@ def main():
     p.add_argument("--steps-per-update", type=float, required=True, help="env steps per update (t_max)")
     p.add_argument("--params", type=int, required=True)
     p.add_argument("--exchange-ms", type=float, default=20.0)
-    p.add_argument("--follower-cost-us", type=float, required=True, help="CPU us of a follower's exchange (its side)")
+    p.add_argument("--comm-share", type=float, required=True, help="core share of a rank's communication thread (measured)")
     p.add_argument("--leader-cost-us", type=float, required=True, help="CPU us rank 0 spends on one exchange")
     p.add_argument("--latency-us", type=float, default=5.0)
     p.add_argument("--bandwidth-gbit", type=float, default=100.0)
@@ -53,8 +54,8 @@ def main():
         e = a.exchange_ms * 1e-3
         if followers > 0:
             e = max(e, followers * a.leader_cost_us * 1e-6, followers * bytes_per_exchange / bandwidth)
-        leader_busy = followers / e * a.leader_cost_us * 1e-6 if followers else 0.0
-        follower_busy = (a.follower_cost_us * 1e-6) / e if followers else 0.0
+        leader_busy = (a.comm_share + followers / e * a.leader_cost_us * 1e-6) if followers else 0.0
+        follower_busy = a.comm_share if followers else 0.0
         # each communication thread takes its busy share of one core from the workers
         rate = (a.cores - min(leader_busy, 1.0)) * a.thread_rate
         rate += followers * (a.cores - min(follower_busy, 1.0)) * a.thread_rate

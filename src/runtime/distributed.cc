@@ -6,17 +6,17 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <cerrno>
 #include <cstring>
 #include <stdexcept>
 
 #include "asyncrl/optim/param_server.h"
-#include "asyncrl/util/byte_io.h"
 #include "asyncrl/util/build_info.h"
+#include "asyncrl/util/byte_io.h"
 #include "asyncrl/util/error.h"
 #include "asyncrl/util/sha256.h"
 
@@ -256,7 +256,8 @@ void CheckSameOnAllRanks(const std::string& what, const std::string& value) {
     if (all[static_cast<size_t>(r)] != 0) ranks += (ranks.empty() ? "" : ", ") + std::to_string(r);
   }
   if (!ranks.empty()) {
-    throw InputError(Format("rank ", ranks, " started with a different ", what, " than rank 0 (every rank must run the "
+    throw InputError(Format("rank ", ranks, " started with a different ", what,
+                            " than rank 0 (every rank must run the "
                             "same build with the same config and options)"));
   }
 #else
@@ -679,8 +680,8 @@ void Comm::SendDown(int to) {
   w.WriteString(stop != StopReason::kNone ? state_.control.error() : std::string());
   w.WriteI64(requested);
   const int64_t copies = server.aux_copies();
-  const bool send_aux = server.has_aux() && server.aux_options().kind == optim::AuxOptions::Kind::kPeriodicCopy &&
-                        copies != peer_aux;
+  const bool send_aux =
+      server.has_aux() && server.aux_options().kind == optim::AuxOptions::Kind::kPeriodicCopy && copies != peer_aux;
   w.WriteU64(static_cast<uint64_t>(copies));
   w.WriteBool(send_aux);
   if (send_aux) {
@@ -702,7 +703,8 @@ void Comm::SendDown(int to) {
 bool Comm::Gather(bool final, int64_t generation, Sections* out, std::string* why) {
   std::unique_lock<std::mutex> lock(mu_);
   if (!final) requested_ = generation;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(config_.mpi.peer_timeout_s * 3);
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::duration<double>(config_.mpi.peer_timeout_s * 3);
   auto ready = [&] {
     for (int r = 1; r < world_.size; ++r) {
       const Peer& p = peers_[static_cast<size_t>(r)];
@@ -768,12 +770,14 @@ void Comm::Finish() {
   }
   // rank 0: the thread ends once every follower sent its last exchange (Gather(final) has
   // waited for them) or was lost; a thread still waiting after that is told to end
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(config_.mpi.peer_timeout_s * 3);
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::duration<double>(config_.mpi.peer_timeout_s * 3);
   while (thread_.joinable()) {
     bool all = true;
     {
       std::lock_guard<std::mutex> lock(mu_);
-      for (int r = 1; r < world_.size; ++r) all = all && (peers_[static_cast<size_t>(r)].final || peers_[static_cast<size_t>(r)].lost);
+      for (int r = 1; r < world_.size; ++r)
+        all = all && (peers_[static_cast<size_t>(r)].final || peers_[static_cast<size_t>(r)].lost);
     }
     if (all || std::chrono::steady_clock::now() > deadline) {
       done_.store(true);

@@ -49,8 +49,8 @@ int main(int argc, char** argv) {
   std::vector<float> theta0(kParams);
   for (size_t i = 0; i < kParams; ++i) theta0[i] = 0.01f * static_cast<float>(i % 97) - 0.3f;
   state.server.Initialise(theta0.data());
-  runtime::Comm comm(config, state, world, [](bool, int64_t, runtime::Sections*) {},
-                     [] { return runtime::IntervalStats{}; });
+  runtime::Comm comm(
+      config, state, world, [](bool, int64_t, runtime::Sections*) {}, [] { return runtime::IntervalStats{}; });
   bool ok = true;
   auto serve_all = [&] {
     for (int r = 1; r < world.size; ++r) ok = comm.ServeOne(r, 30.0) && ok;
@@ -105,8 +105,8 @@ int main(int argc, char** argv) {
     }
     size_t differ = 0;
     for (size_t i = 0; i < kParams; ++i) differ += std::memcmp(&global[i], &state.server.params()[i], 4) != 0;
-    std::printf("ps_arith: %d ranks, %d rounds: global parameters %s the reference (%zu of %zu differ)\n", R,
-                kRounds, differ == 0 ? "equal" : "DIFFER from", differ, kParams);
+    std::printf("ps_arith: %d ranks, %d rounds: global parameters %s the reference (%zu of %zu differ)\n", R, kRounds,
+                differ == 0 ? "equal" : "DIFFER from", differ, kParams);
     failed |= differ != 0;
     for (int r = 1; r < R; ++r) {
       size_t d = 0;

@@ -87,8 +87,7 @@ class Comm {
   // This rank's loss, staleness and phase statistics since the last call (followers).
   using TakeStats = std::function<IntervalStats()>;
 
-  Comm(const io::Config& config, RunState& state, const World& world, SaveWorkers save_workers,
-       TakeStats take_stats);
+  Comm(const io::Config& config, RunState& state, const World& world, SaveWorkers save_workers, TakeStats take_stats);
   ~Comm();
   Comm(const Comm&) = delete;
   Comm& operator=(const Comm&) = delete;
@@ -149,8 +148,8 @@ class Comm {
   std::vector<uint8_t> up_, down_;
   int64_t own_steps_sent_ = 0, own_updates_sent_ = 0, nonfinite_sent_ = 0;
   int64_t foreign_steps_ = 0, foreign_updates_ = 0;
-  int64_t pull_updates_ = 0;   // global updates at the last pull (follower)
-  uint64_t aux_version_ = 0;   // follower: target copies of rank 0 it has
+  int64_t pull_updates_ = 0;  // global updates at the last pull (follower)
+  uint64_t aux_version_ = 0;  // follower: target copies of rank 0 it has
   int64_t done_generation_ = 0;
   std::vector<EpisodeRow> episode_rows_;
   double exchange_ms_sum_ = 0.0;
@@ -161,9 +160,9 @@ class Comm {
 
   // rank 0, per follower (guarded by mu_)
   struct Peer {
-    double last_heard = 0.0;  // state_.Elapsed() of its last message
-    bool held = false;        // its reply waits for Release()
-    int64_t checkpointed = 0; // generation of its last checkpoint message
+    double last_heard = 0.0;   // state_.Elapsed() of its last message
+    bool held = false;         // its reply waits for Release()
+    int64_t checkpointed = 0;  // generation of its last checkpoint message
     bool final = false, lost = false;
     Sections sections;        // its workers of the pending checkpoint
     int64_t aux_version = 0;  // target copies it has
