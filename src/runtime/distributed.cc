@@ -256,9 +256,10 @@ void CheckSameOnAllRanks(const std::string& what, const std::string& value) {
     if (all[static_cast<size_t>(r)] != 0) ranks += (ranks.empty() ? "" : ", ") + std::to_string(r);
   }
   if (!ranks.empty()) {
-    throw InputError(Format("rank ", ranks, " started with a different ", what,
-                            " than rank 0 (every rank must run the "
-                            "same build with the same config and options)"));
+    auto hash = [](const std::string& s) { return Sha256::Hex(s.data(), s.size()).substr(0, 12); };
+    throw InputError(Format("rank ", ranks, " started with a different ", what, " than rank 0 (SHA-256 ",
+                            hash(root), " on rank 0, ", hash(value), " on rank ", g_world.rank,
+                            "; every rank must run the same build with the same config and options)"));
   }
 #else
   (void)what;
@@ -269,9 +270,9 @@ void CheckSameOnAllRanks(const std::string& what, const std::string& value) {
 void CheckSameJob(const io::Config& resolved) {
   if (g_world.size <= 1) return;
   const std::string yaml = io::ToYaml(resolved);
-  CheckSameOnAllRanks("config (SHA-256 " + Sha256::Hex(yaml.data(), yaml.size()).substr(0, 12) + ")", yaml);
+  CheckSameOnAllRanks("config", yaml);
   const Provenance& b = ThisBuild();
-  CheckSameOnAllRanks("build (" + b.version + " " + b.git_commit.substr(0, 12) + (b.git_dirty ? " dirty" : "") + ")",
+  CheckSameOnAllRanks("build",
                       b.version + "|" + b.git_commit + "|" + (b.git_dirty ? "dirty" : "clean") + "|" + b.compiler +
                           "|" + b.compiler_flags);
 }

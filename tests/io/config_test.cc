@@ -131,7 +131,7 @@ TEST(ConfigDefaults, KeysListEveryFieldOnceInOrder) {
   const std::vector<std::string> keys = ConfigKeys();
   ASSERT_FALSE(keys.empty());
   EXPECT_EQ(keys.front(), "algo");
-  EXPECT_EQ(keys.back(), "eval.seed");
+  EXPECT_EQ(keys.back(), "mpi.start_timeout_s");  // the mpi section (issue 21) is last
   std::map<std::string, int> count;
   for (const std::string& k : keys) ++count[k];
   for (const auto& [k, n] : count) EXPECT_EQ(n, 1) << k;
