@@ -28,6 +28,8 @@ packages=(
   python3-pybind11
   python3-numpy
   python3-pytest
+  libopenmpi-dev       # multi-process training (optional: ASYNCRL_WITH_MPI, docs/DISTRIBUTED.md)
+  openmpi-bin          # mpirun, for the mpi tests
 )
 
 missing=()

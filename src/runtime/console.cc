@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "asyncrl/util/error.h"
+
 namespace asyncrl::runtime {
 
 std::string HumanCount(double v) {
@@ -56,6 +58,7 @@ std::string StatusLine::Render(const Figures& f) {
       line += warn;
     }
   }
+  if (f.ranks > 1) return Format("[", f.ranks, " ranks] ", line);
   return line;
 }
 

@@ -28,6 +28,7 @@ class StatusLine {
     double cpu_of_usable = NAN;
     int could_use_cores = 0;
     double other_load = NAN;
+    int ranks = 1;  // MPI ranks training the model; > 1 is shown
   };
   // the status line warns when the process got less than this share of the CPU its
   // threads could use

@@ -19,6 +19,7 @@
 
 #include "asyncrl/io/checkpoint.h"
 #include "asyncrl/runtime/checkpointer.h"
+#include "asyncrl/runtime/distributed.h"
 #include "asyncrl/runtime/factory.h"
 #include "asyncrl/runtime/periodic_eval.h"
 #include "asyncrl/runtime/run_logger.h"
@@ -56,6 +57,9 @@ class Session {
   // the CPU-time window of the workers' run, read once after they stop, into a result
   void ReadCpuWindow();
   void CollectCpu(TrainResult& r) const;
+  // a multi-rank session (runtime/distributed.h): this rank's communication thread
+  void OpenComm();
+  bool follower() const { return world_.size > 1 && world_.rank != 0; }
 
   const RunPlan& plan_;
   const io::Config& config_;
@@ -64,6 +68,7 @@ class Session {
   const std::string resume_what_;
   std::vector<std::string> notes_;
   const std::filesystem::path dir_;
+  const World world_;  // one rank: the single-process session, unchanged
 
   std::vector<std::unique_ptr<algo::Worker>> workers_;  // built by the pool's threads
   RunState state_;
@@ -76,6 +81,7 @@ class Session {
   CpuMeter cpu_meter_;    // restarted as the workers start (issue 25)
   CpuWindow cpu_window_;  // read once they have stopped
   bool cpu_read_ = false;
+  std::unique_ptr<Comm> comm_;  // ranks > 1 only; joined before the pool is destroyed
   WorkerPool pool_;  // last: destroyed first
 };
 
