@@ -196,6 +196,9 @@ TEST(RunLogger, IntervalColumnsCountEveryEpisodeInEveryLogMode) {
   for (const std::string mode : {"all", "auto", "none"}) {
     const std::string dir = TempRunDir("episode-log-" + mode);
     io::Config c = CartPole(2, 400000);  // ~18,000 episodes: past the first 10,000 kept whole
+    // a policy that stays random keeps episodes short (~22 steps) whatever the two threads'
+    // interleaving; one that learns could cross 10,000 episodes or not
+    c.optim.lr = 1e-12;
     c.runtime.episode_log = mode;
     c.runtime.episode_log_rate = 20;
     const TrainResult r = Train(c, Quiet(dir));

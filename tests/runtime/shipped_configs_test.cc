@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "asyncrl/env/ale.h"
 #include "asyncrl/env/minatar/minatar_env.h"
 #include "asyncrl/env/pixels.h"
 #include "asyncrl/io/config.h"
@@ -34,6 +35,27 @@ TEST(ShippedConfigs, EveryOneReadsChecksAndBuildsItsWorkers) {
     SCOPED_TRACE(path);
     io::Config c;
     ASSERT_NO_THROW(c = io::LoadConfigFile(path));
+    if (c.env.id.starts_with("ALE/")) {
+      // the Atari configs: their ROMs cannot be had here (README, Atari). Without the ALE the
+      // id is one line naming what is missing; with it, the config is checked on Tetris, the
+      // one ROM there is, with everything else as shipped.
+      if (!env::AleAvailable()) {
+        try {
+          CheckRunnable(c);
+          ADD_FAILURE() << "an ALE id ran without the ALE";
+        } catch (const InputError& e) {
+          EXPECT_NE(std::string(e.what()).find("without the Arcade Learning Environment"), std::string::npos)
+              << e.what();
+        }
+        continue;
+      }
+#ifdef ASYNCRL_ALE_TEST_ROMS
+      c.env.id = "ALE/Tetris-v5";
+      c.env.rom_path = std::string(ASYNCRL_ALE_TEST_ROMS) + "/tetris.bin";
+#else
+      continue;
+#endif
+    }
     EXPECT_NO_THROW(CheckRunnable(c));
     // one worker of it, with its env, model and (for replay algorithms) its replay
     const auto env = MakeEnv(c);
