@@ -247,7 +247,7 @@ void Session::StartWorkers() {
     state_.control.RequestStop(StopReason::kMaxSeconds);
   }
   cpu_meter_.Restart();
-  logger_->StartCpuClock();
+  if (logger_) logger_->StartCpuClock();  // a follower rank has no logger: rank 0 logs the job
   // a follower's first exchange: its parameters and counters become the global ones
   if (comm_) comm_->Start();
   pool_.Start([this](int i) { RunWorkerLoop(state_, *links_[i], *workers_[i], i); },

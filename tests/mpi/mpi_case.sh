@@ -91,7 +91,7 @@ case $case in
     kill -TERM "$pid"
     wait "$pid"
     rc=$?
-    kill "$watchdog" 2>/dev/null
+    pkill -P "$watchdog" sleep 2>/dev/null; kill "$watchdog" 2>/dev/null  # and its sleep, which holds ctest's pipe
     [ "$rc" -eq 130 ] || fail "SIGTERM: exit $rc, expected 130"
     [ "$(json "$scratch/run/summary.json" stop_reason)" = signal ] || fail "stop_reason"
     "$asyncrl" inspect "$scratch/run" >"$scratch/inspect1.txt" || fail "checkpoint after SIGTERM does not load"
