@@ -377,6 +377,9 @@ if(ASYNCRL_WITH_PYTHON)
     "where cmake --install puts the asyncrl Python package (relative: under CMAKE_INSTALL_PREFIX)")
   install(TARGETS asyncrl_python LIBRARY DESTINATION ${ASYNCRL_PYTHON_INSTALL_DIR}/asyncrl COMPONENT python)
   install(FILES ${asyncrl_python_files} DESTINATION ${ASYNCRL_PYTHON_INSTALL_DIR}/asyncrl COMPONENT python)
+  # the plot scripts the runs call (curves.png, scale.png), found through ASYNCRL_SCRIPTS_DIR
+  install(FILES scripts/plot_run.py scripts/plot_scale.py
+    DESTINATION ${ASYNCRL_PYTHON_INSTALL_DIR}/asyncrl/scripts COMPONENT python)
   # the pytest suite (tests/python), label python; needs python3-pytest
   if(ASYNCRL_BUILD_TESTS)
     execute_process(COMMAND ${Python3_EXECUTABLE} -c "import pytest, numpy" RESULT_VARIABLE asyncrl_no_pytest

@@ -19,6 +19,12 @@ try:
 finally:
     _sys.setdlopenflags(_flags)
 
+# runs draw curves.png with scripts/plot_run.py: an installed package carries its own copy
+# (asyncrl/scripts/), which the C++ side finds through ASYNCRL_SCRIPTS_DIR
+_scripts = _os.path.join(_os.path.dirname(_os.path.abspath(__file__)), "scripts")
+if _os.path.isfile(_os.path.join(_scripts, "plot_run.py")):
+    _os.environ.setdefault("ASYNCRL_SCRIPTS_DIR", _scripts)
+
 from . import spaces
 from . import vector
 from .envs import make, registered_ids

@@ -24,6 +24,11 @@ std::string ShellQuote(const std::string& s) {
 
 std::string FindScript(const std::string& name) {
   std::error_code ec;
+  // an embedding that ships the scripts elsewhere (the Python package: asyncrl/scripts/)
+  if (const char* dir = std::getenv("ASYNCRL_SCRIPTS_DIR"); dir != nullptr && *dir != '\0') {
+    const fs::path p = fs::path(dir) / name;
+    if (fs::exists(p, ec)) return p.string();
+  }
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   if (!ec) {
     for (const fs::path& p :

@@ -31,6 +31,9 @@ def test_install_into_a_clean_prefix_and_import_from_there(tmp_path):
     site = prefix / cache_value("ASYNCRL_PYTHON_INSTALL_DIR")
     assert (site / "asyncrl" / "__init__.py").exists()
     assert list((site / "asyncrl").glob("_core*.so"))
+    # the plot scripts travel with the package: a run from it draws its curves
+    assert (site / "asyncrl" / "scripts" / "plot_run.py").exists()
+    assert (site / "asyncrl" / "scripts" / "plot_scale.py").exists()
     env = {k: v for k, v in os.environ.items() if not k.startswith("PYTHON")}
     env["PYTHONPATH"] = str(site)
     code = (

@@ -7,7 +7,8 @@
 
 namespace asyncrl::runtime {
 
-// The path of scripts/<name>: beside the executable (<exe>/../scripts, an installed
+// The path of scripts/<name>: in $ASYNCRL_SCRIPTS_DIR when it holds it (the installed Python
+// package sets it to its own copy), else beside the executable (<exe>/../scripts, an installed
 // <exe>/../share/asyncrl), else relative to the working directory ("scripts/<name>").
 std::string FindScript(const std::string& name);
 
