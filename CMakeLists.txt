@@ -41,6 +41,11 @@ if(ASYNCRL_WITH_MPI)
     set(ASYNCRL_WITH_MPI OFF)
   endif()
 endif()
+# the installed package's asyncrlConfig.cmake finds MPI too when the library links it
+set(ASYNCRL_MPI_DEPENDENCY "")
+if(ASYNCRL_WITH_MPI)
+  set(ASYNCRL_MPI_DEPENDENCY "find_dependency(MPI COMPONENTS CXX)")
+endif()
 
 # warnings and optimisation flags for our own targets only
 add_library(asyncrl_flags INTERFACE)
