@@ -1,4 +1,6 @@
 #include "asyncrl/algo/a3c.h"
+
+#include "asyncrl/algo/reinforce.h"
 #include "asyncrl/algo/worker_state.h"
 
 #include <algorithm>
@@ -21,86 +23,17 @@ void NStepReturns(std::span<const float> rewards, double bootstrap, double gamma
   }
 }
 
+// A3C's loss is the policy-gradient loss with psi = R - V(s) (held constant) and the value
+// regression: the one kernel in reinforce.cc, with psi left empty
 LossStats A3CLossAndGrad(const Eigen::Ref<const nn::Matrix>& output, int num_actions, std::span<const int> actions,
                          std::span<const float> returns, double entropy_beta, double value_coef, nn::Buffer& grad) {
-  const int T = static_cast<int>(actions.size());
-  ASYNCRL_CHECK_EQ(output.rows(), num_actions + 1);
-  ASYNCRL_CHECK_LE(T, output.cols());
-  ASYNCRL_CHECK_EQ(returns.size(), actions.size());
-  grad.setZero(output.rows(), output.cols());
-  LossStats stats;
-  stats.samples = T;
-  const float beta = static_cast<float>(entropy_beta);
-  const float cv = static_cast<float>(value_coef);
-  for (int t = 0; t < T; ++t) {
-    // log softmax and entropy of column t (shifted by the column's maximum: finite for
-    // finite logits), in place in grad's column: no allocation per rollout
-    const float* z = output.col(t).data();
-    float m = z[0];
-    for (int i = 1; i < num_actions; ++i) m = std::max(m, z[i]);
-    float s = 0.0f, sz = 0.0f;
-    for (int i = 0; i < num_actions; ++i) {
-      const float e = std::exp(z[i] - m);
-      s += e;
-      sz += e * (z[i] - m);
-    }
-    const float lse = std::log(s);
-    const float h = lse - sz / s;
-    const int a = actions[t];
-    ASYNCRL_DCHECK(a >= 0 && a < num_actions);
-    const float v = output(num_actions, t);
-    const float adv = returns[t] - v;
-    stats.policy_loss += -(z[a] - m - lse) * adv - beta * h;
-    stats.value_loss += cv * adv * adv;
-    stats.entropy += h;
-    for (int i = 0; i < num_actions; ++i) {
-      const float logp = z[i] - m - lse;
-      const float p = std::exp(logp);
-      // d(-log pi(a) * adv)/dz_i = (p_i - [i == a]) * adv;  d(-beta H)/dz_i = beta p_i (log p_i + H)
-      grad(i, t) = (p - (i == a ? 1.0f : 0.0f)) * adv + beta * p * (logp + h);
-    }
-    grad(num_actions, t) = -2.0f * cv * adv;
-  }
-  stats.entropy /= std::max(T, 1);
-  return stats;
+  return ReinforceLossAndGrad(output, num_actions, actions, {}, returns, entropy_beta, value_coef, grad);
 }
 
 LossStats GaussianA3CLossAndGrad(const Eigen::Ref<const nn::Matrix>& output, int action_dims, const nn::Matrix& actions,
                                  std::span<const float> returns, double entropy_beta, double value_coef,
                                  nn::Buffer& grad) {
-  const int A = action_dims;
-  const int T = static_cast<int>(returns.size());
-  ASYNCRL_CHECK_EQ(output.rows(), 2 * A + 1);
-  ASYNCRL_CHECK_LE(T, output.cols());
-  ASYNCRL_CHECK_EQ(actions.rows(), A);
-  ASYNCRL_CHECK_LE(T, actions.cols());
-  grad.setZero(output.rows(), output.cols());
-  constexpr double kHalfLog2Pi = 0.91893853320467274178;  // 0.5 log(2 pi)
-  LossStats stats;
-  stats.samples = T;
-  const double beta = entropy_beta;
-  for (int t = 0; t < T; ++t) {
-    const double v = output(2 * A, t);
-    const double adv = returns[t] - v;
-    double logp = 0.0, entropy = 0.0;
-    for (int i = 0; i < A; ++i) {
-      const double mu = output(i, t);
-      const double log_std = output(A + i, t);
-      const double sigma = std::exp(log_std);
-      const double z = (actions(i, t) - mu) / sigma;
-      logp += -0.5 * z * z - log_std - kHalfLog2Pi;
-      entropy += log_std + kHalfLog2Pi + 0.5;
-      // d(-logp * adv)/d mu = -adv z / sigma;  d(-logp * adv - beta H)/d log_std = -adv (z^2 - 1) - beta
-      grad(i, t) = static_cast<float>(-adv * z / sigma);
-      grad(A + i, t) = static_cast<float>(-adv * (z * z - 1.0) - beta);
-    }
-    grad(2 * A, t) = static_cast<float>(-2.0 * value_coef * adv);
-    stats.policy_loss += -logp * adv - beta * entropy;
-    stats.value_loss += value_coef * adv * adv;
-    stats.entropy += entropy;
-  }
-  stats.entropy /= std::max(T, 1);
-  return stats;
+  return GaussianReinforceLossAndGrad(output, action_dims, actions, {}, returns, entropy_beta, value_coef, grad);
 }
 
 nn::HeadKind HeadFor(const env::Space& action_space) {

@@ -36,8 +36,10 @@ LossStats ReinforceLossAndGrad(const Eigen::Ref<const nn::Matrix>& output, int n
   const int T = static_cast<int>(actions.size());
   ASYNCRL_CHECK_EQ(output.rows(), num_actions + 1);
   ASYNCRL_CHECK_LE(T, output.cols());
-  ASYNCRL_CHECK_EQ(psi.size(), actions.size());
-  if (value_coef > 0.0) ASYNCRL_CHECK_EQ(returns.size(), actions.size());
+  // psi empty: A3C's advantage returns - V, held constant in the policy term (a3c.h)
+  const bool advantage = psi.empty();
+  if (!advantage) ASYNCRL_CHECK_EQ(psi.size(), actions.size());
+  if (advantage || value_coef > 0.0) ASYNCRL_CHECK_EQ(returns.size(), actions.size());
   grad.setZero(output.rows(), output.cols());
   LossStats stats;
   stats.samples = T;
@@ -58,13 +60,14 @@ LossStats ReinforceLossAndGrad(const Eigen::Ref<const nn::Matrix>& output, int n
     const float h = lse - sz / s;
     const int a = actions[t];
     ASYNCRL_DCHECK(a >= 0 && a < num_actions);
-    stats.policy_loss += -(z[a] - m - lse) * psi[t] - beta * h;
+    const float w = advantage ? returns[t] - output(num_actions, t) : psi[t];
+    stats.policy_loss += -(z[a] - m - lse) * w - beta * h;
     stats.entropy += h;
     for (int i = 0; i < num_actions; ++i) {
       const float logp = z[i] - m - lse;
       const float p = std::exp(logp);
       // d(-log pi(a) psi)/dz_i = (p_i - [i == a]) psi;  d(-beta H)/dz_i = beta p_i (log p_i + H)
-      grad(i, t) = (p - (i == a ? 1.0f : 0.0f)) * psi[t] + beta * p * (logp + h);
+      grad(i, t) = (p - (i == a ? 1.0f : 0.0f)) * w + beta * p * (logp + h);
     }
     if (cv > 0.0f) {
       const float err = returns[t] - output(num_actions, t);
@@ -81,18 +84,19 @@ LossStats GaussianReinforceLossAndGrad(const Eigen::Ref<const nn::Matrix>& outpu
                                        std::span<const float> returns, double entropy_beta, double value_coef,
                                        nn::Buffer& grad) {
   const int A = action_dims;
-  const int T = static_cast<int>(psi.size());
+  const bool advantage = psi.empty();  // A3C's returns - V, as in the discrete loss
+  const int T = static_cast<int>(advantage ? returns.size() : psi.size());
   ASYNCRL_CHECK_EQ(output.rows(), 2 * A + 1);
   ASYNCRL_CHECK_LE(T, output.cols());
   ASYNCRL_CHECK_EQ(actions.rows(), A);
   ASYNCRL_CHECK_LE(T, actions.cols());
-  if (value_coef > 0.0) ASYNCRL_CHECK_EQ(returns.size(), psi.size());
+  if (!advantage && value_coef > 0.0) ASYNCRL_CHECK_EQ(returns.size(), psi.size());
   grad.setZero(output.rows(), output.cols());
   constexpr double kHalfLog2Pi = 0.91893853320467274178;  // 0.5 log(2 pi)
   LossStats stats;
   stats.samples = T;
   for (int t = 0; t < T; ++t) {
-    const double w = psi[t];
+    const double w = advantage ? returns[t] - static_cast<double>(output(2 * A, t)) : psi[t];
     double logp = 0.0, entropy = 0.0;
     for (int i = 0; i < A; ++i) {
       const double mu = output(i, t);

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "algo/pg_reference.h"
 #include "algo/worker_test_util.h"
 
 #include <algorithm>
@@ -222,26 +223,8 @@ TEST(A3CWorker, RolloutsAreCutAtTmaxAndBootstrapMidEpisode) {
 namespace asyncrl::algo {
 namespace {
 
-// The Gaussian A3C surrogate in double, advantage held constant in the policy term.
-double ReferenceGaussianLoss(const nn::Matrix& out, int A, const nn::Matrix& actions,
-                             const std::vector<float>& returns, const std::vector<double>& adv_const, double beta,
-                             double cv) {
-  const double half_log_2pi = 0.5 * std::log(2.0 * M_PI);
-  double loss = 0.0;
-  for (size_t t = 0; t < returns.size(); ++t) {
-    double logp = 0.0, h = 0.0;
-    for (int i = 0; i < A; ++i) {
-      const double mu = out(i, t), ls = out(A + i, t), sigma = std::exp(ls);
-      const double z = (actions(i, t) - mu) / sigma;
-      logp += -0.5 * z * z - ls - half_log_2pi;
-      h += ls + half_log_2pi + 0.5;
-    }
-    const double v = out(2 * A, t);
-    loss += -logp * adv_const[t] - beta * h + cv * (returns[t] - v) * (returns[t] - v);
-  }
-  return loss;
-}
-
+// The Gaussian A3C surrogate in double, advantage held constant: test_util::ReferenceGaussianLoss
+// (algo/pg_reference.h) with the advantage as its weights.
 TEST(A3CLoss, GaussianGradientMatchesFiniteDifferences) {
   const uint64_t seed = 17;
   SCOPED_TRACE(::testing::Message() << "seed " << seed);
@@ -256,7 +239,7 @@ TEST(A3CLoss, GaussianGradientMatchesFiniteDifferences) {
   const LossStats stats = GaussianA3CLossAndGrad(out, A, actions, returns, beta, cv, grad);
   std::vector<double> adv(T);
   for (int t = 0; t < T; ++t) adv[t] = returns[t] - out(2 * A, t);
-  EXPECT_NEAR(stats.policy_loss + stats.value_loss, ReferenceGaussianLoss(out, A, actions, returns, adv, beta, cv),
+  EXPECT_NEAR(stats.policy_loss + stats.value_loss, test_util::ReferenceGaussianLoss(out, A, actions, adv, returns, beta, cv),
               1e-4);
   // differential entropy of N(mu, sigma): sum_i log sigma_i + 0.5 log(2 pi e)
   double h0 = 0.0;
@@ -272,8 +255,8 @@ TEST(A3CLoss, GaussianGradientMatchesFiniteDifferences) {
       nn::Matrix plus = out, minus = out;
       plus(r, c) += h;
       minus(r, c) -= h;
-      const double numeric = (ReferenceGaussianLoss(plus, A, actions, returns, adv, beta, cv) -
-                              ReferenceGaussianLoss(minus, A, actions, returns, adv, beta, cv)) /
+      const double numeric = (test_util::ReferenceGaussianLoss(plus, A, actions, adv, returns, beta, cv) -
+                              test_util::ReferenceGaussianLoss(minus, A, actions, adv, returns, beta, cv)) /
                              (2.0 * h);
       EXPECT_NEAR(grad(r, c), numeric, 2e-3 * std::max(1.0, std::fabs(numeric))) << "row " << r << " col " << c;
     }

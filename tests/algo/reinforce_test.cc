@@ -7,27 +7,14 @@
 #include <memory>
 #include <vector>
 
+#include "algo/pg_reference.h"
 #include "algo/worker_test_util.h"
 #include "asyncrl/algo/a3c.h"
 #include "asyncrl/algo/categorical.h"
 #include "asyncrl/util/error.h"
 #include "asyncrl/util/rng.h"
 
-// malloc is counted by interposing it, as in tests/nn/alloc_test.cc (glibc, no sanitizer)
-#if defined(__GLIBC__) && !defined(ASYNCRL_SANITIZE_address) && !defined(ASYNCRL_SANITIZE_thread) && \
-    !defined(ASYNCRL_SANITIZE_undefined)
-#define ASYNCRL_REINFORCE_TEST_COUNTS_MALLOC 1
-#include <atomic>
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_mallocs{0};
-}  // namespace
-extern "C" void* __libc_malloc(size_t size) noexcept;  // NOLINT: glibc's own malloc
-extern "C" void* malloc(size_t size) noexcept {
-  if (g_counting.load(std::memory_order_relaxed)) g_mallocs.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(size);
-}
-#endif
+#include "malloc_counter.h"  // malloc counted by interposing it, as in tests/nn/alloc_test.cc
 
 namespace asyncrl::algo {
 namespace {
@@ -119,24 +106,6 @@ INSTANTIATE_TEST_SUITE_P(ValueCoef, ReinforceLossTest, ::testing::Values(0.5, 0.
   return info.param > 0 ? std::string("Baseline") : std::string("None");
 });
 
-double ReferenceGaussianLoss(const nn::Matrix& out, int A, const nn::Matrix& actions, const std::vector<float>& psi,
-                             const std::vector<float>& returns, double beta, double cv) {
-  const double half_log_2pi = 0.5 * std::log(2.0 * M_PI);
-  double loss = 0.0;
-  for (size_t t = 0; t < psi.size(); ++t) {
-    double logp = 0.0, h = 0.0;
-    for (int i = 0; i < A; ++i) {
-      const double mu = out(i, t), ls = out(A + i, t), sigma = std::exp(ls);
-      const double z = (actions(i, t) - mu) / sigma;
-      logp += -0.5 * z * z - ls - half_log_2pi;
-      h += ls + half_log_2pi + 0.5;
-    }
-    const double v = out(2 * A, t);
-    loss += -logp * psi[t] - beta * h + cv * (returns[t] - v) * (returns[t] - v);
-  }
-  return loss;
-}
-
 TEST(ReinforceLoss, GaussianGradientMatchesFiniteDifferences) {
   const uint64_t seed = 29;
   SCOPED_TRACE(::testing::Message() << "seed " << seed);
@@ -147,9 +116,10 @@ TEST(ReinforceLoss, GaussianGradientMatchesFiniteDifferences) {
   for (int i = 0; i < actions.size(); ++i) actions.data()[i] = static_cast<float>(rng.Normal());
   const std::vector<float> psi = {0.8f, -1.1f, 1.7f}, returns = {1.0f, -0.3f, 2.2f};
   const double beta = 0.03, cv = 0.5;
+  const std::vector<double> psi_d(psi.begin(), psi.end());
   nn::Buffer grad;
   const LossStats stats = GaussianReinforceLossAndGrad(out, A, actions, psi, returns, beta, cv, grad);
-  EXPECT_NEAR(stats.policy_loss + stats.value_loss, ReferenceGaussianLoss(out, A, actions, psi, returns, beta, cv),
+  EXPECT_NEAR(stats.policy_loss + stats.value_loss, test_util::ReferenceGaussianLoss(out, A, actions, psi_d, returns, beta, cv),
               1e-4);
   const float h = 1e-2f;
   for (int r = 0; r < out.rows(); ++r) {
@@ -157,8 +127,8 @@ TEST(ReinforceLoss, GaussianGradientMatchesFiniteDifferences) {
       nn::Matrix plus = out, minus = out;
       plus(r, c) += h;
       minus(r, c) -= h;
-      const double numeric = (ReferenceGaussianLoss(plus, A, actions, psi, returns, beta, cv) -
-                              ReferenceGaussianLoss(minus, A, actions, psi, returns, beta, cv)) /
+      const double numeric = (test_util::ReferenceGaussianLoss(plus, A, actions, psi_d, returns, beta, cv) -
+                              test_util::ReferenceGaussianLoss(minus, A, actions, psi_d, returns, beta, cv)) /
                              (2.0 * h);
       EXPECT_NEAR(grad(r, c), numeric, 2e-3 * std::max(1.0, std::fabs(numeric))) << "row " << r << " col " << c;
     }
@@ -382,7 +352,7 @@ class NullContext : public WorkerContext {
 // The trajectory buffer is allocated once: after one episode (updates of 16, 16 and 8 steps
 // under the cap of 16), further episodes call malloc zero times.
 TEST(ReinforceWorker, NoAllocationAfterTheFirstEpisode) {
-#ifndef ASYNCRL_REINFORCE_TEST_COUNTS_MALLOC
+#ifndef ASYNCRL_TEST_COUNTS_MALLOC
   GTEST_SKIP() << "malloc is not counted in this build (sanitizer or not glibc)";
 #else
   for (const bool baseline : {true, false}) {

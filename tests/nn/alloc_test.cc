@@ -10,20 +10,7 @@
 #include "asyncrl/nn/model.h"
 #include "gradcheck.h"
 
-#if defined(__GLIBC__) && !defined(ASYNCRL_SANITIZE_address) && !defined(ASYNCRL_SANITIZE_thread) && \
-    !defined(ASYNCRL_SANITIZE_undefined)
-#define ASYNCRL_TEST_COUNTS_MALLOC 1
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_mallocs{0};
-}  // namespace
-extern "C" void* __libc_malloc(size_t size) noexcept;  // NOLINT: glibc's own malloc
-// Every operator new and every Eigen allocation ends up here.
-extern "C" void* malloc(size_t size) noexcept {
-  if (g_counting.load(std::memory_order_relaxed)) g_mallocs.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(size);
-}
-#endif
+#include "malloc_counter.h"
 
 namespace asyncrl::nn {
 namespace {

@@ -50,13 +50,15 @@ TEST(ReinforceResume, StopAndResumeInsideAnEpisodeIsBitForBitTheSameRun) {
 // checkpoint.pause_within_iteration on: snapshots taken inside iterations hold the state of
 // the iteration's start; resuming from one in the middle redoes that iteration exactly.
 TEST(ReinforceResume, FromAPauseInsideAnIterationIsExact) {
-  const int64_t n = 60000;
+  // long enough that the main thread, which polls every 10 ms, sees several checkpoint
+  // steps pass even on a fast idle machine (60,000 steps took 35 ms there: 2 checkpoints)
+  const int64_t n = 600000;
   const std::string once = TempRunDir("reinforce-within-once"), split = TempRunDir("reinforce-within-split");
   io::Config c = SmallReinforce(true);
   c.reinforce.max_steps_per_update = 500;  // whole episodes: the pauses fall inside them
   c.runtime.max_steps = n;
   c.checkpoint.pause_within_iteration = "on";
-  c.checkpoint.every_steps = 5003;
+  c.checkpoint.every_steps = 50003;
   c.checkpoint.keep = 1000;
   const TrainResult a = Train(c, Quiet(once));
   ASSERT_EQ(a.stop_reason, "max_steps");

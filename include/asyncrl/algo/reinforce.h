@@ -56,7 +56,9 @@ void PolicyGradientWeights(std::span<const float> returns, std::span<const float
 // The REINFORCE loss over the first T columns of a policy_value output (A + 1 rows: logits,
 // value) and its gradient with respect to those outputs (same shape as output; columns >= T
 // and, with value_coef 0, the value row are zero). psi holds the policy-gradient weights,
-// returns the value targets G_t (read only when value_coef > 0). Returns the summed losses.
+// returns the value targets G_t (read only when value_coef > 0). An empty psi means A3C's
+// advantage, psi_t = returns_t - V(s_t) held constant (A3CLossAndGrad in a3c.h is this
+// call). Returns the summed losses.
 LossStats ReinforceLossAndGrad(const Eigen::Ref<const nn::Matrix>& output, int num_actions,
                                std::span<const int> actions, std::span<const float> psi, std::span<const float> returns,
                                double entropy_beta, double value_coef, nn::Buffer& grad);
