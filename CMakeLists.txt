@@ -409,7 +409,8 @@ if(ASYNCRL_BUILD_TESTS AND ASYNCRL_WITH_MPI)
   if(ASYNCRL_MPIRUN)
     set(mpi_case ${PROJECT_SOURCE_DIR}/tests/mpi/mpi_case.sh)
     foreach(transport shm tcp)
-      foreach(case ps_arith_np2 ps_arith_np3 a3c_solve_np2 dqn_solve_np2 acer_solve_np2 resume_np2_np3 kill_rank mismatch)
+      foreach(case ps_arith_np2 ps_arith_np3 a3c_solve_np2 dqn_solve_np2 acer_solve_np2 resume_np2_np3 kill_rank mismatch
+                   scale_ranks)
         add_test(NAME mpi.${transport}.${case}
           COMMAND ${mpi_case} ${ASYNCRL_MPIRUN} $<TARGET_FILE:asyncrl_cli> $<TARGET_FILE:test_mpi_ps_arith>
             ${transport} ${case} ${PROJECT_BINARY_DIR}/mpi_scratch/${transport}.${case})

@@ -37,6 +37,9 @@ def main():
     with open(a.csv) as f:
         lines = f.read().splitlines()
     per_core = any(l.startswith("#") and "per_core_baseline=true" in l for l in lines)
+    # issue 21: a study over MPI ranks (`asyncrl scale --ranks`) has the ranks on its x axis
+    by_ranks = any(l.startswith("#") and "axis=ranks" in l for l in lines)
+    axis = "ranks" if by_ranks else "threads"
     rows = list(csv.DictReader(l for l in lines if not l.startswith("#")))
     if not rows:
         print(f"{a.csv}: no runs")
@@ -49,13 +52,13 @@ def main():
         except (TypeError, ValueError):
             return None
 
-    threads = sorted({int(r["threads"]) for r in rows})
+    threads = sorted({int(r[axis]) for r in rows})
     def med(n, key):
         # per seed and round the mean over its runs (several only for a per-core 1-thread
         # baseline, one row per core), then the median over seeds and rounds
         seeds = {}
         for r in rows:
-            if int(r["threads"]) == n and key in r:
+            if int(r[axis]) == n and key in r:
                 seeds.setdefault((r["seed"], r.get("round", "0")), []).append(num(r[key]))
         v = [sum(x) / len(x) for x in seeds.values() if x and all(y is not None for y in x)]
         return statistics.median(v) if v else None
@@ -66,9 +69,9 @@ def main():
     has_ttt = ttt[0] is not None and any(t is not None for t in ttt[1:])
     phases = [k for k in rows[0].keys() if k.startswith("share_")]
     # issue 25: contention per thread count, and the steps-per-CPU-second ratio
-    contended = {n: sum(1 for r in rows if int(r["threads"]) == n and r.get("contended") == "true")
+    contended = {n: sum(1 for r in rows if int(r[axis]) == n and r.get("contended") == "true")
                  for n in threads}
-    total = {n: sum(1 for r in rows if int(r["threads"]) == n) for n in threads}
+    total = {n: sum(1 for r in rows if int(r[axis]) == n) for n in threads}
     has_cpu = "steps_per_cpu_s" in rows[0] and med(threads[0], "steps_per_cpu_s")
     cpu_ratio = [(med(n, "steps_per_cpu_s") or float("nan")) / has_cpu for n in threads] if has_cpu else None
 
@@ -80,13 +83,21 @@ def main():
             ax.plot([x], [y], marker, color=colour, ms=7, mfc="white" if hollow else colour, mew=1.5)
 
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.8))
-    ideal = [n / threads[0] for n in threads]
+    # worker threads of each count (a ranks count: all its ranks' workers)
+    workers = {n: next((int(r.get("total_workers") or r["threads"]) for r in rows if int(r[axis]) == n), n)
+               for n in threads}
+    ideal = [workers[n] / workers[threads[0]] for n in threads] if by_ranks else [n / threads[0] for n in threads]
     ax.plot(threads, ideal, "k--", lw=1, label="ideal (linear)")
-    machine = [min(n, a.ncores) / min(threads[0], a.ncores) for n in threads]
+    machine = [min(workers[n], a.ncores) / min(workers[threads[0]], a.ncores) for n in threads]
     ax.plot(threads, machine, ":", color="gray", lw=1.5, label=f"ideal on {a.ncores} cores")
     marked(ax, threads, speed, "o", "tab:blue", "throughput speedup (env steps/s)")
     if cpu_ratio:
         marked(ax, threads, cpu_ratio, "D", "tab:green", "env steps per CPU-second, ratio")
+    # with --ceiling: steps per CPU-second against the ceiling processes' of the same round
+    ceil_cpu = [med(n, "ceiling_steps_per_cpu_s") for n in threads]
+    if all(c for c in ceil_cpu):
+        ratio = [(med(n, "steps_per_cpu_s") or float("nan")) / c for n, c in zip(threads, ceil_cpu)]
+        marked(ax, threads, ratio, "v", "tab:purple", "steps per CPU-second / the ceiling's")
     if has_ttt:
         pts = [(n, ttt[0] / t) for n, t in zip(threads, ttt) if t]
         marked(ax, [p[0] for p in pts], [p[1] for p in pts], "s", "tab:orange", "time-to-target speedup")
@@ -96,8 +107,13 @@ def main():
     ax.set_xscale("log", base=2)
     ax.set_xticks(threads)
     ax.set_xticklabels([str(n) for n in threads])
-    ax.set_xlabel("worker threads")
-    ax.set_ylabel("speedup vs 1 thread (mean over the cores)" if per_core else f"speedup vs {threads[0]} thread(s)")
+    if by_ranks:
+        ax.set_xticklabels([f"{n}\n({workers[n] // n} thr)" for n in threads])
+        ax.set_xlabel("MPI ranks (worker threads per rank)")
+        ax.set_ylabel(f"speedup vs {threads[0]} rank(s)")
+    else:
+        ax.set_xlabel("worker threads")
+        ax.set_ylabel("speedup vs 1 thread (mean over the cores)" if per_core else f"speedup vs {threads[0]} thread(s)")
     ax.set_title("Scaling")
     ax.grid(alpha=0.3)
     ax.legend(loc="upper left", fontsize=8)
@@ -105,7 +121,7 @@ def main():
     bottom = [0.0] * len(threads)
     xs = list(range(len(threads)))
     def mean(n, key):  # shares are averaged over seeds, so that each bar sums to 1
-        v = [num(r[key]) for r in rows if int(r["threads"]) == n]
+        v = [num(r[key]) for r in rows if int(r[axis]) == n]
         v = [x for x in v if x is not None]
         return statistics.mean(v) if v else None
 
@@ -131,7 +147,7 @@ def main():
             cpu_bottom = [b + v for b, v in zip(cpu_bottom, cvals)]
     bx.set_xticks(xs)
     bx.set_xticklabels([f"{n}\nwall | CPU" if has_cpu_shares else str(n) for n in threads])
-    bx.set_xlabel("worker threads")
+    bx.set_xlabel("MPI ranks" if by_ranks else "worker threads")
     bx.set_ylabel("share of worker wall time | CPU time (hatched)" if has_cpu_shares else "share of worker time")
     bx.set_ylim(0, 1.05)
     bx.set_title("Where the time goes")
@@ -142,7 +158,7 @@ def main():
     if n_cont:
         which = ", ".join(str(n) for n in threads if contended[n])
         fig.text(0.5, 0.005, f"CONTENDED: {n_cont} of {sum(total.values())} runs shared the machine "
-                 f"(hollow markers; threads {which}): their steps/s are the host's as much as the runtime's; "
+                 f"(hollow markers; {axis} {which}): their steps/s are the host's as much as the runtime's; "
                  f"the steps-per-CPU-second ratio is not", ha="center", va="bottom", fontsize=8, color="tab:red")
         fig.tight_layout(rect=(0, 0.04, 1, 1))
     else:

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <iostream>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -455,6 +456,17 @@ int Main(int argc, char** argv) {
   scale_cmd->add_option("--quiet-wait", scale.quiet_wait_s,
                         "--quiet-machine: longest wait per run, seconds (default 60)");
   scale_cmd->add_option("--retries", scale.retries, "--quiet-machine: reruns of a disturbed run at most (default 2)");
+  // issue 21: a study over MPI ranks
+  std::string scale_ranks, scale_mpi_args;
+  scale_cmd->add_option("--ranks", scale_ranks,
+                        "MPI rank counts, comma-separated (e.g. 1,2,4): a study over ranks, each run `mpirun -np R "
+                        "asyncrl train` with --threads (one count) worker threads per rank");
+  scale_cmd->add_flag("--split-threads", scale.split_threads,
+                      "--ranks: deal the --threads workers over the ranks (R ranks x threads/R) instead of per rank");
+  scale_cmd->add_option("--mpirun", scale.mpirun, "--ranks: the MPI launcher (default mpirun)");
+  scale_cmd->add_option("--mpi-args", scale_mpi_args,
+                        "--ranks: arguments for the launcher, one string, e.g. \"--mca btl tcp,self --mca "
+                        "btl_tcp_if_include lo\"");
 
   std::vector<std::string> envs_plugins;
   auto* envs_cmd = app.add_subcommand("envs", "list the registered envs: spaces, step limit, reward threshold, origin");
@@ -537,6 +549,17 @@ int Main(int argc, char** argv) {
     }
     if (*scale_cmd) {
       scale.threads = runtime::ParseThreadList(scale_threads);
+      if (!scale_ranks.empty()) {
+        scale.ranks = runtime::ParseThreadList(scale_ranks, "--ranks");
+        // without --threads: the config's own threads per rank
+        if (scale_cmd->count("--threads") == 0) {
+          scale.threads = {io::LoadConfigFile(scale.config_path, scale.overrides).runtime.threads};
+        }
+      } else if (!scale_mpi_args.empty() || scale_cmd->count("--mpirun") > 0) {
+        throw InputError("--mpirun and --mpi-args need --ranks");
+      }
+      std::istringstream mpi_args(scale_mpi_args);
+      for (std::string a; mpi_args >> a;) scale.mpirun_args.push_back(a);
       // a config on a plugin's env: its plugins, before the runs look the id up
       LoadPluginsFor("env.plugins",
                      AbsolutePluginPaths(io::LoadConfigFile(scale.config_path, scale.overrides).env.plugins));

@@ -25,7 +25,9 @@
 #include "asyncrl/algo/phase.h"
 #include "asyncrl/io/config.h"
 #include "asyncrl/io/run_dir.h"
+#include "asyncrl/runtime/distributed.h"
 #include "asyncrl/runtime/python.h"
+#include "asyncrl/runtime/signal_guard.h"
 #include "asyncrl/util/affinity.h"
 #include "asyncrl/util/cpu_time.h"
 #include "asyncrl/util/error.h"
@@ -105,13 +107,14 @@ class OnCore {
 
 }  // namespace
 
-std::vector<int> ParseThreadList(const std::string& text) {
+std::vector<int> ParseThreadList(const std::string& text, const std::string& flag) {
   std::vector<int> out;
   std::stringstream ss(text);
   std::string item;
+  const std::string what = flag == "--ranks" ? "rank count" : "thread count";
   while (std::getline(ss, item, ',')) {
     const auto bad = [&] {
-      return InputError("--threads: '" + item + "' is not a thread count (a positive integer up to 1024) in '" + text +
+      return InputError(flag + ": '" + item + "' is not a " + what + " (a positive integer up to 1024) in '" + text +
                         "'");
     };
     if (item.empty() || item.find_first_not_of("0123456789") != std::string::npos || item.size() > 4) throw bad();
@@ -120,11 +123,59 @@ std::vector<int> ParseThreadList(const std::string& text) {
     out.push_back(n);
   }
   if (out.empty() || text.back() == ',')
-    throw InputError("--threads: expected a list like 1,2,4,8,16, got '" + text + "'");
+    throw InputError(flag + ": expected a list like 1,2,4,8,16, got '" + text + "'");
   return out;
 }
 
+int ThreadsPerRank(const ScaleOptions& options, int ranks) {
+  const int t = options.threads.empty() ? 1 : options.threads.front();
+  return options.split_threads ? t / std::max(ranks, 1) : t;
+}
+
 namespace {
+
+// An executable named without a slash, searched on PATH; with one, checked as given.
+bool FindExecutable(const std::string& name) {
+  if (name.find('/') != std::string::npos) return access(name.c_str(), X_OK) == 0;
+  const char* path = std::getenv("PATH");
+  std::stringstream ss(path != nullptr ? path : "/usr/bin:/bin");
+  std::string dir;
+  while (std::getline(ss, dir, ':')) {
+    if (!dir.empty() && access((fs::path(dir) / name).c_str(), X_OK) == 0) return true;
+  }
+  return false;
+}
+
+// --ranks: what a ranks study needs, checked before anything is created.
+void CheckRanks(const ScaleOptions& options) {
+  if (options.ranks.empty()) {
+    if (options.split_threads) throw InputError("--split-threads needs --ranks");
+    return;
+  }
+  if (options.threads.size() != 1) {
+    throw InputError("--ranks: give one thread count per rank with --threads (or --threads T --split-threads to "
+                     "deal T workers over the ranks), not a list");
+  }
+  if (options.per_core_baseline) throw InputError("--per-core-baseline and --ranks do not go together");
+  if (options.pin) {
+    throw InputError("--pin and --ranks do not go together: every rank on a machine would pin its workers to the "
+                     "same cores (use mpirun's own binding through --mpi-args)");
+  }
+  for (int r : options.ranks) {
+    if (options.split_threads && options.threads.front() % r != 0) {
+      throw InputError("--split-threads: " + std::to_string(options.threads.front()) + " threads cannot be dealt over " +
+                       std::to_string(r) + " ranks evenly");
+    }
+  }
+  const bool multi = std::any_of(options.ranks.begin(), options.ranks.end(), [](int r) { return r > 1; });
+  if (multi && !BuiltWithMpi()) {
+    throw InputError("--ranks: this asyncrl was built without MPI (install libopenmpi-dev and openmpi-bin, "
+                     "scripts/install_deps.sh, and rebuild)");
+  }
+  if (multi && !FindExecutable(options.mpirun)) {
+    throw InputError("--ranks: cannot find '" + options.mpirun + "' (install openmpi-bin, or name it with --mpirun)");
+  }
+}
 
 // The overrides every run of the study shares, checked before anything is created.
 std::vector<std::string> BaseOverrides(const ScaleOptions& options) {
@@ -140,6 +191,7 @@ std::vector<std::string> BaseOverrides(const ScaleOptions& options) {
   if (options.quiet_machine && (options.retries < 0 || options.retries > 100)) {
     throw InputError("--retries must be in [0, 100], got " + std::to_string(options.retries));
   }
+  CheckRanks(options);
   if (options.per_core_baseline && options.threads.front() != 1) {
     throw InputError(
         "--per-core-baseline: the thread list must start with 1 (the baseline), got --threads starting with " +
@@ -189,6 +241,25 @@ std::string PrepareOutDir(const ScaleOptions& options) {
 // 1 thread) one pinned to each core.
 std::vector<ScaleRun> PlanRuns(const ScaleOptions& options, const std::string& out_dir) {
   std::vector<ScaleRun> runs;
+  if (!options.ranks.empty()) {
+    for (int round = 0; round < options.repeats; ++round) {
+      for (int seed = 0; seed < options.seeds; ++seed) {
+        for (int r : options.ranks) {
+          ScaleRun run;
+          run.ranks = r;
+          run.threads = ThreadsPerRank(options, r);
+          run.seed = static_cast<uint64_t>(seed);
+          run.round = round;
+          run.run_dir = (fs::path(out_dir) / ("ranks" + std::to_string(r) + "x" + std::to_string(run.threads) +
+                                              "-seed" + std::to_string(seed) +
+                                              (options.repeats > 1 ? "-round" + std::to_string(round) : "")))
+                            .string();
+          runs.push_back(std::move(run));
+        }
+      }
+    }
+    return runs;
+  }
   for (int round = 0; round < options.repeats; ++round) {
     for (int seed = 0; seed < options.seeds; ++seed) {
       for (int n : options.threads) {
@@ -227,7 +298,7 @@ std::string Percent(double v) { return std::isfinite(v) ? Fixed(100.0 * v, 0) + 
 
 // What a run got of the machine, for the live output (util/cpu_time.h).
 std::string CpuNote(const TrainResult& r) {
-  const int could = std::min(r.threads, std::max(r.usable_cores, 1));
+  const int could = std::min(r.threads * std::max(r.distributed.ranks, 1), std::max(r.usable_cores, 1));
   return "CPU " + Percent(r.cpu_of_usable) + " of " + std::to_string(could) + (could == 1 ? " core" : " cores") +
          ", other processes " + Percent(r.other_load) + ", " + Millions(r.steps_per_cpu_s) + " steps/CPU-s" +
          (r.contended ? "  CONTENDED" : "");
@@ -265,6 +336,69 @@ double ChildrenCpuSeconds() {
          1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
+// The environment of a child `asyncrl train` (the ceiling's, a --ranks run's): this one's,
+// drawing no curves (ASYNCRL_PYTHON, runtime/python.h: a plot after one process's run
+// would load the machine while others still train), plus `extra` where not already set.
+std::vector<std::string> ChildEnvironment(const std::vector<std::string>& extra) {
+  std::vector<std::string> env = {"ASYNCRL_PYTHON=/bin/true"};
+  for (char** e = environ; *e != nullptr; ++e) {
+    if (std::strncmp(*e, "ASYNCRL_PYTHON=", 15) != 0) env.emplace_back(*e);
+  }
+  for (const auto& x : extra) {
+    const std::string key = x.substr(0, x.find('=') + 1);
+    if (std::none_of(env.begin(), env.end(), [&](const std::string& e) { return e.rfind(key, 0) == 0; })) {
+      env.push_back(x);
+    }
+  }
+  return env;
+}
+
+// Starts args[0] (searched on PATH) with stdout and stderr to `log`; 0 and *error set when
+// it cannot be started.
+pid_t SpawnLogged(const std::vector<std::string>& args, const std::vector<std::string>& env_strings,
+                  const std::string& log, std::string* error, bool own_group = false) {
+  std::vector<std::string> a = args, e = env_strings;
+  std::vector<char*> argv, env;
+  for (auto& x : a) argv.push_back(x.data());
+  argv.push_back(nullptr);
+  for (auto& x : e) env.push_back(x.data());
+  env.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&fa, 1, 2);
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  if (own_group) {
+    // the terminal's Ctrl-C reaches the study only, which forwards it as the child needs
+    posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
+    posix_spawnattr_setpgroup(&attr, 0);
+  }
+  pid_t pid = 0;
+  const int rc = posix_spawnp(&pid, argv[0], &fa, &attr, argv.data(), env.data());
+  posix_spawn_file_actions_destroy(&fa);
+  posix_spawnattr_destroy(&attr);
+  if (rc != 0) {
+    *error = "cannot start " + args[0] + ": " + std::strerror(rc);
+    return 0;
+  }
+  return pid;
+}
+
+// Waits for a child; true when it exited 0.
+bool WaitChild(pid_t pid) {
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) return false;
+  }
+  return WIFEXITED(status) && WEXITSTATUS(status) == 0;
+}
+
+std::string ThisExecutable(const ScaleOptions& options) {
+  std::error_code ec;
+  return options.asyncrl_exe.empty() ? fs::read_symlink("/proc/self/exe", ec).string() : options.asyncrl_exe;
+}
+
 // --ceiling: `processes` independent 1-thread `asyncrl train` runs of the study's config at
 // once (nothing shared between them: the most any runtime could get from the host now).
 ScaleCeiling RunCeiling(const ScaleOptions& options, const std::vector<std::string>& base, int round,
@@ -274,48 +408,22 @@ ScaleCeiling RunCeiling(const ScaleOptions& options, const std::vector<std::stri
   c.processes = processes;
   c.dir = (fs::path(out_dir) / ("ceiling-round" + std::to_string(round))).string();
   fs::create_directories(c.dir);
-  std::error_code ec;
-  const std::string exe =
-      options.asyncrl_exe.empty() ? fs::read_symlink("/proc/self/exe", ec).string() : options.asyncrl_exe;
+  const std::string exe = ThisExecutable(options);
   const double children0 = ChildrenCpuSeconds();
   const CpuMeter meter;
-  // the ceiling's processes draw no curves (ASYNCRL_PYTHON, runtime/python.h): a plot
-  // after one process's run would load the machine while the others still train
-  std::vector<std::string> env_strings = {"ASYNCRL_PYTHON=/bin/true"};
-  for (char** e = environ; *e != nullptr; ++e) {
-    if (std::strncmp(*e, "ASYNCRL_PYTHON=", 15) != 0) env_strings.emplace_back(*e);
-  }
-  std::vector<char*> env;
-  for (auto& e : env_strings) env.push_back(e.data());
-  env.push_back(nullptr);
+  const std::vector<std::string> env = ChildEnvironment({});
   std::vector<pid_t> pids;
   for (int k = 0; k < processes; ++k) {
     const std::string dir = (fs::path(c.dir) / ("proc" + std::to_string(k))).string();
     std::vector<std::string> args = {exe, "train", options.config_path, "--run-dir", dir};
     for (const auto& o : base) args.insert(args.end(), {"--set", o});
     args.insert(args.end(), {"--set", "runtime.threads=1", "--set", "runtime.seed=" + std::to_string(k)});
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    const std::string log = dir + ".log";
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_adddup2(&fa, 1, 2);
-    pid_t pid = 0;
-    const int e = posix_spawn(&pid, exe.c_str(), &fa, nullptr, argv.data(), env.data());
-    posix_spawn_file_actions_destroy(&fa);
-    if (e != 0) {
-      c.error = "cannot start " + exe + ": " + std::strerror(e);
-      break;
-    }
+    const pid_t pid = SpawnLogged(args, env, dir + ".log", &c.error);
+    if (pid == 0) break;
     pids.push_back(pid);
   }
   for (size_t k = 0; k < pids.size(); ++k) {
-    int status = 0;
-    while (waitpid(pids[k], &status, 0) < 0 && errno == EINTR) {
-    }
-    if (!(WIFEXITED(status) && WEXITSTATUS(status) == 0) && c.error.empty()) {
+    if (!WaitChild(pids[k]) && c.error.empty()) {
       c.error =
           "ceiling process " + std::to_string(k) + " failed (see " + c.dir + "/proc" + std::to_string(k) + ".log)";
     }
@@ -350,6 +458,109 @@ ScaleCeiling RunCeiling(const ScaleOptions& options, const std::vector<std::stri
   return c;
 }
 
+// Waits for a child of its own process group, forwarding the study's Ctrl-C / SIGTERM as
+// `forward` (the child then checkpoints and stops as a run does); true when it exited 0,
+// *interrupted when a signal came.
+bool WaitChildForwarding(pid_t pid, int forward, bool* interrupted) {
+  const SignalGuard guard(true);
+  bool sent = false;
+  for (;;) {
+    int status = 0;
+    const pid_t got = waitpid(pid, &status, WNOHANG);
+    if (got == pid) return WIFEXITED(status) && WEXITSTATUS(status) == 0;
+    if (got < 0 && errno != EINTR) return false;
+    if (guard.received() != 0 && !sent) {
+      kill(pid, forward);
+      sent = true;
+      *interrupted = true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+}
+
+// A --ranks run: `mpirun -np R <mpirun args> --bind-to none asyncrl train` (R = 1: `asyncrl
+// train` alone) as a child in its own process group; its figures from rank 0's
+// summary.json, its CPU over the whole child tree (every rank, mpirun, start-up and exit),
+// measured here: a rank's own CPU accounting sees the other ranks as other processes.
+TrainResult RunRanks(const ScaleOptions& options, const std::vector<std::string>& base, const ScaleRun& run) {
+  std::vector<std::string> args, extra;
+  if (run.ranks > 1) {
+    args = {options.mpirun, "-np", std::to_string(run.ranks)};
+    args.insert(args.end(), options.mpirun_args.begin(), options.mpirun_args.end());
+    const auto& m = options.mpirun_args;
+    if (std::find(m.begin(), m.end(), "--bind-to") == m.end()) args.insert(args.end(), {"--bind-to", "none"});
+    // more ranks than slots is a one-machine study's normal case; root needs OpenMPI's consent
+    extra = {"OMPI_MCA_rmaps_base_oversubscribe=1"};
+    if (geteuid() == 0) extra.insert(extra.end(), {"OMPI_ALLOW_RUN_AS_ROOT=1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1"});
+  }
+  args.insert(args.end(), {ThisExecutable(options), "train", options.config_path, "--run-dir", run.run_dir, "--quiet"});
+  for (const auto& o : base) args.insert(args.end(), {"--set", o});
+  args.insert(args.end(), {"--set", "runtime.threads=" + std::to_string(run.threads), "--set",
+                           "runtime.seed=" + std::to_string(run.seed)});
+  TrainResult r;
+  r.threads = run.threads;
+  const double children0 = ChildrenCpuSeconds();
+  const CpuMeter meter;
+  std::string error;
+  const pid_t pid = SpawnLogged(args, ChildEnvironment(extra), run.run_dir + ".log", &error, true);
+  bool interrupted = false;
+  // mpirun forwards SIGUSR1 to every rank, which checkpoints and stops (docs/DISTRIBUTED.md)
+  const bool ok = pid != 0 && WaitChildForwarding(pid, run.ranks > 1 ? SIGUSR1 : SIGINT, &interrupted);
+  const double children_cpu = ChildrenCpuSeconds() - children0;
+  const CpuWindow w = meter.Read(children_cpu);
+  std::ifstream in(fs::path(run.run_dir) / "summary.json");
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  if (j.is_discarded() || !j.is_object() || !j.contains("steps_per_s")) {
+    r.stop_reason = interrupted ? "signal" : "error";
+    r.error = !error.empty() ? error : "the run left no readable summary.json (see " + run.run_dir + ".log)";
+    r.steps_per_s = NAN;
+    return r;
+  }
+  const auto num = [&j](const char* key) {
+    return j.contains(key) && j[key].is_number() ? j[key].get<double>() : NAN;
+  };
+  r.solved = j.value("solved", false);
+  r.solved_at_s = num("solved_at_s");
+  r.solved_at_steps = static_cast<int64_t>(j.value("solved_at_steps", int64_t{-1}));
+  r.final_mean_return_100 = num("final_mean_return_100");
+  r.best_mean_return_100 = num("best_mean_return_100");
+  r.global_steps = static_cast<int64_t>(j.value("global_steps", int64_t{0}));
+  r.updates = static_cast<int64_t>(j.value("updates", int64_t{0}));
+  r.episodes = static_cast<int64_t>(j.value("episodes", int64_t{0}));
+  r.wall_s = num("wall_s");
+  r.steps_per_s = num("steps_per_s");
+  r.updates_per_s = num("updates_per_s");
+  r.staleness_mean = num("staleness_mean");
+  r.staleness_p95 = num("staleness_p95");
+  r.stop_reason = interrupted ? "signal" : j.value("stop_reason", std::string(ok ? "" : "error"));
+  if (!ok && r.error.empty()) r.error = j.value("error", "exited non-zero (see " + run.run_dir + ".log)");
+  for (int p = 0; p < algo::kNumPhases; ++p) {
+    const std::string name = algo::PhaseName(static_cast<algo::Phase>(p));
+    r.phase_shares.push_back(num(("share_" + name).c_str()));
+    r.phase_cpu_shares.push_back(num(("cpu_share_" + name).c_str()));
+  }
+  r.distributed.ranks = run.ranks;
+  r.distributed.threads_per_rank = run.threads;
+  r.distributed.cross_rank_staleness_mean = run.ranks > 1 ? num("cross_rank_staleness_mean") : 0.0;
+  r.distributed.cross_rank_staleness_p95 = run.ranks > 1 ? num("cross_rank_staleness_p95") : 0.0;
+  r.distributed.bytes_exchanged = static_cast<int64_t>(j.value("bytes_exchanged", int64_t{0}));
+  // the CPU of the whole job: every rank, all its threads (communication included), mpirun
+  const int total = run.ranks * run.threads;
+  r.cpu_wall_s = w.wall_s;
+  r.process_cpu_s = children_cpu;
+  r.usable_cores = w.usable_cores;
+  r.cpu_of_usable = w.wall_s > 0 ? children_cpu / (w.wall_s * std::min(total, std::max(w.usable_cores, 1))) : NAN;
+  r.other_load = w.other_load;
+  // worker CPU: rank 0's own workers only are in its summary, so the job's CPU stands in
+  r.worker_cpu_s = run.ranks == 1 ? num("worker_cpu_s") : children_cpu;
+  r.worker_wall_s = run.ranks == 1 ? num("worker_wall_s") : NAN;
+  r.worker_cpu_min = run.ranks == 1 ? num("worker_cpu_min") : NAN;
+  r.steps_per_cpu_s = children_cpu > 0 ? static_cast<double>(r.global_steps) / children_cpu : NAN;
+  r.contended = (std::isfinite(r.other_load) && r.other_load > kMaxOtherLoad) ||
+                (std::isfinite(r.cpu_of_usable) && r.cpu_of_usable < kMinCpuOfUsable);
+  return r;
+}
+
 // Trains each planned run, a line before it (k/N, what, ETA) and one after it (figures, the
 // CPU it got); with --ceiling, each round's ceiling first. Keeps the runs done: all, or up
 // to one stopped by a signal.
@@ -373,11 +584,18 @@ void TrainRuns(const ScaleOptions& options, const std::vector<std::string>& base
                  << Millions(c.steps_per_cpu_s) << " steps/CPU-s" << (c.contended ? "  CONTENDED" : "") << std::endl;
       }
     }
-    if (options.ceiling && !out.ceilings.empty()) run.ceiling_steps_per_s = out.ceilings.back().steps_per_s;
+    if (options.ceiling && !out.ceilings.empty()) {
+      run.ceiling_steps_per_s = out.ceilings.back().steps_per_s;
+      run.ceiling_steps_per_cpu_s = out.ceilings.back().steps_per_cpu_s;
+    }
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     // the measured mean per run once there is one; before, the time limit per run
     const double per_run = k == 0 ? options.seconds + 1.0 : elapsed / static_cast<double>(k);
-    progress << "  [" << k + 1 << "/" << plan.size() << "] threads " << run.threads << " seed " << run.seed
+    progress << "  [" << k + 1 << "/" << plan.size() << "] "
+             << (options.ranks.empty() ? "threads " + std::to_string(run.threads)
+                                       : "ranks " + std::to_string(run.ranks) + " x " + std::to_string(run.threads) +
+                                             " threads")
+             << " seed " << run.seed
              << (run.core >= 0 ? " core " + std::to_string(run.core) : "")
              << (options.repeats > 1 ? " round " + std::to_string(run.round + 1) : "") << ", elapsed " << Clock(elapsed)
              << ", ETA " << Clock(per_run * static_cast<double>(plan.size() - k)) << std::endl;
@@ -393,7 +611,8 @@ void TrainRuns(const ScaleOptions& options, const std::vector<std::string>& base
       {
         std::optional<OnCore> on;
         if (run.core >= 0) on.emplace(run.core);
-        run.result = Train(io::LoadConfigFile(options.config_path, o), t);
+        run.result = options.ranks.empty() ? Train(io::LoadConfigFile(options.config_path, o), t)
+                                           : RunRanks(options, base, run);
       }
       if (!options.quiet_machine || !run.result.contended || run.attempts > options.retries ||
           run.result.stop_reason == "signal") {
@@ -405,8 +624,9 @@ void TrainRuns(const ScaleOptions& options, const std::vector<std::string>& base
       ++run.attempts;
     }
     const TrainResult& r = run.result;
-    progress << "        " << Millions(r.steps_per_s) << " steps/s (" << Millions(r.steps_per_s / run.threads)
-             << " per thread), " << Fixed(r.updates_per_s, 0) << " updates/s, staleness " << Fixed(r.staleness_mean, 2)
+    if (!r.error.empty() && !options.ranks.empty()) progress << "        failed: " << r.error << std::endl;
+    progress << "        " << Millions(r.steps_per_s) << " steps/s ("
+             << Millions(r.steps_per_s / (run.threads * run.ranks)) << " per thread), " << Fixed(r.updates_per_s, 0) << " updates/s, staleness " << Fixed(r.staleness_mean, 2)
              << " mean / " << Fixed(r.staleness_p95, 0) << " p95";
     if (options.target_return) {
       progress << ", "
@@ -429,19 +649,23 @@ std::string ScaleCsv(const ScaleOptions& options, const ScaleResult& out, const 
       << "; seconds=" << io::FormatDouble(options.seconds) << "; pin=" << (options.pin ? "true" : "false")
       << "; per_core_baseline=" << (options.per_core_baseline ? "true" : "false") << "; repeats=" << options.repeats
       << "; ceiling=" << (options.ceiling ? "true" : "false")
-      << "; quiet_machine=" << (options.quiet_machine ? "true" : "false") << "\n";
+      << "; quiet_machine=" << (options.quiet_machine ? "true" : "false")
+      << "; axis=" << (options.ranks.empty() ? "threads" : "ranks")
+      << "; split_threads=" << (options.split_threads ? "true" : "false") << "\n";
   csv << "threads,seed,core,steps_per_s,updates_per_s,steps_per_s_per_thread,time_to_target_s,steps_to_target,"
          "staleness_mean,staleness_p95";
   for (int p = 0; p < algo::kNumPhases; ++p) csv << ",share_" << algo::PhaseName(static_cast<algo::Phase>(p));
   csv << ",stop_reason,run_dir,round,attempts,quiet_wait_s,cpu_wall_s,process_cpu_s,usable_cores,cpu_of_usable,"
          "other_load,worker_cpu_s,worker_wall_s,worker_cpu_min,steps_per_cpu_s,contended,ceiling_steps_per_s";
   for (int p = 0; p < algo::kNumPhases; ++p) csv << ",cpu_share_" << algo::PhaseName(static_cast<algo::Phase>(p));
-  csv << "\n";
+  // later columns: the ceiling's steps per CPU-second (issue 25), the ranks (issue 21)
+  csv << ",ceiling_steps_per_cpu_s,ranks,total_workers,cross_rank_staleness_mean,bytes_exchanged\n";
   for (const auto& run : out.runs) {
     const TrainResult& r = run.result;
     csv << run.threads << ',' << run.seed << ',' << (run.core >= 0 ? std::to_string(run.core) : "") << ','
         << io::FormatDouble(r.steps_per_s) << ',' << io::FormatDouble(r.updates_per_s) << ','
-        << io::FormatDouble(r.steps_per_s / run.threads) << ',' << (r.solved ? io::FormatDouble(r.solved_at_s) : "")
+        << io::FormatDouble(r.steps_per_s / (run.threads * run.ranks)) << ','
+        << (r.solved ? io::FormatDouble(r.solved_at_s) : "")
         << ',' << (r.solved ? std::to_string(r.solved_at_steps) : "") << ',' << io::FormatDouble(r.staleness_mean)
         << ',' << io::FormatDouble(r.staleness_p95);
     for (double s : r.phase_shares) csv << ',' << io::FormatDouble(s);
@@ -456,6 +680,9 @@ std::string ScaleCsv(const ScaleOptions& options, const ScaleResult& out, const 
     for (int p = 0; p < algo::kNumPhases; ++p) {
       csv << ',' << io::FormatDouble(static_cast<size_t>(p) < r.phase_cpu_shares.size() ? r.phase_cpu_shares[p] : NAN);
     }
+    csv << ',' << (std::isfinite(run.ceiling_steps_per_cpu_s) ? io::FormatDouble(run.ceiling_steps_per_cpu_s) : "")
+        << ',' << run.ranks << ',' << run.ranks * run.threads << ','
+        << io::FormatDouble(r.distributed.cross_rank_staleness_mean) << ',' << r.distributed.bytes_exchanged;
     csv << "\n";
   }
   return csv.str();
@@ -479,8 +706,18 @@ std::string CeilingCsv(const ScaleResult& out) {
 // median over seeds and rounds.
 class ByThreads {
  public:
-  explicit ByThreads(const std::vector<ScaleRun>& runs) {
-    for (const auto& run : runs) by_[run.threads][{run.seed, run.round}].push_back(&run);
+  // by_ranks: grouped by the ranks of a --ranks study instead of the threads
+  explicit ByThreads(const std::vector<ScaleRun>& runs, bool by_ranks = false) : by_ranks_(by_ranks) {
+    for (const auto& run : runs) {
+      by_[by_ranks ? run.ranks : run.threads][{run.seed, run.round}].push_back(&run);
+      workers_[by_ranks ? run.ranks : run.threads] = run.ranks * run.threads;
+    }
+  }
+  // the worker threads of count n, over all its ranks
+  int Workers(int n) const { return workers_.at(n); }
+  // a row's label: the thread count, or `ranks x threads per rank`
+  std::string Label(int n) const {
+    return by_ranks_ ? std::to_string(n) + " x " + std::to_string(Workers(n) / n) : std::to_string(n);
   }
   template <typename Field>
   double Median(int n, Field field) const {
@@ -511,6 +748,8 @@ class ByThreads {
 
  private:
   std::map<int, std::map<std::pair<uint64_t, int>, std::vector<const ScaleRun*>>> by_;
+  std::map<int, int> workers_;
+  bool by_ranks_ = false;
 };
 
 // The per-core line of scale.md: each core's 1-thread rate, median over seeds.
@@ -549,11 +788,13 @@ std::string ScaleMdRow(const ByThreads& by, int n, int first, unsigned ncores, b
   const double base_rate = by.Median(first, RateOf), base_ttt = by.Median(first, ttt_of);
   const double rate = by.Median(n, RateOf);
   const double speedup = rate / base_rate;
-  const double efficiency = speedup * std::min<double>(first, ncores) / std::min<double>(n, ncores);
+  // against what the cores allow: threads (or a ranks count's workers) beyond them add nothing
+  const double efficiency =
+      speedup * std::min<double>(by.Workers(first), ncores) / std::min<double>(by.Workers(n), ncores);
   const double ttt = by.Median(n, ttt_of);
   const double cpu_rate = by.Median(n, CpuRateOf);
   std::ostringstream md;
-  md << "| " << n << " | " << Millions(rate) << " | " << Fixed(speedup, 2) << "x | " << Fixed(100.0 * efficiency, 0)
+  md << "| " << by.Label(n) << " | " << Millions(rate) << " | " << Fixed(speedup, 2) << "x | " << Fixed(100.0 * efficiency, 0)
      << "% | " << Fixed(by.Median(n, [](const ScaleRun& r) { return r.result.updates_per_s; }), 0) << " | "
      << Fixed(by.Median(n, [](const ScaleRun& r) { return r.result.staleness_mean; }), 2) << " / "
      << Fixed(by.Median(n, [](const ScaleRun& r) { return r.result.staleness_p95; }), 0) << " | "
@@ -574,7 +815,10 @@ std::string ScaleMdRow(const ByThreads& by, int n, int first, unsigned ncores, b
      << "x | ";
   if (ceiling) {
     md << Percent(by.Median(n, [](const ScaleRun& r) { return r.result.steps_per_s / r.ceiling_steps_per_s; }))
-       << " | ";
+       << " | "
+       << Fixed(by.Median(n, [](const ScaleRun& r) { return r.result.steps_per_cpu_s / r.ceiling_steps_per_cpu_s; }),
+                2)
+       << "x | ";
   }
   md << ContendedCell(by, n) << " |\n";
   return md.str();
@@ -583,7 +827,7 @@ std::string ScaleMdRow(const ByThreads& by, int n, int first, unsigned ncores, b
 // The second table: where the workers' CPU time goes, and how much of its wall each got.
 std::string CpuSharesRow(const ByThreads& by, int n) {
   std::ostringstream md;
-  md << "| " << n << " | "
+  md << "| " << by.Label(n) << " | "
      << Percent(by.Median(n,
                           [](const ScaleRun& r) {
                             return r.result.worker_wall_s > 0 ? r.result.worker_cpu_s / r.result.worker_wall_s : NAN;
@@ -602,18 +846,30 @@ std::string CpuSharesRow(const ByThreads& by, int n) {
 // scale.md: medians per thread count.
 std::string ScaleMd(const ScaleOptions& options, const ScaleResult& out, const io::Config& reference,
                     const std::string& config_hash, unsigned ncores) {
-  const ByThreads by(out.runs);
-  const int first = options.threads.front();
+  const bool by_ranks = !options.ranks.empty();
+  const ByThreads by(out.runs, by_ranks);
+  const int first = by_ranks ? options.ranks.front() : options.threads.front();
   std::ostringstream md;
-  md << "# Scaling study: `" << options.config_path << "`\n\n"
-     << "`asyncrl scale " << options.config_path << "`, " << options.seeds << " seed(s) per thread count, "
+  const std::string unit = by_ranks ? "rank count" : "thread count";
+  md << "# Scaling study: `" << options.config_path << "`" << (by_ranks ? " over MPI ranks" : "") << "\n\n"
+     << "`asyncrl scale " << options.config_path << "`, " << options.seeds << " seed(s) per " << unit << ", "
      << options.repeats << " round(s), " << io::FormatDouble(options.seconds) << " s per run"
      << (options.pin ? ", workers pinned" : "") << (options.quiet_machine ? ", --quiet-machine" : "")
      << (options.ceiling ? ", --ceiling" : "") << ", " << UtcNow("%Y-%m-%d %H:%M UTC") << ", " << ncores
      << " usable cores (" << CpuModel() << "), config sha256 " << config_hash
-     << ". Medians over seeds and rounds; speedups against " << first << " thread(s). Efficiency is the speedup "
-     << "divided by min(threads, cores): beyond " << ncores
-     << " threads this machine measures oversubscription, not scaling. Time to target: wall seconds until the mean "
+     << ". Medians over seeds and rounds; speedups against " << first << (by_ranks ? " rank(s)" : " thread(s)")
+     << ". Efficiency is the speedup divided by min(worker threads, cores) (against the first count's): beyond "
+     << ncores << " threads this machine measures oversubscription, not scaling. ";
+  if (by_ranks) {
+    md << "Ranks: each count R ran `" << options.mpirun << " -np R";
+    for (const auto& a : options.mpirun_args) md << ' ' << a;
+    md << " --bind-to none asyncrl train` (R = 1: `asyncrl train`, no MPI) with "
+       << (options.split_threads ? std::to_string(options.threads.front()) + " worker threads dealt over the ranks"
+                                 : std::to_string(options.threads.front()) + " worker threads per rank")
+       << "; a row reads `R x threads per rank`. Its CPU figures are the whole job's (every rank, all threads, "
+          "mpirun, start-up), measured by the study; steps/CPU-s is env steps per CPU second of the job. ";
+  }
+  md << "Time to target: wall seconds until the mean "
      << "of the last 100 episodes first reached " << io::FormatDouble(Resolve(reference).runtime.target_return)
      << (options.target_return ? " (the runs stopped there)" : " (the runs went on to the time limit)") << ".\n\n";
   if (options.per_core_baseline) md << PerCoreLine(out.runs);
@@ -627,13 +883,13 @@ std::string ScaleMd(const ScaleOptions& options, const ScaleResult& out, const i
           "runtime's: more threads win a larger share of the cores from the other processes. Read the "
           "steps/CPU-s ratio instead, or run again with --quiet-machine.\n\n";
   }
-  md << "| threads | env steps/s | speedup | efficiency | updates/s | staleness mean / p95 | time to target | its "
+  md << (by_ranks ? "| ranks x threads" : "| threads") << " | env steps/s | speedup | efficiency | updates/s | staleness mean / p95 | time to target | its "
         "speedup |";
   for (int p = 0; p < algo::kNumPhases; ++p) md << ' ' << algo::PhaseName(static_cast<algo::Phase>(p)) << " |";
-  md << " CPU of usable | other load | steps/CPU-s | its ratio |" << (options.ceiling ? " of ceiling |" : "")
-     << " contended |";
+  md << " CPU of usable | other load | steps/CPU-s | its ratio |"
+     << (options.ceiling ? " of ceiling | CPU-s of ceiling |" : "") << " contended |";
   md << "\n|";
-  for (int c = 0; c < 8 + algo::kNumPhases + 5 + (options.ceiling ? 1 : 0); ++c) md << " --- |";
+  for (int c = 0; c < 8 + algo::kNumPhases + 5 + (options.ceiling ? 2 : 0); ++c) md << " --- |";
   md << "\n";
   for (int n : by.counts()) md << ScaleMdRow(by, n, first, ncores, options.ceiling);
   md << "\nPhase shares are of the workers' wall time (a preempted thread's wait is charged to the "
@@ -651,10 +907,14 @@ std::string ScaleMd(const ScaleOptions& options, const ScaleResult& out, const i
          << (c.error.empty() ? Millions(c.steps_per_s) + (c.contended ? " (contended)" : "") : "failed: " + c.error)
          << ";";
     }
-    md << " \"of ceiling\" is each run's steps/s against its own round's ceiling.\n\n";
+    md << " \"of ceiling\" is each run's steps/s against its own round's ceiling; \"CPU-s of ceiling\" its "
+          "steps per CPU-second against the ceiling processes' (the 1-thread rate per CPU-second when every core "
+          "is busy, in the same minute and beside the same other load: the baseline that does not move with the "
+          "machine's load, docs/SCALING.md).\n\n";
   }
   md << "Where the workers' CPU time goes (shares of the timed iterations that kept their core) and how much "
-        "of its wall time a worker thread ran:\n\n| threads | worker CPU / wall | least worker |";
+        "of its wall time a worker thread ran:\n\n"
+     << (by_ranks ? "| ranks" : "| threads") << " | worker CPU / wall | least worker |";
   for (int p = 0; p < algo::kNumPhases; ++p) md << ' ' << algo::PhaseName(static_cast<algo::Phase>(p)) << " |";
   md << "\n|";
   for (int c = 0; c < 3 + algo::kNumPhases; ++c) md << " --- |";
@@ -679,8 +939,14 @@ ScaleResult RunScale(const ScaleOptions& options, std::ostream& progress) {
   // the cores this process may use (sched_getaffinity), not the machine's
   const unsigned ncores = static_cast<unsigned>(UsableCores());
   std::vector<ScaleRun> plan = PlanRuns(options, out.out_dir);
-  progress << "asyncrl scale: " << options.config_path << ", threads";
-  for (int n : options.threads) progress << ' ' << n;
+  progress << "asyncrl scale: " << options.config_path;
+  if (options.ranks.empty()) {
+    progress << ", threads";
+    for (int n : options.threads) progress << ' ' << n;
+  } else {
+    progress << ", ranks";
+    for (int r : options.ranks) progress << ' ' << r << 'x' << ThreadsPerRank(options, r);
+  }
   progress << ", " << options.seeds << " seed(s), " << io::FormatDouble(options.seconds) << " s each, " << plan.size()
            << " runs, " << ncores << " cores -> " << out.out_dir << std::endl;
   TrainRuns(options, base, std::move(plan), out, progress);

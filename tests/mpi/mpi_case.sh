@@ -154,6 +154,60 @@ case $case in
     [ ! -e "$scratch/run/summary.json" ] || fail "a run happened"
     grep -m1 "different config" "$log"
     ;;
+  scale_ranks)
+    # asyncrl scale --ranks: 1 rank x 2 threads against 2 ranks x 1 thread (the same 2 workers)
+    timeout -k 5 120 "$asyncrl" scale "$src/configs/cartpole_a3c.yaml" --ranks 1,2 --threads 2 --split-threads \
+      --seconds 3 --mpirun "$mpirun_bin" --mpi-args "${btl[*]}" --out "$scratch/scale" >>"$log" 2>&1
+    rc=$?
+    [ "$rc" -eq 0 ] || fail "scale --ranks: exit $rc"
+    csv=$scratch/scale/scale.csv
+    head -1 "$csv" | grep -q "axis=ranks" || fail "scale.csv's first line does not say axis=ranks"
+    python3 - "$csv" <<'PY' || fail "scale.csv rows"
+import csv, sys
+rows = list(csv.DictReader(l for l in open(sys.argv[1]) if not l.startswith("#")))
+assert [r["ranks"] for r in rows] == ["1", "2"], [r["ranks"] for r in rows]
+assert [r["threads"] for r in rows] == ["2", "1"], [r["threads"] for r in rows]
+assert all(r["total_workers"] == "2" for r in rows)
+assert all(float(r["steps_per_s"]) > 1000 for r in rows), [r["steps_per_s"] for r in rows]
+# the 2-rank run exchanged parameters; the 1-rank run did not use MPI at all
+assert int(rows[1]["bytes_exchanged"]) > 0 and int(rows[0]["bytes_exchanged"]) == 0
+# the job's CPU, measured over every rank: finite, and at most what 2 cores allow
+for r in rows:
+    cpu, wall = float(r["process_cpu_s"]), float(r["cpu_wall_s"])
+    assert 0 < cpu <= 2.05 * wall, (cpu, wall)
+    assert float(r["steps_per_cpu_s"]) > 0
+PY
+    grep -q "^| ranks x threads" "$scratch/scale/scale.md" || fail "scale.md has no ranks table"
+    grep -q "^| 2 x 1 |" "$scratch/scale/scale.md" || fail "scale.md has no 2 x 1 row"
+    [ -s "$scratch/scale/scale.png" ] || fail "no scale.png"
+    # bad input: one line, exit 2, nothing created
+    "$asyncrl" scale "$src/configs/cartpole_a3c.yaml" --ranks 1,2 --threads 3 --split-threads \
+      --out "$scratch/bad1" >>"$log" 2>&1
+    rc=$?
+    [ "$rc" -eq 2 ] || fail "--threads 3 --split-threads over 2 ranks: exit $rc, expected 2"
+    grep -q "cannot be dealt over 2 ranks" "$log" || fail "no message for the uneven split"
+    "$asyncrl" scale "$src/configs/cartpole_a3c.yaml" --ranks 2 --threads 1 --mpirun /nonexistent/mpirun \
+      --out "$scratch/bad2" >>"$log" 2>&1
+    rc=$?
+    [ "$rc" -eq 2 ] || fail "a missing mpirun: exit $rc, expected 2"
+    grep -q "cannot find '/nonexistent/mpirun'" "$log" || fail "no message naming the missing mpirun"
+    [ ! -e "$scratch/bad1" ] && [ ! -e "$scratch/bad2" ] || fail "bad input created an output folder"
+    # Ctrl-C during a 2-rank run: forwarded as SIGUSR1, the ranks checkpoint, the study exits 130
+    "$asyncrl" scale "$src/configs/cartpole_a3c.yaml" --ranks 2 --threads 1 --seconds 60 --mpirun "$mpirun_bin" \
+      --mpi-args "${btl[*]}" --out "$scratch/int" >>"$log" 2>&1 &
+    pid=$!
+    for _ in $(seq 1 100); do [ -e "$scratch/int/ranks2x1-seed0/metrics.csv" ] && break; sleep 0.2; done
+    sleep 2
+    kill -INT "$pid"
+    t0=$(date +%s)
+    wait "$pid"
+    rc=$?
+    [ "$rc" -eq 130 ] || fail "scale interrupted: exit $rc, expected 130"
+    [ $(($(date +%s) - t0)) -le 30 ] || fail "scale took more than 30 s to stop"
+    [ "$(json "$scratch/int/ranks2x1-seed0/summary.json" stop_reason)" = signal ] || fail "the run did not stop by the signal"
+    ls "$scratch/int/ranks2x1-seed0/checkpoints/"ckpt-*.bin >/dev/null 2>&1 || fail "no checkpoint after the signal"
+    grep -m2 "ranks 2 x 1" "$scratch/int/scale.md" "$log" | head -2
+    ;;
   *)
     echo "unknown case $case"
     exit 2

@@ -18,6 +18,7 @@
 #include <thread>
 #include <vector>
 
+#include "asyncrl/runtime/distributed.h"
 #include "asyncrl/util/affinity.h"
 #include "asyncrl/util/cpu_time.h"
 #include "asyncrl/util/error.h"
@@ -39,6 +40,14 @@ std::string WriteConfig(const std::string& dir) {
   std::ofstream(path)
       << "env:\n  id: CartPole-v1\nmodel:\n  hidden: [16]\na3c:\n  t_max: 10\nruntime:\n  log_every_s: 0.05\n";
   return path;
+}
+
+std::vector<std::string> SplitCsv(const std::string& line) {
+  std::vector<std::string> cells;
+  std::stringstream ss(line);
+  for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
+  if (!line.empty() && line.back() == ',') cells.emplace_back();
+  return cells;
 }
 
 TEST(ScaleThreads, ParsesListsAndNamesBadEntries) {
@@ -409,11 +418,90 @@ TEST(Scale, RepeatsInterleaveRoundsAndTheCeilingIsMeasuredInEachRound) {
     EXPECT_TRUE(std::isfinite(c.steps_per_cpu_s));
     EXPECT_EQ(r.runs[2 * k].ceiling_steps_per_s, c.steps_per_s);
     EXPECT_EQ(r.runs[2 * k + 1].ceiling_steps_per_s, c.steps_per_s);
+    // the baseline per CPU-second of the same round, beside steps/s
+    EXPECT_EQ(r.runs[2 * k].ceiling_steps_per_cpu_s, c.steps_per_cpu_s);
+    EXPECT_EQ(r.runs[2 * k + 1].ceiling_steps_per_cpu_s, c.steps_per_cpu_s);
   }
-  EXPECT_NE(Slurp(fs::path(dir) / "scale.md").find("| of ceiling |"), std::string::npos);
+  EXPECT_NE(Slurp(fs::path(dir) / "scale.md").find("| of ceiling | CPU-s of ceiling |"), std::string::npos);
+  // scale.csv's column: each run's round's ceiling per CPU-second, finite
+  {
+    std::ifstream in(fs::path(dir) / "scale.csv");
+    std::string line, header;
+    std::getline(in, line);  // the # line
+    std::getline(in, header);
+    const auto cols = SplitCsv(header);
+    const auto col = std::find(cols.begin(), cols.end(), "ceiling_steps_per_cpu_s") - cols.begin();
+    ASSERT_LT(static_cast<size_t>(col), cols.size()) << header;
+    int rows = 0;
+    while (std::getline(in, line)) {
+      const auto cells = SplitCsv(line);
+      ASSERT_LT(static_cast<size_t>(col), cells.size());
+      EXPECT_TRUE(std::isfinite(std::stod(cells[static_cast<size_t>(col)]))) << line;
+      ++rows;
+    }
+    EXPECT_EQ(rows, 4);
+  }
   EXPECT_TRUE(fs::exists(fs::path(dir) / "ceiling.csv"));
   EXPECT_TRUE(fs::exists(fs::path(dir) / "ceiling-round1" / "proc0" / "summary.json"));
   fs::remove_all(dir);
+  fs::remove_all(dir + "-cfg");
+}
+
+// --ranks (issue 21): what cannot work is refused before anything is created, naming the
+// flag; the multi-process study itself is tested with mpirun (tests/mpi, scale_ranks).
+TEST(ScaleRanks, BadRankStudiesAreOneLineAndCreateNothing) {
+  EXPECT_EQ(ParseThreadList("1,2,4", "--ranks"), (std::vector<int>{1, 2, 4}));
+  try {
+    ParseThreadList("1,0", "--ranks");
+    ADD_FAILURE() << "accepted a rank count 0";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("--ranks: '0' is not a rank count"), std::string::npos) << e.what();
+  }
+  const std::string dir = TempDir("ranks-bad");
+  ScaleOptions base;
+  base.config_path = WriteConfig(dir + "-cfg");
+  base.out_dir = dir;
+  base.ranks = {1, 2};
+  const auto refused = [&](ScaleOptions o, const std::string& expect) {
+    std::ostringstream progress;
+    try {
+      RunScale(o, progress);
+      ADD_FAILURE() << "accepted; expected: " << expect;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(expect), std::string::npos) << e.what();
+    }
+    EXPECT_FALSE(fs::exists(dir)) << "created " << dir << " for: " << expect;
+  };
+  ScaleOptions o = base;
+  o.threads = {1, 2};
+  refused(o, "give one thread count per rank");
+  o = base;
+  o.threads = {3};
+  o.split_threads = true;
+  refused(o, "3 threads cannot be dealt over 2 ranks evenly");
+  o = base;
+  o.threads = {2};
+  o.pin = true;
+  refused(o, "--pin and --ranks do not go together");
+  o = base;
+  o.threads = {2};
+  o.per_core_baseline = true;
+  refused(o, "--per-core-baseline and --ranks do not go together");
+  o = base;
+  o.threads = {2};
+  o.mpirun = "/nonexistent/mpirun";
+  refused(o, BuiltWithMpi() ? "cannot find '/nonexistent/mpirun'" : "built without MPI");
+  o = base;
+  o.ranks = {};
+  o.split_threads = true;
+  refused(o, "--split-threads needs --ranks");
+  // dealt over the ranks, or per rank
+  o = base;
+  o.threads = {8};
+  o.split_threads = true;
+  EXPECT_EQ(ThreadsPerRank(o, 2), 4);
+  o.split_threads = false;
+  EXPECT_EQ(ThreadsPerRank(o, 2), 8);
   fs::remove_all(dir + "-cfg");
 }
 

@@ -42,12 +42,27 @@ struct ScaleOptions {
   bool quiet_machine = false;
   double quiet_wait_s = 60.0;
   int retries = 2;
+  // --ranks (issue 21): a study over MPI ranks instead of threads. Each count R runs
+  // `mpirun -np R <mpirun_args> --bind-to none asyncrl train` as a child process (R = 1:
+  // `asyncrl train` alone, no MPI) with threads.front() worker threads per rank, or
+  // threads.front() / R of them with split_threads (the same workers in all, dealt over
+  // R processes). The run's CPU figures are then measured by the study over the whole child
+  // process tree (every rank, mpirun, start-up), not by rank 0.
+  std::vector<int> ranks;
+  bool split_threads = false;
+  std::string mpirun = "mpirun";
+  std::vector<std::string> mpirun_args;  // e.g. {"--mca", "btl", "tcp,self"}
   std::string out_dir;      // empty: out/scale/<config name>-<UTC time>
   std::string plot_script;  // empty: found beside the executable (../scripts)
 };
 
-// "1,2,4" -> {1, 2, 4}; InputError naming the bad entry (not a positive integer, > 1024).
-std::vector<int> ParseThreadList(const std::string& text);
+// "1,2,4" -> {1, 2, 4}; InputError naming the bad entry (not a positive integer, > 1024)
+// and the flag it came from (--threads, --ranks).
+std::vector<int> ParseThreadList(const std::string& text, const std::string& flag = "--threads");
+
+// The worker threads per rank of a --ranks study's run with R ranks: threads.front(), or
+// threads.front() / R with split_threads.
+int ThreadsPerRank(const ScaleOptions& options, int ranks);
 
 struct ScaleRun {
   int threads = 0;
@@ -57,6 +72,8 @@ struct ScaleRun {
   int attempts = 1;                  // with --quiet-machine: 1 + the disturbed runs done again
   double quiet_wait_s = 0.0;         // with --quiet-machine: seconds waited for a quiet machine
   double ceiling_steps_per_s = NAN;  // with --ceiling: the summed rate of its round's ceiling
+  double ceiling_steps_per_cpu_s = NAN;  // with --ceiling: its round's ceiling's steps per CPU-second
+  int ranks = 1;                     // MPI ranks (--ranks); threads is then per rank
   std::string run_dir;
   TrainResult result;
 };
