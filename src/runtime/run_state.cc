@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include <algorithm>
+
 #include "asyncrl/util/byte_io.h"
 #include "asyncrl/util/error.h"
 
@@ -145,7 +147,9 @@ int64_t EpisodeBook::Restore(std::span<const uint8_t> bytes, const std::string& 
 }
 
 RunState::RunState(const io::Config& config, size_t num_params, double wall_offset)
-    : server(num_params, {static_cast<float>(config.optim.rms_decay), static_cast<float>(config.optim.rms_eps)}),
+    : num_beats(std::max(config.runtime.threads, 1)),
+      beats(std::make_unique<Beat[]>(static_cast<size_t>(num_beats))),
+      server(num_params, {static_cast<float>(config.optim.rms_decay), static_cast<float>(config.optim.rms_eps)}),
       schedule(optim::LrSchedule::Parse(config.optim.lr_schedule), config.optim.lr, config.optim.lr_anneal_steps,
                config.optim.lr_warmup_steps),
       control(config.runtime.threads),

@@ -539,6 +539,10 @@ TrainResult RunRanks(const ScaleOptions& options, const std::vector<std::string>
     r.phase_shares.push_back(num(("share_" + name).c_str()));
     r.phase_cpu_shares.push_back(num(("cpu_share_" + name).c_str()));
   }
+  r.corun_steps_per_cpu_s = num("corun_steps_per_cpu_s");
+  r.solo_steps_per_cpu_s = num("solo_steps_per_cpu_s");
+  r.corun_iterations = static_cast<int64_t>(j.value("corun_iterations", int64_t{0}));
+  r.corun_share = num("corun_share");
   r.distributed.ranks = run.ranks;
   r.distributed.threads_per_rank = run.threads;
   r.distributed.cross_rank_staleness_mean = run.ranks > 1 ? num("cross_rank_staleness_mean") : 0.0;
@@ -659,7 +663,8 @@ std::string ScaleCsv(const ScaleOptions& options, const ScaleResult& out, const 
          "other_load,worker_cpu_s,worker_wall_s,worker_cpu_min,steps_per_cpu_s,contended,ceiling_steps_per_s";
   for (int p = 0; p < algo::kNumPhases; ++p) csv << ",cpu_share_" << algo::PhaseName(static_cast<algo::Phase>(p));
   // later columns: the ceiling's steps per CPU-second (issue 25), the ranks (issue 21)
-  csv << ",ceiling_steps_per_cpu_s,ranks,total_workers,cross_rank_staleness_mean,bytes_exchanged\n";
+  csv << ",ceiling_steps_per_cpu_s,ranks,total_workers,cross_rank_staleness_mean,bytes_exchanged,"
+         "corun_share,corun_iterations,corun_steps_per_cpu_s,solo_steps_per_cpu_s\n";
   for (const auto& run : out.runs) {
     const TrainResult& r = run.result;
     csv << run.threads << ',' << run.seed << ',' << (run.core >= 0 ? std::to_string(run.core) : "") << ','
@@ -682,7 +687,9 @@ std::string ScaleCsv(const ScaleOptions& options, const ScaleResult& out, const 
     }
     csv << ',' << (std::isfinite(run.ceiling_steps_per_cpu_s) ? io::FormatDouble(run.ceiling_steps_per_cpu_s) : "")
         << ',' << run.ranks << ',' << run.ranks * run.threads << ','
-        << io::FormatDouble(r.distributed.cross_rank_staleness_mean) << ',' << r.distributed.bytes_exchanged;
+        << io::FormatDouble(r.distributed.cross_rank_staleness_mean) << ',' << r.distributed.bytes_exchanged << ','
+        << io::FormatDouble(r.corun_share) << ',' << r.corun_iterations << ','
+        << io::FormatDouble(r.corun_steps_per_cpu_s) << ',' << io::FormatDouble(r.solo_steps_per_cpu_s);
     csv << "\n";
   }
   return csv.str();
@@ -773,6 +780,15 @@ std::string PerCoreLine(const std::vector<ScaleRun>& runs) {
   return md.str();
 }
 
+// Steps per CPU-second of a worker while another of the run's workers runs at the same time
+// on another core (worker_link.h, "co-running"); a 1-worker run has no such time: its solo
+// figure. NaN with fewer than kMinCorun co-running samples: too few to say.
+constexpr int64_t kMinCorun = 20;
+double SharedRateOf(const ScaleRun& r) {
+  if (r.ranks * r.threads == 1) return r.result.solo_steps_per_cpu_s;
+  return r.result.corun_iterations >= kMinCorun ? r.result.corun_steps_per_cpu_s : NAN;
+}
+
 double RateOf(const ScaleRun& r) { return r.result.steps_per_s; }
 double CpuRateOf(const ScaleRun& r) { return r.result.steps_per_cpu_s; }
 
@@ -812,7 +828,9 @@ std::string ScaleMdRow(const ByThreads& by, int n, int first, unsigned ncores, b
      << " | "
      << Fixed(by.Median(n, [&](const ScaleRun& r) { return r.result.steps_per_cpu_s; }) / by.Median(first, CpuRateOf),
               2)
-     << "x | ";
+     << "x | " << Millions(by.Median(n, SharedRateOf)) << " | "
+     << Fixed(by.Median(n, SharedRateOf) / by.Median(first, SharedRateOf), 2) << "x | "
+     << Percent(by.Median(n, [](const ScaleRun& r) { return r.result.corun_share; })) << " | ";
   if (ceiling) {
     md << Percent(by.Median(n, [](const ScaleRun& r) { return r.result.steps_per_s / r.ceiling_steps_per_s; }))
        << " | "
@@ -886,10 +904,10 @@ std::string ScaleMd(const ScaleOptions& options, const ScaleResult& out, const i
   md << (by_ranks ? "| ranks x threads" : "| threads") << " | env steps/s | speedup | efficiency | updates/s | staleness mean / p95 | time to target | its "
         "speedup |";
   for (int p = 0; p < algo::kNumPhases; ++p) md << ' ' << algo::PhaseName(static_cast<algo::Phase>(p)) << " |";
-  md << " CPU of usable | other load | steps/CPU-s | its ratio |"
+  md << " CPU of usable | other load | steps/CPU-s | its ratio | co-running steps/CPU-s | its ratio | co-running |"
      << (options.ceiling ? " of ceiling | CPU-s of ceiling |" : "") << " contended |";
   md << "\n|";
-  for (int c = 0; c < 8 + algo::kNumPhases + 5 + (options.ceiling ? 2 : 0); ++c) md << " --- |";
+  for (int c = 0; c < 8 + algo::kNumPhases + 8 + (options.ceiling ? 2 : 0); ++c) md << " --- |";
   md << "\n";
   for (int n : by.counts()) md << ScaleMdRow(by, n, first, ncores, options.ceiling);
   md << "\nPhase shares are of the workers' wall time (a preempted thread's wait is charged to the "
@@ -898,8 +916,13 @@ std::string ScaleMd(const ScaleOptions& options, const ScaleResult& out, const i
         "min(threads, usable cores). Other load: the share of the usable cores' time other processes used "
         "(/proc/stat less this process). steps/CPU-s: env steps per CPU second of the worker threads, and its ratio to "
      << first
-     << " thread(s): what the runtime itself loses to sharing, whatever CPU it was given "
-        "(docs/SCALING.md).\n\n";
+     << " thread(s): what the runtime lost to sharing in the CPU time it got. Co-running steps/CPU-s: the same "
+        "from the workers' timed iterations during which another worker of the run ran on another core at the "
+        "same time (with 1 worker: from all its timed iterations), and its ratio: what a worker loses while "
+        "another one works on the same parameters beside it. An idle machine shows that loss in steps/CPU-s "
+        "too; a busy one hides it there, as the run's threads seldom run at once, but not in this column "
+        "(docs/SCALING.md). Co-running: those iterations' share of the timed ones; '-' with fewer than "
+     << kMinCorun << " of them.\n\n";
   if (options.ceiling) {
     md << "Ceiling per round (" << ncores << " independent 1-thread processes at once, summed steps/s):";
     for (const auto& c : out.ceilings) {

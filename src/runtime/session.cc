@@ -371,8 +371,13 @@ void Session::CollectCpu(TrainResult& r) const {
   // per CPU second of the worker threads, where the steps are taken: the main thread's
   // logging is a fixed cost that would weigh on a run that got little CPU
   r.steps_per_cpu_s = r.worker_cpu_s > 0 ? static_cast<double>(r.global_steps - steps_before) / r.worker_cpu_s : NAN;
-  const auto cpu_shares = logger_->session_stats().CpuShares();
+  const IntervalStats& stats = logger_->session_stats();
+  const auto cpu_shares = stats.CpuShares();
   r.phase_cpu_shares.assign(cpu_shares.begin(), cpu_shares.end());
+  r.corun_steps_per_cpu_s = stats.CorunStepsPerCpuSecond();
+  r.solo_steps_per_cpu_s = stats.SoloStepsPerCpuSecond();
+  r.corun_iterations = stats.corun_iterations;
+  r.corun_share = stats.CorunShare();
 }
 
 TrainResult Session::Collect() {

@@ -53,6 +53,10 @@ std::string SummaryJson(const io::Config& config, const std::string& model_signa
       .Add("worker_wall_s", result.worker_wall_s)
       .Add("worker_cpu_min", result.worker_cpu_min)
       .Add("steps_per_cpu_s", result.steps_per_cpu_s)
+      .Add("corun_steps_per_cpu_s", result.corun_steps_per_cpu_s)
+      .Add("solo_steps_per_cpu_s", result.solo_steps_per_cpu_s)
+      .Add("corun_iterations", result.corun_iterations)
+      .Add("corun_share", result.corun_share)
       .Add("contended", result.contended);
   for (int p = 0; p < algo::kNumPhases; ++p) {
     summary.Add(std::string("cpu_share_") + algo::PhaseName(static_cast<algo::Phase>(p)),

@@ -24,6 +24,34 @@ constexpr int64_t kMaxSampleEvery = 64;
 // A timed iteration whose thread CPU time is at least this share of its wall time ran
 // without losing its core (the two clock reads cost ~3 us per timed iteration, ~0.3%).
 constexpr double kRanThroughout = 0.9;
+// Only a long iteration (the last timed one took at least kLongIterationTicks, ~125 us) is
+// checked against the thread's CPU clock. A short one is judged by its length: a
+// preemption lasts a scheduler slice (0.1-3 ms), so a short iteration that took less than
+// kShortKeptTicks (~250 us) kept its core. The clock is a system call, and on this VM a
+// system call makes the iteration after it slower (CartPole's timed iterations took 2.4x
+// the mean with the clock read around each): timing would measure itself.
+constexpr uint64_t kLongIterationTicks = uint64_t{1} << 18;
+constexpr uint64_t kShortKeptTicks = uint64_t{1} << 19;
+// The thread's CPU clock is published (for metrics.csv and the run's totals) once in this
+// many timed iterations of short ones (~16 ms apart), after the timed window.
+constexpr int64_t kPublishEvery = 16;
+// A timed iteration looks at this many other workers' counts at most (the nearest ids), so
+// its cost stays bounded with a thousand threads.
+constexpr int kMaxBeatsRead = 64;
+
+// Time-stamp ticks per second: the ticks and the steady clock since the first call (the
+// first timed iteration of the process), so exact to parts per million after a second.
+double TicksPerSecond() {
+  static const uint64_t ticks0 = algo::Ticks();
+  static const auto wall0 = std::chrono::steady_clock::now();
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return wall > 1e-3 ? static_cast<double>(algo::Ticks() - ticks0) / wall : NAN;
+}
+
+double StepsPerTickSecond(int64_t steps, uint64_t ticks) {
+  const double rate = TicksPerSecond();
+  return ticks > 0 && std::isfinite(rate) ? static_cast<double>(steps) * rate / static_cast<double>(ticks) : NAN;
+}
 
 }  // namespace
 
@@ -40,6 +68,12 @@ void IntervalStats::Add(const IntervalStats& o) {
   wait_ticks += o.wait_ticks;
   for (int p = 0; p < algo::kNumPhases; ++p) running_phase_ticks[p] += o.running_phase_ticks[p];
   running_iterations += o.running_iterations;
+  corun_iterations += o.corun_iterations;
+  solo_iterations += o.solo_iterations;
+  corun_ticks += o.corun_ticks;
+  solo_ticks += o.solo_ticks;
+  corun_steps += o.corun_steps;
+  solo_steps += o.solo_steps;
   for (size_t i = 0; i < staleness.size(); ++i) staleness[i] += o.staleness[i];
 }
 
@@ -67,6 +101,13 @@ std::array<double, algo::kNumPhases> IntervalStats::CpuShares() const {
     shares[p] = static_cast<double>(running_phase_ticks[p]) / static_cast<double>(timed);
   }
   return shares;
+}
+
+double IntervalStats::CorunStepsPerCpuSecond() const { return StepsPerTickSecond(corun_steps, corun_ticks); }
+double IntervalStats::SoloStepsPerCpuSecond() const { return StepsPerTickSecond(solo_steps, solo_ticks); }
+double IntervalStats::CorunShare() const {
+  const int64_t all = corun_iterations + solo_iterations;
+  return all > 0 ? static_cast<double>(corun_iterations) / static_cast<double>(all) : NAN;
 }
 
 double IntervalStats::StalenessMean() const {
@@ -109,34 +150,62 @@ void WorkerLink::RunIteration(algo::Worker& worker) {
     worker.SaveState(w);
     iteration_start_ = w.Take();
   }
+  // this worker's iteration count, for the others' co-running test (a store to its own line)
+  std::atomic<uint64_t>& beat = state_.beats[static_cast<size_t>(id_ % state_.num_beats)].iterations;
+  beat.store(beat.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
   if (!phase_timers_ || ++untimed_ < sample_every_) {
     worker.RunIteration(*this);
     return;
   }
-  const auto wall0 = std::chrono::steady_clock::now();
-  const double cpu0 = ThreadCpuSeconds();
+  // the other workers' counts before and after: one that moved ran while this one did
+  const int others = std::min(state_.num_beats - 1, kMaxBeatsRead);
+  beats_before_.resize(static_cast<size_t>(others));
+  const auto other_beat = [this](int k) -> std::atomic<uint64_t>& {
+    return state_.beats[static_cast<size_t>((id_ + 1 + k) % state_.num_beats)].iterations;
+  };
+  for (int k = 0; k < others; ++k) beats_before_[static_cast<size_t>(k)] = other_beat(k).load(std::memory_order_relaxed);
+  iteration_steps_ = 0;
+  const bool long_iteration = last_timed_ticks_ >= kLongIterationTicks;
+  std::chrono::steady_clock::time_point wall0;
+  double cpu0 = 0.0;
+  if (long_iteration) {
+    wall0 = std::chrono::steady_clock::now();
+    cpu0 = ThreadCpuSeconds();
+  }
   timer().Start(algo::Phase::kOther);
   worker.RunIteration(*this);
   timer().Stop();
-  const double cpu1 = ThreadCpuSeconds();
-  const auto wall1 = std::chrono::steady_clock::now();
-  const bool ran_throughout = cpu1 - cpu0 >= kRanThroughout * std::chrono::duration<double>(wall1 - wall0).count();
-  thread_cpu_ns_.store(static_cast<int64_t>(1e9 * (cpu1 - thread_cpu0_)), std::memory_order_relaxed);
-  thread_wall_ns_.store(std::chrono::duration_cast<std::chrono::nanoseconds>(wall1 - thread_wall0_).count(),
-                        std::memory_order_relaxed);
   const algo::PhaseTimer::Counts ticks = timer().Take();
   uint64_t total = 0;
+  for (int p = 0; p < algo::kNumPhases; ++p) total += ticks[p];
+  bool ran_throughout = total < kShortKeptTicks;
+  if (long_iteration) {
+    const double cpu1 = ThreadCpuSeconds();
+    const auto wall1 = std::chrono::steady_clock::now();
+    ran_throughout = cpu1 - cpu0 >= kRanThroughout * std::chrono::duration<double>(wall1 - wall0).count();
+  }
+  bool corun = false;
+  for (int k = 0; k < others && !corun; ++k) {
+    corun = other_beat(k).load(std::memory_order_relaxed) != beats_before_[static_cast<size_t>(k)];
+  }
+  // the thread's clock, now and then (a system call, after the window)
+  if (long_iteration || ++timed_since_publish_ >= kPublishEvery) {
+    PublishThreadClock();
+    timed_since_publish_ = 0;
+  }
+  TicksPerSecond();  // its clocks start at the first timed iteration
+  last_timed_ticks_ = total;
   {
     std::lock_guard<std::mutex> lock(mu_);
     stats_.iterations += untimed_;  // this one and the untimed ones before it
     ++stats_.timed_iterations;
-    for (int p = 0; p < algo::kNumPhases; ++p) {
-      stats_.phase_ticks[p] += ticks[p];
-      total += ticks[p];
-    }
+    for (int p = 0; p < algo::kNumPhases; ++p) stats_.phase_ticks[p] += ticks[p];
     if (ran_throughout) {
       ++stats_.running_iterations;
       for (int p = 0; p < algo::kNumPhases; ++p) stats_.running_phase_ticks[p] += ticks[p];
+      (corun ? stats_.corun_iterations : stats_.solo_iterations) += 1;
+      (corun ? stats_.corun_ticks : stats_.solo_ticks) += total;
+      (corun ? stats_.corun_steps : stats_.solo_steps) += iteration_steps_;
     }
   }
   untimed_ = 0;
@@ -222,6 +291,7 @@ bool WorkerLink::SubmitGradient(float* grad, int64_t env_steps, const algo::Loss
 }
 
 bool WorkerLink::Submit(float* grad, int64_t env_steps, const algo::LossStats& stats) {
+  iteration_steps_ += env_steps;
   const size_t n = state_.server.size();
   // frozen layers get no gradient: they stay bit-identical, and the clip norm is of the
   // layers that learn

@@ -340,15 +340,55 @@ TEST(ScaleContention, ARunOnAnIdleMachineIsNotFlagged) {
   const std::string dir = TempDir("idle");
   ScaleOptions o;
   o.config_path = WriteConfig(dir + "-cfg");
-  o.threads = {1};
+  o.threads = {1, 2};
   o.seconds = 0.6;
+  o.out_dir = dir;
+  o.plot_script = NoOpPlot(dir + "-cfg");
+  std::ostringstream progress;
+  const ScaleResult r = RunScale(o, progress);
+  ASSERT_EQ(r.runs.size(), 2u);
+  EXPECT_FALSE(r.runs[0].result.contended)
+      << "CPU of usable " << r.runs[0].result.cpu_of_usable << ", other load " << r.runs[0].result.other_load;
+  if (UsableCores() >= 2 && !r.runs[1].result.contended) {
+    // two workers on an idle machine with two cores run at once nearly all the time
+    EXPECT_GT(r.runs[1].result.corun_share, 0.5) << r.runs[1].result.corun_iterations;
+    EXPECT_EQ(Slurp(fs::path(dir) / "scale.md").find("**Contended"), std::string::npos);
+  }
+  fs::remove_all(dir);
+  fs::remove_all(dir + "-cfg");
+}
+
+// Co-running (worker_link.h): one worker never runs beside another, and the figure of its
+// timed iterations (time-stamp ticks turned into seconds) agrees with its steps per CPU
+// second from the thread clock; with two workers each co-running iteration was one during
+// which the other one ran, so the share is in (0, 1] and the figure is finite.
+TEST(ScaleContention, CoRunningIterationsAreThoseBesideAnotherWorker) {
+  const std::string dir = TempDir("corun");
+  ScaleOptions o;
+  o.config_path = WriteConfig(dir + "-cfg");
+  o.plot_script = NoOpPlot(dir + "-cfg");
+  o.threads = {1, 4};
+  o.seconds = 0.8;
   o.out_dir = dir;
   std::ostringstream progress;
   const ScaleResult r = RunScale(o, progress);
-  ASSERT_EQ(r.runs.size(), 1u);
-  EXPECT_FALSE(r.runs[0].result.contended)
-      << "CPU of usable " << r.runs[0].result.cpu_of_usable << ", other load " << r.runs[0].result.other_load;
-  EXPECT_EQ(Slurp(fs::path(dir) / "scale.md").find("**Contended"), std::string::npos);
+  ASSERT_EQ(r.runs.size(), 2u);
+  const TrainResult& one = r.runs[0].result;
+  EXPECT_EQ(one.corun_iterations, 0);
+  EXPECT_EQ(one.corun_share, 0.0);
+  ASSERT_TRUE(std::isfinite(one.solo_steps_per_cpu_s));
+  // the timed iterations are a fair sample: their rate is the thread's (within 35%: they
+  // leave out the loop around the iteration and the preempted ones)
+  EXPECT_GT(one.solo_steps_per_cpu_s, 0.65 * one.steps_per_cpu_s) << one.steps_per_cpu_s;
+  EXPECT_LT(one.solo_steps_per_cpu_s, 1.35 * one.steps_per_cpu_s) << one.steps_per_cpu_s;
+  const TrainResult& four = r.runs[1].result;
+  EXPECT_GE(four.corun_share, 0.0);
+  EXPECT_LE(four.corun_share, 1.0);
+  if (UsableCores() >= 2 && four.corun_iterations > 0) EXPECT_TRUE(std::isfinite(four.corun_steps_per_cpu_s));
+  const std::string md = Slurp(fs::path(dir) / "scale.md");
+  EXPECT_NE(md.find("| co-running steps/CPU-s | its ratio | co-running |"), std::string::npos) << md;
+  EXPECT_NE(Slurp(fs::path(dir) / "scale.csv").find(",corun_share,corun_iterations,corun_steps_per_cpu_s,"),
+            std::string::npos);
   fs::remove_all(dir);
   fs::remove_all(dir + "-cfg");
 }

@@ -10,6 +10,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <memory>
 #include <mutex>
 #include <span>
 #include <string>
@@ -128,6 +129,15 @@ class RunState {
   using Clock = std::chrono::steady_clock;
   // wall_offset: wall seconds of the earlier sessions of the run
   RunState(const io::Config& config, size_t num_params, double wall_offset);
+
+  // Each worker's iteration count, one cache line each (issue 25): a worker whose timed
+  // iteration kept its core and saw another worker's count move meanwhile ran beside that
+  // worker, on another core (worker_link.h, "co-running")
+  struct alignas(64) Beat {
+    std::atomic<uint64_t> iterations{0};
+  };
+  const int num_beats;
+  const std::unique_ptr<Beat[]> beats;
 
   optim::ParamServer server;         // racy by design inside, atomic counters
   const optim::LrSchedule schedule;  // immutable

@@ -100,6 +100,13 @@ struct TrainResult {
   double worker_wall_s = 0.0;    // summed over the worker threads
   double worker_cpu_min = NAN;   // the smallest thread CPU / thread wall of a worker
   double steps_per_cpu_s = NAN;  // this session's env steps / worker_cpu_s
+  // the workers' timed iterations that kept their core, split by whether another worker ran
+  // on another core at the same time (worker_link.h, "co-running"): env steps per CPU-second
+  // of each kind (NaN without one), how many co-running ones there were and their share
+  double corun_steps_per_cpu_s = NAN;
+  double solo_steps_per_cpu_s = NAN;
+  int64_t corun_iterations = 0;
+  double corun_share = NAN;
   bool contended = false;        // other_load > 10% or cpu_of_usable < 90% (CpuWindow::Contended)
   // share of the workers' CPU time per phase (algo::Phase order), from the timed iterations
   // that kept their core; NaN with runtime.phase_timers off

@@ -37,6 +37,16 @@ struct IntervalStats {
   algo::PhaseTimer::Counts running_phase_ticks{};
   int64_t running_iterations = 0;
   std::array<int64_t, kMaxStaleness + 1> staleness{};  // histogram; the last bucket: >= kMaxStaleness
+  // Co-running (issue 25): of the timed iterations that kept their core, those during which
+  // another worker of this process also ran, on another core (its iteration count moved
+  // while this one held its core), and the rest ("solo"): how many, their time-stamp ticks
+  // (= CPU time, as they kept their core) and their env steps. Steps per CPU-second of the
+  // co-running iterations is what a thread gets while another one works on the same
+  // parameters at the same time: what an idle machine shows, measured also on a busy one,
+  // where the run's threads seldom run at once and so lose less to each other.
+  int64_t corun_iterations = 0, solo_iterations = 0;
+  uint64_t corun_ticks = 0, solo_ticks = 0;
+  int64_t corun_steps = 0, solo_steps = 0;
 
   void Add(const IntervalStats& o);
   // Share of the workers' time per phase (NaN without timed iterations): the timed
@@ -45,6 +55,11 @@ struct IntervalStats {
   // Share of the workers' CPU time per phase, from the timed iterations that ran
   // throughout (NaN without one); pause waits use no CPU, so the wait share is ~0.
   std::array<double, algo::kNumPhases> CpuShares() const;
+  // env steps per CPU-second of the co-running / solo iterations (NaN without one), and the
+  // co-running ones' share of the iterations that kept their core
+  double CorunStepsPerCpuSecond() const;
+  double SoloStepsPerCpuSecond() const;
+  double CorunShare() const;
   double StalenessMean() const;
   // the smallest s with at least q of the updates at staleness <= s
   double StalenessQuantile(double q) const;
@@ -86,7 +101,10 @@ class alignas(64) WorkerLink : public algo::WorkerContext {
   bool SubmitGradient(float* grad, int64_t env_steps, const algo::LossStats& stats) override;
   void EpisodeFinished(double episode_return, int64_t length) override;
   int64_t GlobalSteps() override { return state_.server.global_steps(); }
-  void AddSteps(int64_t env_steps) override { state_.CheckStepLimit(state_.server.AddSteps(env_steps)); }
+  void AddSteps(int64_t env_steps) override {
+    iteration_steps_ += env_steps;
+    state_.CheckStepLimit(state_.server.AddSteps(env_steps));
+  }
   // A pause inside an iteration: the snapshot is the state at the iteration's start.
   void MayPause() override;
 
@@ -108,6 +126,10 @@ class alignas(64) WorkerLink : public algo::WorkerContext {
   int64_t updates_at_sync_ = 0;           // owned by the worker thread
   int64_t untimed_ = 0;                   // owned by the worker thread
   int64_t sample_every_ = 1;              // owned by the worker thread: time one iteration in this many
+  uint64_t last_timed_ticks_ = 0;         // owned by the worker thread: the last timed iteration's ticks
+  int64_t timed_since_publish_ = 0;       // owned by the worker thread
+  int64_t iteration_steps_ = 0;           // owned by the worker thread: env steps handed over since reset
+  std::vector<uint64_t> beats_before_;    // owned by the worker thread: the others' counts at a timed start
   // the worker thread's CPU clock (issue 25)
   double thread_cpu0_ = 0.0;  // owned by the worker thread: its CPU clock at loop start
   std::chrono::steady_clock::time_point thread_wall0_{};  // owned by the worker thread
