@@ -97,7 +97,19 @@ def main():
     ceil_cpu = [med(n, "ceiling_steps_per_cpu_s") for n in threads]
     if all(c for c in ceil_cpu):
         ratio = [(med(n, "steps_per_cpu_s") or float("nan")) / c for n, c in zip(threads, ceil_cpu)]
-        marked(ax, threads, ratio, "v", "tab:purple", "steps per CPU-second / the ceiling's")
+        marked(ax, threads, ratio, "^", "tab:brown", "steps per CPU-second / the ceiling's")
+    # issue 25: steps per CPU-second of the iterations that ran beside another worker, against
+    # the first count's (1 worker: all its iterations): what an idle machine's threads lose
+    if "corun_steps_per_cpu_s" in rows[0]:
+        def shared(n):
+            first_row = next(r for r in rows if int(r[axis]) == n)
+            one = int(first_row.get("total_workers") or first_row["threads"]) == 1
+            return med(n, "solo_steps_per_cpu_s" if one else "corun_steps_per_cpu_s")
+        shared_rates = [shared(n) for n in threads]
+        if shared_rates[0] and any(shared_rates[1:]):
+            pts = [(n, v / shared_rates[0]) for n, v in zip(threads, shared_rates) if v]
+            marked(ax, [p[0] for p in pts], [p[1] for p in pts], "v", "tab:purple",
+                   "co-running steps per CPU-second, ratio")
     if has_ttt:
         pts = [(n, ttt[0] / t) for n, t in zip(threads, ttt) if t]
         marked(ax, [p[0] for p in pts], [p[1] for p in pts], "s", "tab:orange", "time-to-target speedup")
@@ -159,7 +171,7 @@ def main():
         which = ", ".join(str(n) for n in threads if contended[n])
         fig.text(0.5, 0.005, f"CONTENDED: {n_cont} of {sum(total.values())} runs shared the machine "
                  f"(hollow markers; {axis} {which}): their steps/s are the host's as much as the runtime's; "
-                 f"the steps-per-CPU-second ratio is not", ha="center", va="bottom", fontsize=8, color="tab:red")
+                 f"the co-running steps-per-CPU-second ratio is not", ha="center", va="bottom", fontsize=8, color="tab:red")
         fig.tight_layout(rect=(0, 0.04, 1, 1))
     else:
         fig.tight_layout()

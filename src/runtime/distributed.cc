@@ -132,13 +132,32 @@ void SendBytes(const std::vector<uint8_t>& bytes, int to, int tag) {
   if (bytes.size() > static_cast<size_t>(INT32_MAX)) {
     throw std::runtime_error(Format("an MPI message of ", bytes.size(), " bytes is over the 2 GiB limit"));
   }
-  MPI_Send(bytes.data(), static_cast<int>(bytes.size()), MPI_BYTE, to, tag, MPI_COMM_WORLD);
+  // not MPI_Send: a large message waits for the receiver to post its receive, and OpenMPI's
+  // blocking send spins meanwhile (a follower's thread spent a fifth of a core in it over
+  // TCP); a test between sleeps that double from 20 us to 1 ms waits without the spin
+  MPI_Request request = MPI_REQUEST_NULL;
+  MPI_Isend(bytes.data(), static_cast<int>(bytes.size()), MPI_BYTE, to, tag, MPI_COMM_WORLD, &request);
+  int64_t pause_us = 20;
+  for (int done = 0;;) {
+    MPI_Test(&request, &done, MPI_STATUS_IGNORE);
+    if (done) return;
+    std::this_thread::sleep_for(std::chrono::microseconds(pause_us));
+    pause_us = std::min<int64_t>(2 * pause_us, 1000);
+  }
 }
 
 // A message from `from` (MPI_ANY_SOURCE: any) with `tag`, waiting at most timeout_s
 // (< 0: only what is there now). Returns the sender, or -1 when none came.
+//
+// Between probes it sleeps 50 us, doubling up to 1 ms while nothing comes: a probe runs
+// MPI's progress engine, which over TCP is system calls (epoll) that cost ~60 us each on this
+// VM; probing every 200 us cost the communication thread a third of a core over TCP
+// (rank_comm_cpu_share 0.33-0.37, LunarLander 2 x 8 threads, 2026-12-24) that the workers
+// of a 2-core machine then lacked. A reply is due within a millisecond or two; an exchange
+// every mpi.exchange_every_ms (20 ms): 1 ms of extra latency at most.
 int ReceiveBytes(std::vector<uint8_t>* bytes, int from, int tag, double timeout_s) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(std::max(timeout_s, 0.0));
+  int64_t pause_us = 50;
   while (true) {
     int flag = 0;
     MPI_Status status;
@@ -150,8 +169,12 @@ int ReceiveBytes(std::vector<uint8_t>* bytes, int from, int tag, double timeout_
       MPI_Recv(bytes->data(), count, MPI_BYTE, status.MPI_SOURCE, tag, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
       return status.MPI_SOURCE;
     }
-    if (timeout_s < 0 || std::chrono::steady_clock::now() >= deadline) return -1;
-    std::this_thread::sleep_for(std::chrono::microseconds(200));
+    const auto now = std::chrono::steady_clock::now();
+    if (timeout_s < 0 || now >= deadline) return -1;
+    std::this_thread::sleep_for(
+        std::min(std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::microseconds(pause_us)),
+                 std::chrono::duration_cast<std::chrono::steady_clock::duration>(deadline - now)));
+    pause_us = std::min<int64_t>(2 * pause_us, 1000);
   }
 }
 #endif
@@ -524,6 +547,7 @@ void Comm::LoseRank(int rank, const std::string& message) {
 void Comm::LeaderLoop() {
 #if defined(ASYNCRL_WITH_MPI)
   std::vector<uint8_t> bytes;
+  int64_t idle_us = 50;
   while (!done_.load()) {
     bool release = false;
     {
@@ -542,11 +566,16 @@ void Comm::LeaderLoop() {
         if (held) SendDown(r);
       }
     }
-    const int from = ReceiveBytes(&bytes, MPI_ANY_SOURCE, kTagUp, 0.001);
+    // only what is there now; while nothing comes the pause doubles from 50 us to 2 ms (a
+    // follower writes every mpi.exchange_every_ms; see ReceiveBytes for what a probe costs)
+    const int from = ReceiveBytes(&bytes, MPI_ANY_SOURCE, kTagUp, -1.0);
     if (from > 0) {
       HandleUp(from, bytes);
+      idle_us = 50;
     } else {
       CheckPeers();
+      std::this_thread::sleep_for(std::chrono::microseconds(idle_us));
+      idle_us = std::min<int64_t>(2 * idle_us, 2000);
     }
     bool all_final = true;
     {
