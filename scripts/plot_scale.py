@@ -113,9 +113,10 @@ def main():
     if has_ttt:
         pts = [(n, ttt[0] / t) for n, t in zip(threads, ttt) if t]
         marked(ax, [p[0] for p in pts], [p[1] for p in pts], "s", "tab:orange", "time-to-target speedup")
-    ax.axvline(a.ncores, color="tab:red", lw=1, alpha=0.6)
-    lo, hi = ax.get_ylim()
-    ax.text(a.ncores, lo + 0.04 * (hi - lo), f" {a.ncores} cores", color="tab:red", va="bottom")
+    if not by_ranks:  # the core count is a thread count, not a rank count
+        ax.axvline(a.ncores, color="tab:red", lw=1, alpha=0.6)
+        lo, hi = ax.get_ylim()
+        ax.text(a.ncores, lo + 0.04 * (hi - lo), f" {a.ncores} cores", color="tab:red", va="bottom")
     ax.set_xscale("log", base=2)
     ax.set_xticks(threads)
     ax.set_xticklabels([str(n) for n in threads])

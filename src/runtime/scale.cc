@@ -301,6 +301,9 @@ std::string CpuNote(const TrainResult& r) {
   const int could = std::min(r.threads * std::max(r.distributed.ranks, 1), std::max(r.usable_cores, 1));
   return "CPU " + Percent(r.cpu_of_usable) + " of " + std::to_string(could) + (could == 1 ? " core" : " cores") +
          ", other processes " + Percent(r.other_load) + ", " + Millions(r.steps_per_cpu_s) + " steps/CPU-s" +
+         (r.corun_iterations >= 20 ? " (co-running " + Millions(r.corun_steps_per_cpu_s) + ", " +
+                                         Percent(r.corun_share) + " of the timed iterations)"
+                                   : std::string()) +
          (r.contended ? "  CONTENDED" : "");
 }
 
