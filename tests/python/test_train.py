@@ -72,7 +72,7 @@ def test_an_exception_in_the_callback_stops_the_run_and_is_raised(tmp_path):
 
     with pytest.raises(KeyError, match="from the callback"):
         asyncrl.train(CARTPOLE_A3C, run_dir=tmp_path / "run", console="quiet", report=False, callback=callback,
-                      runtime={"threads": 2, "max_steps": 10**9, "log_every_s": 0.2})
+                      runtime={"threads": 2, "max_steps": 10**9, "log_every_s": 0.2, "target_return": 1e9})
     with open(tmp_path / "run" / "summary.json") as f:
         assert json.load(f)["stop_reason"] == "callback"
 

@@ -128,7 +128,10 @@ TEST(Trainer, RefusesToOverwriteARun) {
 // thread, and stop_requested stops the run with stop_reason "callback" (exit code 0).
 TEST(TrainerHooks, RowsReachTheHookAndStopRequestedStops) {
   const std::string dir = TempRunDir("hooks");
-  const io::Config c = SmallCartPole(2, 100'000'000, 4);
+  io::Config c = SmallCartPole(2, 100'000'000, 4);
+  // the hook is the only stop: a fast machine solved CartPole before the third row (CI,
+  // 2026-12-24: stop_reason target_return after 2 rows)
+  c.runtime.stop_on_target = false;
   std::vector<std::vector<std::string>> rows;
   std::vector<std::string> columns;
   std::set<std::thread::id> threads;
