@@ -374,9 +374,9 @@ void Session::CollectCpu(TrainResult& r) const {
   const IntervalStats& stats = logger_->session_stats();
   const auto cpu_shares = stats.CpuShares();
   r.phase_cpu_shares.assign(cpu_shares.begin(), cpu_shares.end());
-  r.corun_steps_per_cpu_s = stats.CorunStepsPerCpuSecond();
-  r.solo_steps_per_cpu_s = stats.SoloStepsPerCpuSecond();
-  r.corun_iterations = stats.corun_iterations;
+  r.corun_steps_per_cpu_s = stats.corun.StepsPerCpuSecond();
+  r.solo_steps_per_cpu_s = stats.solo.StepsPerCpuSecond();
+  r.corun_iterations = stats.corun.iterations;
   r.corun_share = stats.CorunShare();
 }
 

@@ -68,12 +68,8 @@ void IntervalStats::Add(const IntervalStats& o) {
   wait_ticks += o.wait_ticks;
   for (int p = 0; p < algo::kNumPhases; ++p) running_phase_ticks[p] += o.running_phase_ticks[p];
   running_iterations += o.running_iterations;
-  corun_iterations += o.corun_iterations;
-  solo_iterations += o.solo_iterations;
-  corun_ticks += o.corun_ticks;
-  solo_ticks += o.solo_ticks;
-  corun_steps += o.corun_steps;
-  solo_steps += o.solo_steps;
+  corun.Add(o.corun);
+  solo.Add(o.solo);
   for (size_t i = 0; i < staleness.size(); ++i) staleness[i] += o.staleness[i];
 }
 
@@ -103,11 +99,10 @@ std::array<double, algo::kNumPhases> IntervalStats::CpuShares() const {
   return shares;
 }
 
-double IntervalStats::CorunStepsPerCpuSecond() const { return StepsPerTickSecond(corun_steps, corun_ticks); }
-double IntervalStats::SoloStepsPerCpuSecond() const { return StepsPerTickSecond(solo_steps, solo_ticks); }
+double IntervalStats::TimedKind::StepsPerCpuSecond() const { return StepsPerTickSecond(steps, ticks); }
 double IntervalStats::CorunShare() const {
-  const int64_t all = corun_iterations + solo_iterations;
-  return all > 0 ? static_cast<double>(corun_iterations) / static_cast<double>(all) : NAN;
+  const int64_t all = corun.iterations + solo.iterations;
+  return all > 0 ? static_cast<double>(corun.iterations) / static_cast<double>(all) : NAN;
 }
 
 double IntervalStats::StalenessMean() const {
@@ -203,9 +198,7 @@ void WorkerLink::RunIteration(algo::Worker& worker) {
     if (ran_throughout) {
       ++stats_.running_iterations;
       for (int p = 0; p < algo::kNumPhases; ++p) stats_.running_phase_ticks[p] += ticks[p];
-      (corun ? stats_.corun_iterations : stats_.solo_iterations) += 1;
-      (corun ? stats_.corun_ticks : stats_.solo_ticks) += total;
-      (corun ? stats_.corun_steps : stats_.solo_steps) += iteration_steps_;
+      (corun ? stats_.corun : stats_.solo).Count(total, iteration_steps_);
     }
   }
   untimed_ = 0;

@@ -384,7 +384,9 @@ TEST(ScaleContention, CoRunningIterationsAreThoseBesideAnotherWorker) {
   const TrainResult& four = r.runs[1].result;
   EXPECT_GE(four.corun_share, 0.0);
   EXPECT_LE(four.corun_share, 1.0);
-  if (UsableCores() >= 2 && four.corun_iterations > 0) EXPECT_TRUE(std::isfinite(four.corun_steps_per_cpu_s));
+  if (UsableCores() >= 2 && four.corun_iterations > 0) {
+    EXPECT_TRUE(std::isfinite(four.corun_steps_per_cpu_s));
+  }
   const std::string md = Slurp(fs::path(dir) / "scale.md");
   EXPECT_NE(md.find("| co-running steps/CPU-s | its ratio | co-running |"), std::string::npos) << md;
   EXPECT_NE(Slurp(fs::path(dir) / "scale.csv").find(",corun_share,corun_iterations,corun_steps_per_cpu_s,"),

@@ -44,9 +44,24 @@ struct IntervalStats {
   // co-running iterations is what a thread gets while another one works on the same
   // parameters at the same time: what an idle machine shows, measured also on a busy one,
   // where the run's threads seldom run at once and so lose less to each other.
-  int64_t corun_iterations = 0, solo_iterations = 0;
-  uint64_t corun_ticks = 0, solo_ticks = 0;
-  int64_t corun_steps = 0, solo_steps = 0;
+  struct TimedKind {
+    int64_t iterations = 0;
+    uint64_t ticks = 0;
+    int64_t steps = 0;
+    void Count(uint64_t iteration_ticks, int64_t iteration_steps) {
+      ++iterations;
+      ticks += iteration_ticks;
+      steps += iteration_steps;
+    }
+    void Add(const TimedKind& o) {
+      iterations += o.iterations;
+      ticks += o.ticks;
+      steps += o.steps;
+    }
+    // env steps per CPU-second (NaN without an iteration)
+    double StepsPerCpuSecond() const;
+  };
+  TimedKind corun, solo;
 
   void Add(const IntervalStats& o);
   // Share of the workers' time per phase (NaN without timed iterations): the timed
@@ -55,10 +70,7 @@ struct IntervalStats {
   // Share of the workers' CPU time per phase, from the timed iterations that ran
   // throughout (NaN without one); pause waits use no CPU, so the wait share is ~0.
   std::array<double, algo::kNumPhases> CpuShares() const;
-  // env steps per CPU-second of the co-running / solo iterations (NaN without one), and the
-  // co-running ones' share of the iterations that kept their core
-  double CorunStepsPerCpuSecond() const;
-  double SoloStepsPerCpuSecond() const;
+  // the co-running iterations' share of the timed ones that kept their core
   double CorunShare() const;
   double StalenessMean() const;
   // the smallest s with at least q of the updates at staleness <= s
