@@ -400,6 +400,23 @@ if(ASYNCRL_WITH_PYTHON)
     endif()
   endif()
 endif()
+# the benchmark scripts' own logic (tests/scripts: resumable tables, bad arguments), label
+# scripts; needs only a python3 with pytest, not the module
+if(ASYNCRL_BUILD_TESTS)
+  find_program(ASYNCRL_SCRIPTS_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  if(ASYNCRL_SCRIPTS_PYTHON)
+    execute_process(COMMAND ${ASYNCRL_SCRIPTS_PYTHON} -c "import pytest" RESULT_VARIABLE asyncrl_no_script_pytest
+      OUTPUT_QUIET ERROR_QUIET)
+  endif()
+  if(NOT ASYNCRL_SCRIPTS_PYTHON OR asyncrl_no_script_pytest)
+    message(STATUS "asyncrl script tests: off (no /usr/bin/python3 with pytest)")
+  else()
+    add_test(NAME scripts.pytest
+      COMMAND ${ASYNCRL_SCRIPTS_PYTHON} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/scripts
+      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    set_tests_properties(scripts.pytest PROPERTIES LABELS scripts TIMEOUT 120 ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+  endif()
+endif()
 # multi-process tests (issue 21, label mpi): mpirun over shared memory and over TCP on
 # loopback, each case with a hard timeout (tests/mpi/mpi_case.sh); off without MPI
 if(ASYNCRL_BUILD_TESTS AND ASYNCRL_WITH_MPI)

@@ -2,7 +2,9 @@
 # original) with the MinAtar paper's network (minatar_cnn: 16 3x3/1, 128 units), 16 threads
 # with the ACER paper's replay settings scaled to the small observation: 50,000 steps per
 # thread, k = 20, replay ratio 4, truncation c = 10, trust region delta = 1. 5M frames or
-# 30 minutes. Not tuned.
+# 30 minutes. RMSProp as the MinAtar paper's AC: decay 0.999, epsilon 1e-4 added to sqrt(g)
+# (ours sits inside the sqrt: 1e-8); with the Atari epsilon 0.1, Breakout was at mean100 5.3
+# by 1.5M frames, 17-19 with these (docs/MINATAR_RESULTS.md). Not tuned otherwise.
 algo: acer
 env:
   id: MinAtar/Breakout-v0
@@ -25,7 +27,8 @@ acer:
 optim:
   lr: 4.9e-4
   lr_schedule: constant
-  rms_eps: 0.1
+  rms_decay: 0.999
+  rms_eps: 1.0e-8
   clip_norm: 40
 runtime:
   threads: 16

@@ -7,67 +7,90 @@
 #   scripts/bench_minatar.sh [--games asterix,breakout,freeway,seaquest,spaceinvaders]
 #                            [--algos a3c,acer,dqn,dqn16] [--seeds 0,1,2] [--max-seconds 1800]
 #                            [--max-steps 5000000] [--out out/minatar] [--table-only]
+#                            [--doc docs/MINATAR_RESULTS.md] [--configs configs]
 #
-# Resumable: a cell whose run directory has a summary.json that ended by its limit
-# (max_steps or max_seconds) is kept and not run again, so the table can be filled over
-# several sessions or machines; an interrupted run is started again from scratch. Each run is
+# Resumable: a cell is kept and not run again when it has a finished run (one that ended by
+# max_steps or max_seconds) of the config as shipped now: a run directory here whose
+# shipped_config.sha256 (the config file's sha256 when the run started, written beside it) is the
+# config's, or a line of docs/MINATAR_runs.jsonl (committed: every finished run, so the table can
+# be filled over several sessions or machines). A run of an earlier version of its config stays
+# in the records (the table says it is not counted) and its directory is moved aside; an
+# interrupted run is started again from scratch. Each run is
 # `asyncrl train configs/minatar_<game>_<algo>.yaml` (dqn16: the dqn config with --threads 16)
 # at `nice -n 10`; its curves.png stays in its run directory. The full table is 5 games x 4
 # algorithms x 3 seeds = 60 runs of up to 30 minutes: about 20 hours on a 2-core machine.
 set -euo pipefail
+here=$PWD
 cd "$(dirname "$0")/.."
 games=asterix,breakout,freeway,seaquest,spaceinvaders algos=a3c,acer,dqn,dqn16 seeds=0,1,2
-max_seconds=1800 max_steps=5000000 out=out/minatar table_only=0
+max_seconds=1800 max_steps=5000000 out=out/minatar table_only=0 doc=docs/MINATAR_RESULTS.md configs=configs
+path() { case $1 in /*) echo "$1" ;; *) echo "$here/$1" ;; esac; }  # a user's path, from where they ran us
 while [ $# -gt 0 ]; do
   case $1 in
-    --games) games=$2; shift 2 ;;
-    --algos) algos=$2; shift 2 ;;
-    --seeds) seeds=$2; shift 2 ;;
-    --max-seconds) max_seconds=$2; shift 2 ;;
-    --max-steps) max_steps=$2; shift 2 ;;
-    --out) out=$2; shift 2 ;;
-    --table-only) table_only=1; shift ;;
-    *) echo "bench_minatar.sh: unknown argument '$1'" >&2; exit 2 ;;
+    --table-only) table_only=1; shift; continue ;;
+    --games|--algos|--seeds|--max-seconds|--max-steps|--out|--doc|--configs)
+      [ $# -ge 2 ] || { echo "bench_minatar.sh: $1 needs a value" >&2; exit 2; } ;;
+    *) echo "bench_minatar.sh: unknown argument '$1' (see the comment at the top of $0)" >&2; exit 2 ;;
   esac
+  case $1 in
+    --games) games=$2 ;;
+    --algos) algos=$2 ;;
+    --seeds) seeds=$2 ;;
+    --max-seconds) max_seconds=$2 ;;
+    --max-steps) max_steps=$2 ;;
+    --out) out=$(path "$2") ;;
+    --doc) doc=$(path "$2") ;;
+    --configs) configs=$(path "$2") ;;
+  esac
+  shift 2
 done
+for v in "$max_seconds" "$max_steps"; do
+  [[ "$v" =~ ^[1-9][0-9]*$ ]] || { echo "bench_minatar.sh: '$v' is not a positive whole number (--max-seconds, --max-steps)" >&2; exit 2; }
+done
+[ -d "$(dirname "$doc")" ] || { echo "bench_minatar.sh: no folder for --doc '$doc'" >&2; exit 2; }
 bin=${ASYNCRL_BIN:-build/asyncrl}
 python=/usr/bin/python3
 [ -x "$python" ] || python=python3
 for g in ${games//,/ }; do
   for a in ${algos//,/ }; do
-    [ -f "configs/minatar_${g}_${a%16}.yaml" ] || { echo "bench_minatar.sh: no configs/minatar_${g}_${a%16}.yaml (game '$g', algorithm '$a')" >&2; exit 2; }
+    [ -f "$configs/minatar_${g}_${a%16}.yaml" ] || { echo "bench_minatar.sh: no $configs/minatar_${g}_${a%16}.yaml (game '$g', algorithm '$a')" >&2; exit 2; }
   done
 done
 for s in ${seeds//,/ }; do
   [[ "$s" =~ ^[0-9]+$ ]] || { echo "bench_minatar.sh: seed '$s' is not a non-negative integer" >&2; exit 2; }
 done
 mkdir -p "$out"
-finished() {  # run dir -> 0 when its summary says it ran to its limit
-  [ -f "$1/summary.json" ] && "$python" - "$1/summary.json" <<'EOF'
-import json, sys
-d = json.load(open(sys.argv[1]))
-sys.exit(0 if d.get("stop_reason") in ("max_steps", "max_seconds") else 1)
-EOF
-}
+records=$(dirname "$doc")/MINATAR_runs.jsonl
+table() { "$python" scripts/minatar_table.py "$out" "$doc" --records "$records" --configs "$configs" "$@"; }
 if [ "$table_only" = 0 ]; then
+  table >/dev/null  # every finished run into the records first: nothing set aside below is lost from them
   echo "bench_minatar: games $games, algorithms $algos, seeds $seeds, $max_steps steps or $max_seconds s each -> $out ($(date -u +%FT%TZ), load $(cut -d' ' -f1-3 /proc/loadavg))"
   for s in ${seeds//,/ }; do
     for g in ${games//,/ }; do
       for a in ${algos//,/ }; do
         dir=$out/${g}_${a}_s$s
-        if finished "$dir"; then
-          echo "  $g $a seed $s: kept ($dir)"
+        if table --done "$g" "$a" "$s"; then
+          echo "  $g $a seed $s: kept ($([ -f "$dir/summary.json" ] && echo "$dir" || echo "$records"))"
           continue
         fi
+        if [ -f "$dir/shipped_config.sha256" ]; then
+          # a run of an earlier version of the config: its record stays, its directory is set aside
+          mv "$dir" "$dir.config-$(cut -c1-8 "$dir/shipped_config.sha256")-$(date -u +%Y%m%dT%H%M%S)"
+        fi
         rm -rf "$dir"
+        sha=$(sha256sum "$configs/minatar_${g}_${a%16}.yaml" | cut -d' ' -f1)
         extra=()
         [ "$a" = dqn16 ] && extra=(--threads 16)
         echo "  $g $a seed $s: training ($(date -u +%T))"
-        nice -n 10 "$bin" train "configs/minatar_${g}_${a%16}.yaml" "${extra[@]}" --seed "$s" \
+        rc=0
+        nice -n 10 "$bin" train "$configs/minatar_${g}_${a%16}.yaml" "${extra[@]}" --seed "$s" \
           --max-steps "$max_steps" --max-seconds "$max_seconds" --set runtime.stop_on_target=false \
-          --quiet --run-dir "$dir" >"$dir.log" 2>&1 || echo "  $g $a seed $s: exit $? (see $dir.log)"
+          --quiet --run-dir "$dir" >"$dir.log" 2>&1 || rc=$?
+        [ -d "$dir" ] && echo "$sha" >"$dir/shipped_config.sha256"
+        [ "$rc" = 0 ] || echo "  $g $a seed $s: exit $rc (see $dir.log)"
+        table >/dev/null
       done
     done
   done
 fi
-"$python" scripts/minatar_table.py "$out" docs/MINATAR_RESULTS.md
+table

@@ -1,0 +1,157 @@
+"""scripts/bench_minatar.sh and scripts/minatar_table.py: the MinAtar learning table is resumable
+across sessions and machines (the committed records), counts only runs of the configs as shipped,
+and never runs a finished cell again. The trainer is a fake (ASYNCRL_BIN) that writes the
+summary.json a finished run leaves, so these tests take seconds."""
+import json
+import os
+import shutil
+import stat
+import subprocess
+import sys
+
+import pytest
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+BENCH = os.path.join(ROOT, "scripts", "bench_minatar.sh")
+TABLE = os.path.join(ROOT, "scripts", "minatar_table.py")
+GAMES = ["asterix", "breakout", "freeway", "seaquest", "spaceinvaders"]
+
+FAKE_TRAIN = r"""#!/usr/bin/env python3
+# a stand-in for `asyncrl train CONFIG --seed S ... --run-dir DIR`: a finished run's summary
+import json, os, sys
+args = sys.argv[1:]
+assert args[0] == "train", args
+run_dir = args[args.index("--run-dir") + 1]
+seed = int(args[args.index("--seed") + 1])
+threads = int(args[args.index("--threads") + 1]) if "--threads" in args else 1
+with open(os.environ["FAKE_TRAIN_LOG"], "a") as f:
+    f.write(" ".join(args) + "\n")
+if os.environ.get("FAKE_TRAIN_FAIL") == str(seed):
+    os.makedirs(run_dir)
+    json.dump({"stop_reason": "signal", "final_mean_return_100": 99.0}, open(os.path.join(run_dir, "summary.json"), "w"))
+    sys.exit(130)
+os.makedirs(run_dir)
+summary = {"stop_reason": "max_steps", "final_mean_return_100": 10.0 * (seed + 1), "best_mean_return_100": 11.0 * (seed + 1),
+           "wall_s": 120.0 + seed, "global_steps": 5000000, "steps_per_s": 41666.0, "threads": threads,
+           "git_commit": "fake"}
+json.dump(summary, open(os.path.join(run_dir, "summary.json"), "w"))
+"""
+
+
+@pytest.fixture
+def work(tmp_path):
+    configs = tmp_path / "configs"
+    configs.mkdir()
+    for g in GAMES:
+        for a in ("a3c", "acer", "dqn"):
+            (configs / f"minatar_{g}_{a}.yaml").write_text(f"algo: {a}\nenv:\n  id: MinAtar/{g}-v0\n")
+    fake = tmp_path / "fake_asyncrl"
+    fake.write_text(FAKE_TRAIN)
+    fake.chmod(fake.stat().st_mode | stat.S_IXUSR)
+    (tmp_path / "docs").mkdir()
+    return tmp_path
+
+
+def bench(work, *args, fail_seed=None):
+    env = dict(os.environ, ASYNCRL_BIN=str(work / "fake_asyncrl"), FAKE_TRAIN_LOG=str(work / "train.log"))
+    if fail_seed is not None:
+        env["FAKE_TRAIN_FAIL"] = str(fail_seed)
+    return subprocess.run(["bash", BENCH, "--out", str(work / "out"), "--doc", str(work / "docs" / "T.md"),
+                           "--configs", str(work / "configs"), *args], env=env, capture_output=True, text=True)
+
+
+def trained(work):
+    try:
+        return (work / "train.log").read_text().splitlines()
+    except FileNotFoundError:
+        return []
+
+
+def row(work, game):
+    for line in (work / "docs" / "T.md").read_text().splitlines():
+        if line.startswith(f"| {game} |"):
+            return [c.strip() for c in line.strip("|").split("|")]
+    raise AssertionError(f"no row for {game}")
+
+
+def records(work):
+    return [json.loads(l) for l in (work / "docs" / "MINATAR_runs.jsonl").read_text().splitlines()]
+
+
+def test_median_and_range_over_seeds_and_records_survive_a_fresh_checkout(work):
+    r = bench(work, "--games", "breakout", "--algos", "a3c", "--seeds", "0,1,2")
+    assert r.returncode == 0, r.stderr
+    assert len(trained(work)) == 3
+    # finals 10, 20, 30: median 20, range 10-30
+    assert row(work, "Breakout")[1].startswith("**>** **20.0** (10.0-30.0), seed(s) 0,1,2; 5M frames in 2.0 min")
+    assert len(records(work)) == 3
+    # a fresh checkout: no run directories, only the committed records; nothing is trained again
+    shutil.rmtree(work / "out")
+    r = bench(work, "--games", "breakout", "--algos", "a3c", "--seeds", "0,1,2")
+    assert r.returncode == 0, r.stderr
+    assert len(trained(work)) == 3, "a cell held by a record was trained again"
+    assert "kept (" in r.stdout
+    assert row(work, "Breakout")[1].startswith("**>** **20.0** (10.0-30.0)")
+
+
+def test_a_run_of_an_edited_config_is_kept_in_the_records_but_not_counted_and_is_run_again(work):
+    assert bench(work, "--games", "freeway", "--algos", "acer", "--seeds", "0").returncode == 0
+    assert len(trained(work)) == 1
+    cfg = work / "configs" / "minatar_freeway_acer.yaml"
+    cfg.write_text(cfg.read_text() + "optim:\n  rms_eps: 1.0e-8\n")
+    r = bench(work, "--table-only")
+    assert r.returncode == 0, r.stderr
+    assert row(work, "Freeway")[2] == "not run with this config (1 run(s) of another version of the config not counted)"
+    r = bench(work, "--games", "freeway", "--algos", "acer", "--seeds", "0")
+    assert r.returncode == 0, r.stderr
+    assert len(trained(work)) == 2, "the run of the edited config was not run again"
+    cell = row(work, "Freeway")[2]
+    assert cell.startswith("**10.0**, seed(s) 0;") and "1 run(s) of another version of the config not counted" in cell
+    # the old directory is set aside, not deleted
+    aside = [n for n in os.listdir(work / "out") if n.startswith("freeway_acer_s0.config-")]
+    assert len(aside) == 1 and (work / "out" / aside[0] / "summary.json").exists()
+    recs = [r for r in records(work) if r["game"] == "freeway"]
+    assert sorted(r["final_mean_return_100"] for r in recs) == [10.0, 10.0] and len({r["config_sha256"] for r in recs}) == 2, \
+        "the records keep the run of each config"
+
+
+def test_an_interrupted_run_is_not_a_cell_and_is_run_again(work):
+    r = bench(work, "--games", "seaquest", "--algos", "dqn", "--seeds", "0", fail_seed=0)
+    assert r.returncode == 0, r.stderr
+    assert "exit 130" in r.stdout
+    assert row(work, "Seaquest")[3] == "not run"
+    r = bench(work, "--games", "seaquest", "--algos", "dqn", "--seeds", "0")
+    assert len(trained(work)) == 2
+    assert row(work, "Seaquest")[3].startswith("**10.0**, seed(s) 0; 5M frames")
+
+
+def test_dqn16_is_the_dqn_config_with_16_threads(work):
+    assert bench(work, "--games", "asterix", "--algos", "dqn16", "--seeds", "1").returncode == 0
+    (line,) = trained(work)
+    assert "minatar_asterix_dqn.yaml" in line and "--threads 16" in line and "--seed 1" in line
+    assert row(work, "Asterix")[4].startswith("**>** **20.0**, seed(s) 1;")
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--games", "pong"], "no "),
+    (["--seeds", "x"], "is not a non-negative integer"),
+    (["--max-steps", "5e6"], "is not a positive whole number"),
+    (["--out"], "needs a value"),
+    (["--frobnicate"], "unknown argument"),
+])
+def test_bad_arguments_are_one_line_exit_2_and_train_nothing(work, args, message):
+    r = bench(work, *args)
+    assert r.returncode == 2
+    assert message in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert trained(work) == [] and not (work / "docs" / "T.md").exists()
+
+
+def test_a_corrupt_record_line_is_skipped_with_a_message(work):
+    assert bench(work, "--games", "breakout", "--algos", "a3c", "--seeds", "0").returncode == 0
+    path = work / "docs" / "MINATAR_runs.jsonl"
+    path.write_text(path.read_text() + "{not json\n")
+    r = subprocess.run([sys.executable, TABLE, str(work / "out"), str(work / "docs" / "T.md"),
+                        "--configs", str(work / "configs")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "MINATAR_runs.jsonl:2: not a run record, skipped" in r.stderr
+    assert len(records(work)) == 1
