@@ -414,7 +414,7 @@ if(ASYNCRL_BUILD_TESTS)
     add_test(NAME scripts.pytest
       COMMAND ${ASYNCRL_SCRIPTS_PYTHON} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/scripts
       WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-    set_tests_properties(scripts.pytest PROPERTIES LABELS scripts TIMEOUT 120 ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+    set_tests_properties(scripts.pytest PROPERTIES LABELS scripts TIMEOUT 300 ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
   endif()
 endif()
 # multi-process tests (issue 21, label mpi): mpirun over shared memory and over TCP on

@@ -62,6 +62,11 @@ done
 mkdir -p "$out"
 records=$(dirname "$doc")/MINATAR_runs.jsonl
 table() { "$python" scripts/minatar_table.py "$out" "$doc" --records "$records" --configs "$configs" "$@"; }
+# Ctrl-C or SIGTERM: the running trainer gets SIGINT (it checkpoints and stops), then the table
+# is written and the script exits 130 without starting another run
+interrupted=0 child=
+on_signal() { interrupted=1; if [ -n "$child" ]; then kill -INT "$child" 2>/dev/null || true; fi; }
+trap on_signal INT TERM
 if [ "$table_only" = 0 ]; then
   table >/dev/null  # every finished run into the records first: nothing set aside below is lost from them
   echo "bench_minatar: games $games, algorithms $algos, seeds $seeds, $max_steps steps or $max_seconds s each -> $out ($(date -u +%FT%TZ), load $(cut -d' ' -f1-3 /proc/loadavg))"
@@ -82,13 +87,25 @@ if [ "$table_only" = 0 ]; then
         extra=()
         [ "$a" = dqn16 ] && extra=(--threads 16)
         echo "  $g $a seed $s: training ($(date -u +%T))"
-        rc=0
         nice -n 10 "$bin" train "$configs/minatar_${g}_${a%16}.yaml" "${extra[@]}" --seed "$s" \
           --max-steps "$max_steps" --max-seconds "$max_seconds" --set runtime.stop_on_target=false \
-          --quiet --run-dir "$dir" >"$dir.log" 2>&1 || rc=$?
+          --quiet --run-dir "$dir" >"$dir.log" 2>&1 &
+        child=$!
+        rc=0
+        wait "$child" || rc=$?
+        while kill -0 "$child" 2>/dev/null; do  # a signal came (wait returned early): the run checkpoints and ends
+          rc=0
+          wait "$child" || rc=$?
+        done
+        child=
         [ -d "$dir" ] && echo "$sha" >"$dir/shipped_config.sha256"
         [ "$rc" = 0 ] || echo "  $g $a seed $s: exit $rc (see $dir.log)"
         table >/dev/null
+        if [ "$interrupted" = 1 ]; then
+          echo "bench_minatar: interrupted; $dir has the run's checkpoint, the table what finished" >&2
+          table
+          exit 130
+        fi
       done
     done
   done

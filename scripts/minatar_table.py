@@ -114,7 +114,7 @@ def write_atomically(dest, text):
 
 def cell(runs, stale):
     if not runs:
-        return ("not run" + (f" with this config ({stale} run(s) of another version of the config not counted)" if stale else "")), None
+        return ("not run with this config \u2020" if stale else "not run"), None
     finals = [r["final_mean_return_100"] for r in runs]
     med = statistics.median(finals)
     if all(r["stop_reason"] == "max_steps" for r in runs):
@@ -127,7 +127,7 @@ def cell(runs, stale):
     seeds = ",".join(str(r["seed"]) for r in sorted(runs, key=lambda r: r["seed"]))
     text = f"**{med:.1f}**{rng}, seed(s) {seeds}; {when}; {rate / 1e3:.1f}k steps/s"
     if stale:
-        text += f" ({stale} run(s) of another version of the config not counted)"
+        text += " \u2020"
     return text, med
 
 
@@ -190,6 +190,7 @@ def main(argv=None):
         "| game | " + " | ".join(name for _, name in ALGOS) + " | paper DQN | paper AC(0.8) | gymnax PPO |",
         "| --- | " + " | ".join("---" for _ in ALGOS) + " | --- | --- | --- |",
     ]
+    any_stale = False
     for game, name in GAMES:
         cells = []
         for algo, _ in ALGOS:
@@ -197,11 +198,15 @@ def main(argv=None):
             mine = [r for (g, a, _, _), r in records.items() if g == game and a == algo]
             runs = [r for r in mine if sha is not None and r.get("config_sha256") == sha]
             text, med = cell(runs, len(mine) - len(runs))
+            any_stale = any_stale or len(mine) > len(runs)
             if med is not None and med > PAPER_DQN[game]:
                 text = "**>** " + text
             cells.append(text)
         lines.append(f"| {name} | " + " | ".join(cells) + f" | ~{PAPER_DQN[game]} | ~{PAPER_AC[game]} | "
                      + (str(GYMNAX_PPO[game]) if game in GYMNAX_PPO else "-") + " |")
+    if any_stale:
+        lines += ["", "\u2020 the records also hold runs of another version of this cell's config "
+                  f"({os.path.basename(records_path)}), not counted here."]
     lines += ["", "Each run directory (" + args.out + "/<game>_<algo>_s<seed>, on the machine that ran it) "
               "holds curves.png, metrics.csv, episodes.csv and summary.json.", ""]
     try:

@@ -5,9 +5,11 @@ summary.json a finished run leaves, so these tests take seconds."""
 import json
 import os
 import shutil
+import signal
 import stat
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -18,7 +20,7 @@ GAMES = ["asterix", "breakout", "freeway", "seaquest", "spaceinvaders"]
 
 FAKE_TRAIN = r"""#!/usr/bin/env python3
 # a stand-in for `asyncrl train CONFIG --seed S ... --run-dir DIR`: a finished run's summary
-import json, os, sys
+import json, os, signal, sys, time
 args = sys.argv[1:]
 assert args[0] == "train", args
 run_dir = args[args.index("--run-dir") + 1]
@@ -26,6 +28,16 @@ seed = int(args[args.index("--seed") + 1])
 threads = int(args[args.index("--threads") + 1]) if "--threads" in args else 1
 with open(os.environ["FAKE_TRAIN_LOG"], "a") as f:
     f.write(" ".join(args) + "\n")
+if os.environ.get("FAKE_TRAIN_HANG"):  # runs until SIGINT, then leaves an interrupted run's summary
+    got = []
+    signal.signal(signal.SIGINT, lambda *_: got.append(1))
+    os.makedirs(run_dir)
+    open(os.environ["FAKE_TRAIN_HANG"], "w").write("started")
+    deadline = time.time() + 60
+    while not got and time.time() < deadline:
+        time.sleep(0.05)
+    json.dump({"stop_reason": "signal" if got else "timeout"}, open(os.path.join(run_dir, "summary.json"), "w"))
+    sys.exit(130)
 if os.environ.get("FAKE_TRAIN_FAIL") == str(seed):
     os.makedirs(run_dir)
     json.dump({"stop_reason": "signal", "final_mean_return_100": 99.0}, open(os.path.join(run_dir, "summary.json"), "w"))
@@ -101,12 +113,13 @@ def test_a_run_of_an_edited_config_is_kept_in_the_records_but_not_counted_and_is
     cfg.write_text(cfg.read_text() + "optim:\n  rms_eps: 1.0e-8\n")
     r = bench(work, "--table-only")
     assert r.returncode == 0, r.stderr
-    assert row(work, "Freeway")[2] == "not run with this config (1 run(s) of another version of the config not counted)"
+    assert row(work, "Freeway")[2] == "not run with this config \u2020"
+    assert "\u2020 the records also hold runs of another version" in (work / "docs" / "T.md").read_text()
     r = bench(work, "--games", "freeway", "--algos", "acer", "--seeds", "0")
     assert r.returncode == 0, r.stderr
     assert len(trained(work)) == 2, "the run of the edited config was not run again"
     cell = row(work, "Freeway")[2]
-    assert cell.startswith("**10.0**, seed(s) 0;") and "1 run(s) of another version of the config not counted" in cell
+    assert cell.startswith("**10.0**, seed(s) 0;") and cell.endswith("\u2020")
     # the old directory is set aside, not deleted
     aside = [n for n in os.listdir(work / "out") if n.startswith("freeway_acer_s0.config-")]
     assert len(aside) == 1 and (work / "out" / aside[0] / "summary.json").exists()
@@ -123,6 +136,27 @@ def test_an_interrupted_run_is_not_a_cell_and_is_run_again(work):
     r = bench(work, "--games", "seaquest", "--algos", "dqn", "--seeds", "0")
     assert len(trained(work)) == 2
     assert row(work, "Seaquest")[3].startswith("**10.0**, seed(s) 0; 5M frames")
+
+
+def test_sigterm_stops_the_running_trainer_with_sigint_and_starts_no_other_run(work):
+    started = work / "started"
+    env = dict(os.environ, ASYNCRL_BIN=str(work / "fake_asyncrl"), FAKE_TRAIN_LOG=str(work / "train.log"),
+               FAKE_TRAIN_HANG=str(started))
+    p = subprocess.Popen(["bash", BENCH, "--out", str(work / "out"), "--doc", str(work / "docs" / "T.md"),
+                          "--configs", str(work / "configs"), "--games", "breakout", "--algos", "a3c",
+                          "--seeds", "0,1"], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 30
+    while not started.exists() and time.time() < deadline:
+        time.sleep(0.05)
+    assert started.exists(), "the fake trainer never started"
+    p.send_signal(signal.SIGTERM)
+    out, err = p.communicate(timeout=30)
+    assert p.returncode == 130, (out, err)
+    assert "interrupted" in err
+    assert len(trained(work)) == 1, "a second run was started after the signal"
+    summary = json.loads((work / "out" / "breakout_a3c_s0" / "summary.json").read_text())
+    assert summary["stop_reason"] == "signal", "the trainer did not get SIGINT"
+    assert row(work, "Breakout")[1] == "not run"
 
 
 def test_dqn16_is_the_dqn_config_with_16_threads(work):
