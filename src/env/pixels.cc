@@ -6,6 +6,7 @@
 #include <mutex>
 #include <opencv2/imgproc.hpp>
 
+#include "asyncrl/env/guard.h"
 #include "asyncrl/env/state_io.h"
 #include "asyncrl/util/error.h"
 #include "common.h"
@@ -576,7 +577,10 @@ void ClipReward::RestoreState(std::span<const uint8_t> bytes) {
 }
 
 double RawReward(const Env& env, const StepResult& result) {
-  if (const auto* clip = dynamic_cast<const ClipReward*>(&env)) return clip->last_raw_reward();
+  // a worker's env is its GuardedEnv around the chain that MakeEnv built: look inside it
+  const Env* outer = &env;
+  if (const auto* guard = dynamic_cast<const GuardedEnv*>(outer)) outer = &guard->inner();
+  if (const auto* clip = dynamic_cast<const ClipReward*>(outer)) return clip->last_raw_reward();
   return result.reward;
 }
 

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -13,6 +15,7 @@
 #include "asyncrl/io/config.h"
 #include "asyncrl/runtime/factory.h"
 #include "asyncrl/runtime/trainer.h"
+#include "runtime/runtime_test_util.h"
 
 namespace asyncrl::runtime {
 namespace {
@@ -118,6 +121,43 @@ TEST(MakeEnv, RewardScaleAppliesWithoutPixels) {
   const auto plain = MakeEnv(c);
   plain->Reset(1, obs);
   EXPECT_EQ(plain->Step(a, obs).reward, 1.0);
+}
+
+// The returns a run logs (episodes.csv, mean100, the solved check) are the env's own rewards,
+// not the clipped or scaled ones it trains on, for every algorithm: CartPole pays 1 per step,
+// so each logged return is its episode's length however small env.reward_scale is. (The
+// workers' GuardedEnv once hid the ClipReward inside it: every run with reward_scale or
+// clip_reward logged scaled returns and compared them with the target.)
+TEST(MakeEnv, LoggedReturnsAreTheEnvsRewardsWhateverTheTrainingScale) {
+  for (const char* file : {"cartpole_a3c.yaml", "cartpole_acer.yaml", "cartpole_dqn.yaml", "cartpole_nstepq.yaml",
+                           "cartpole_reinforce.yaml"}) {
+    SCOPED_TRACE(file);
+    const io::Config c = io::LoadConfigFile(std::string(ASYNCRL_SOURCE_DIR) + "/configs/" + file,
+                                            {"env.reward_scale=0.01", "runtime.threads=1", "runtime.seed=3",
+                                             "runtime.max_seconds=0", "runtime.max_steps=3000",
+                                             "checkpoint.every_seconds=0", "runtime.episode_log=all"});
+    const std::string dir = test_util::TempRunDir(std::string("rawreturn-") + file);
+    const TrainResult r = Train(c, test_util::Quiet(dir));
+    std::ifstream in(dir + "/episodes.csv");
+    std::string line;
+    std::getline(in, line);
+    ASSERT_EQ(line, "wall_s,global_steps,worker,return,length");
+    int rows = 0;
+    while (std::getline(in, line)) {
+      std::stringstream row(line);
+      std::string wall, steps, worker, ret, length;
+      std::getline(row, wall, ',');
+      std::getline(row, steps, ',');
+      std::getline(row, worker, ',');
+      std::getline(row, ret, ',');
+      std::getline(row, length, ',');
+      ASSERT_DOUBLE_EQ(std::stod(ret), std::stod(length)) << line;
+      ++rows;
+    }
+    EXPECT_GT(rows, 10);
+    EXPECT_GE(r.best_mean_return_100, 8.0) << "a random CartPole episode lasts about 22 steps";
+    std::filesystem::remove_all(dir);
+  }
 }
 
 TEST(ShippedConfigs, TheDefaultIsCartPoleA3C) {

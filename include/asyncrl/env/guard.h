@@ -42,6 +42,7 @@ class GuardedEnv final : public Env {
   // Steps through this wrapper since it was made (the step messages count).
   int64_t steps() const { return steps_; }
   Env& inner() { return *inner_; }
+  const Env& inner() const { return *inner_; }
 
  private:
   [[noreturn]] void Fail(const std::string& what) const;

@@ -325,7 +325,8 @@ class ClipReward final : public Env {
 };
 
 // The unclipped reward of the step of `env` that returned `result`: last_raw_reward() when
-// env is a ClipReward, else result.reward. What episode returns are summed from.
+// env is a ClipReward or a GuardedEnv around one (a worker's env), else result.reward. What
+// episode returns are summed from.
 double RawReward(const Env& env, const StepResult& result);
 
 // The no-op action of a registered env (its spec's has_noop, noop_index, noop_values), or
