@@ -101,6 +101,11 @@ def slug(text):
 
 
 def cell_plan(row, prefix, col, suffix, overrides):
+    # a column's own config for this env (e.g. configs/acrobot_a3c_lstm.yaml, tuned for the
+    # LSTM) replaces the base config and the column's overrides
+    own = f"configs/{prefix}_{slug(col)}.yaml"
+    if slug(col) != suffix and os.path.exists(os.path.join(ROOT, own)):
+        return own, [], True
     config = f"configs/{prefix}_{suffix}.yaml"
     return config, overrides, os.path.exists(os.path.join(ROOT, config))
 
