@@ -84,6 +84,7 @@ if [ "$table_only" = 0 ]; then
         fi
         rm -rf "$dir"
         sha=$(sha256sum "$configs/minatar_${g}_${a%16}.yaml" | cut -d' ' -f1)
+        echo "$sha" >"$dir.sha256"  # before the run: a table written while it runs or ends knows its config
         extra=()
         [ "$a" = dqn16 ] && extra=(--threads 16)
         echo "  $g $a seed $s: training ($(date -u +%T))"
@@ -98,7 +99,7 @@ if [ "$table_only" = 0 ]; then
           wait "$child" || rc=$?
         done
         child=
-        [ -d "$dir" ] && echo "$sha" >"$dir/shipped_config.sha256"
+        [ -d "$dir" ] && cp "$dir.sha256" "$dir/shipped_config.sha256"
         [ "$rc" = 0 ] || echo "  $g $a seed $s: exit $rc (see $dir.log)"
         table >/dev/null
         if [ "$interrupted" = 1 ]; then

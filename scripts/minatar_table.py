@@ -21,6 +21,7 @@ MINATAR_NOTES.md beside the table, hand-written) is appended. Both files are wri
 atomically (a temporary name, then a rename).
 """
 import argparse
+import fcntl
 import hashlib
 import json
 import os
@@ -74,11 +75,16 @@ def read_run(out, name):
         return None  # interrupted or failed: not a cell
     rec = {"game": game, "algo": algo, "seed": int(name[len(prefix):])}
     rec.update({k: d.get(k) for k in FIELDS})
-    try:
-        with open(os.path.join(path, "shipped_config.sha256")) as f:
-            rec["config_sha256"] = f.read().split()[0]
-    except (OSError, IndexError):
-        rec["config_sha256"] = None
+    rec["config_sha256"] = None
+    # bench_minatar.sh writes <dir>.sha256 before the run starts and copies it into the
+    # directory after: a table written in between (another bench beside this one) sees it
+    for sha_file in (os.path.join(path, "shipped_config.sha256"), path + ".sha256"):
+        try:
+            with open(sha_file) as f:
+                rec["config_sha256"] = f.read().split()[0]
+            break
+        except (OSError, IndexError):
+            pass
     rec["finished_utc"] = datetime.fromtimestamp(os.path.getmtime(os.path.join(path, "summary.json")),
                                                  timezone.utc).strftime("%Y-%m-%dT%H:%MZ")
     rec["host"] = os.uname().nodename
@@ -146,6 +152,10 @@ def main(argv=None):
     records_path = args.records or os.path.join(here, "MINATAR_runs.jsonl")
     notes_path = args.notes or os.path.join(here, "MINATAR_NOTES.md")
 
+    if not args.done:
+        # two benches beside each other (different games) share the records: one at a time
+        lock = open(records_path + ".lock", "w")
+        fcntl.flock(lock, fcntl.LOCK_EX)
     records = load_records(records_path)
     if args.done:
         game, algo, seed = args.done

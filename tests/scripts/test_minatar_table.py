@@ -189,3 +189,22 @@ def test_a_corrupt_record_line_is_skipped_with_a_message(work):
     assert r.returncode == 0, r.stderr
     assert "MINATAR_runs.jsonl:2: not a run record, skipped" in r.stderr
     assert len(records(work)) == 1
+
+
+def test_a_run_that_ends_while_another_bench_writes_the_table_is_recorded_with_its_config(work):
+    # bench_minatar.sh writes <dir>.sha256 before the run: a table written between the run's
+    # summary.json and the copy into the directory (another bench beside it) records the sha
+    out = work / "out"
+    run = out / "seaquest_acer_s4"
+    run.mkdir(parents=True)
+    (run / "summary.json").write_text(json.dumps({"stop_reason": "max_steps", "final_mean_return_100": 7.0,
+                                                  "wall_s": 60.0, "global_steps": 5000000, "steps_per_s": 1.0}))
+    import hashlib
+    sha = hashlib.sha256((work / "configs" / "minatar_seaquest_acer.yaml").read_bytes()).hexdigest()
+    (out / "seaquest_acer_s4.sha256").write_text(sha + "\n")
+    r = subprocess.run([sys.executable, TABLE, str(out), str(work / "docs" / "T.md"), "--configs", str(work / "configs")],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    (rec,) = records(work)
+    assert rec["config_sha256"] == sha
+    assert row(work, "Seaquest")[2].startswith("**7.0**, seed(s) 4;")
