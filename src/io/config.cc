@@ -465,7 +465,14 @@ std::vector<Field> OptimFields() {
       Number("rms_eps", S::At<&OptimConfig::rms_eps>, LeftOpen(0, 1),
              "RMSProp epsilon in `theta -= lr * grad / sqrt(g + epsilon)`. Not stated in the "
              "paper; 0.1 is the common reimplementation choice (a large epsilon bounds the "
-             "step while g is still small)."),
+             "step while g is still small). It sits inside the square root: where per-weight "
+             "gradients are small (g << epsilon) the step is `lr * grad / sqrt(epsilon)`, plain "
+             "SGD, so 0.1 makes a gradient of 1e-4 move its weight by 3e-4 lr instead of about "
+             "lr. On MinAtar that left A3C's policy uniform for 5M frames (Freeway 0.1); the "
+             "MinAtar configs use 1e-8 with decay 0.999, the MinAtar paper's actor-critic "
+             "settings (its 1e-4 is added to sqrt(g); docs/MINATAR_RESULTS.md). An epsilon "
+             "added outside the root, as PyTorch's RMSprop and Adam do, is about this one's "
+             "square root."),
       Number("clip_norm", S::At<&OptimConfig::clip_norm>, AtLeast(0),
              "Each update's gradient is scaled down so its global L2 norm is at most this; "
              "0: no clipping. Not stated in the paper; 40 is the common A3C reimplementation "
