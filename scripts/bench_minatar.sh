@@ -17,7 +17,8 @@
 # in the records (the table says it is not counted) and its directory is moved aside; an
 # interrupted run is started again from scratch. Each run is
 # `asyncrl train configs/minatar_<game>_<algo>.yaml` (dqn16: the dqn config with --threads 16)
-# at `nice -n 10`; its curves.png stays in its run directory. The full table is 5 games x 4
+# at `nice -n 10`; its curves.png stays in its run directory, and every run of the shipped
+# configs is drawn into docs/minatar_curves.png (scripts/plot_minatar.py, beside --doc). The full table is 5 games x 4
 # algorithms x 3 seeds = 60 runs of up to 30 minutes: about 20 hours on a 2-core machine.
 set -euo pipefail
 here=$PWD
@@ -112,3 +113,6 @@ if [ "$table_only" = 0 ]; then
   done
 fi
 table
+# the curves of every run here in one figure beside the table (not fatal: no run yet, no matplotlib)
+"$python" scripts/plot_minatar.py "$out" --dest "$(dirname "$doc")/minatar_curves.png" --configs "$configs" ||
+  echo "bench_minatar: $(dirname "$doc")/minatar_curves.png not written (see the line above)"

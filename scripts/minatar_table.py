@@ -218,7 +218,8 @@ def main(argv=None):
         lines += ["", "\u2020 the records also hold runs of another version of this cell's config "
                   f"({os.path.basename(records_path)}), not counted here."]
     lines += ["", "Each run directory (" + args.out + "/<game>_<algo>_s<seed>, on the machine that ran it) "
-              "holds curves.png, metrics.csv, episodes.csv and summary.json.", ""]
+              "holds curves.png, metrics.csv, episodes.csv and summary.json; the mean100 curves of the runs there "
+              "are drawn together in minatar_curves.png beside this file (scripts/plot_minatar.py).", ""]
     try:
         with open(notes_path) as f:
             lines += ["", f.read().rstrip(), ""]

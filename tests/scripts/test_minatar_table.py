@@ -208,3 +208,41 @@ def test_a_run_that_ends_while_another_bench_writes_the_table_is_recorded_with_i
     (rec,) = records(work)
     assert rec["config_sha256"] == sha
     assert row(work, "Seaquest")[2].startswith("**7.0**, seed(s) 4;")
+
+
+PLOT = os.path.join(ROOT, "scripts", "plot_minatar.py")
+
+
+def fake_run(out, name, sha, rows):
+    run = out / name
+    run.mkdir(parents=True)
+    (run / "shipped_config.sha256").write_text(sha + "\n")
+    lines = ["wall_s,global_steps,mean_return_100"] + [f"{i},{s},{r}" for i, (s, r) in enumerate(rows)]
+    (run / "metrics.csv").write_text("\n".join(lines) + "\n1.5,99")  # and a cut-off last line
+
+
+def test_the_curves_figure_draws_only_runs_of_the_shipped_configs(work):
+    pytest.importorskip("matplotlib")
+    import hashlib
+    out = work / "out"
+    sha = hashlib.sha256((work / "configs" / "minatar_freeway_a3c.yaml").read_bytes()).hexdigest()
+    fake_run(out, "freeway_a3c_s0", sha, [(1e6, 20.0), (5e6, 55.0)])
+    fake_run(out, "freeway_dqn16_s2", hashlib.sha256((work / "configs" / "minatar_freeway_dqn.yaml")
+                                                      .read_bytes()).hexdigest(), [(1e6, 5.0)])
+    fake_run(out, "breakout_acer_s1", "0" * 64, [(1e6, 3.0)])  # a run of an older config
+    dest = work / "docs" / "curves.png"
+    r = subprocess.run([sys.executable, PLOT, str(out), "--dest", str(dest), "--configs", str(work / "configs")],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "2 runs (freeway_a3c_s0, freeway_dqn16_s2)" in r.stdout
+    assert "not drawn (older config): breakout_acer_s1" in r.stdout
+    assert dest.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not [p for p in os.listdir(work / "docs") if p.endswith(".tmp.png")]
+
+
+def test_the_curves_figure_of_no_shipped_run_is_one_line_exit_2(work):
+    (work / "out").mkdir()
+    dest = work / "docs" / "curves.png"
+    r = subprocess.run([sys.executable, PLOT, str(work / "out"), "--dest", str(dest), "--configs", str(work / "configs")],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and not dest.exists()
