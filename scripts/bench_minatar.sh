@@ -8,6 +8,7 @@
 #                            [--algos a3c,acer,dqn,dqn16] [--seeds 0,1,2] [--max-seconds 1800]
 #                            [--max-steps 5000000] [--out out/minatar] [--table-only]
 #                            [--doc docs/MINATAR_RESULTS.md] [--configs configs]
+#                            [--summary README.md,docs/BENCHMARKS.md]
 #
 # Resumable: a cell is kept and not run again when it has a finished run (one that ended by
 # max_steps or max_seconds) of the config as shipped now: a run directory here whose
@@ -15,7 +16,9 @@
 # config's, or a line of docs/MINATAR_runs.jsonl (committed: every finished run, so the table can
 # be filled over several sessions or machines). A run of an earlier version of its config stays
 # in the records (the table says it is not counted) and its directory is moved aside; an
-# interrupted run is started again from scratch. Each run is
+# interrupted run is started again from scratch. The compact table (medians and seeds) also goes
+# between the minatar-summary lines of each --summary file (default README.md and
+# docs/BENCHMARKS.md when --doc is the default, none otherwise; '' for none). Each run is
 # `asyncrl train configs/minatar_<game>_<algo>.yaml` (dqn16: the dqn config with --threads 16)
 # at `nice -n 10`; its curves.png stays in its run directory, and every run of the shipped
 # configs is drawn into docs/minatar_curves.png (scripts/plot_minatar.py, beside --doc). The full table is 5 games x 4
@@ -25,11 +28,12 @@ here=$PWD
 cd "$(dirname "$0")/.."
 games=asterix,breakout,freeway,seaquest,spaceinvaders algos=a3c,acer,dqn,dqn16 seeds=0,1,2
 max_seconds=1800 max_steps=5000000 out=out/minatar table_only=0 doc=docs/MINATAR_RESULTS.md configs=configs
+summary=default
 path() { case $1 in /*) echo "$1" ;; *) echo "$here/$1" ;; esac; }  # a user's path, from where they ran us
 while [ $# -gt 0 ]; do
   case $1 in
     --table-only) table_only=1; shift; continue ;;
-    --games|--algos|--seeds|--max-seconds|--max-steps|--out|--doc|--configs)
+    --games|--algos|--seeds|--max-seconds|--max-steps|--out|--doc|--configs|--summary)
       [ $# -ge 2 ] || { echo "bench_minatar.sh: $1 needs a value" >&2; exit 2; } ;;
     *) echo "bench_minatar.sh: unknown argument '$1' (see the comment at the top of $0)" >&2; exit 2 ;;
   esac
@@ -42,6 +46,7 @@ while [ $# -gt 0 ]; do
     --out) out=$(path "$2") ;;
     --doc) doc=$(path "$2") ;;
     --configs) configs=$(path "$2") ;;
+    --summary) summary=$2 ;;
   esac
   shift 2
 done
@@ -62,7 +67,20 @@ for s in ${seeds//,/ }; do
 done
 mkdir -p "$out"
 records=$(dirname "$doc")/MINATAR_runs.jsonl
-table() { "$python" scripts/minatar_table.py "$out" "$doc" --records "$records" --configs "$configs" "$@"; }
+summary_files=()
+if [ "$summary" = default ]; then
+  # the repository's README and benchmarks page, when this is the repository's table
+  [ "$doc" = docs/MINATAR_RESULTS.md ] && summary_files=(README.md docs/BENCHMARKS.md)
+else
+  for f in ${summary//,/ }; do summary_files+=("$(path "$f")"); done
+fi
+summary_args=()
+for f in "${summary_files[@]}"; do
+  grep -q '^<!-- minatar-summary:begin' "$f" 2>/dev/null ||
+    { echo "bench_minatar.sh: --summary '$f' has no '<!-- minatar-summary:begin' line (or cannot be read)" >&2; exit 2; }
+  summary_args+=(--summary-into "$f")
+done
+table() { "$python" scripts/minatar_table.py "$out" "$doc" --records "$records" --configs "$configs" "${summary_args[@]}" "$@"; }
 # Ctrl-C or SIGTERM: the running trainer gets SIGINT (it checkpoints and stops), then the table
 # is written and the script exits 130 without starting another run
 interrupted=0 child=

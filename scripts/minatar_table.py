@@ -137,6 +137,47 @@ def cell(runs, stale):
     return text, med
 
 
+BEGIN = "<!-- minatar-summary:begin (scripts/minatar_table.py writes this table) -->"
+END = "<!-- minatar-summary:end -->"
+
+
+def summary_lines(medians, date):
+    """The compact table: one row per game, the median mean100 and the seeds of each algorithm."""
+    lines = [f"MinAtar, mean return of the last 100 episodes after 5M frames or 30 minutes on 2 cores, "
+             f"median over the seeds (n), configs/minatar_<game>_<algo>.yaml as shipped; **>**: above the "
+             f"paper's DQN; the full table with times and ranges: docs/MINATAR_RESULTS.md ({date}).",
+             "",
+             "| game | " + " | ".join(name for _, name in ALGOS) + " | paper DQN | paper AC(0.8) | gymnax PPO |",
+             "| --- | " + " | ".join("---" for _ in ALGOS) + " | --- | --- | --- |"]
+    for game, name in GAMES:
+        cells = []
+        for algo, _ in ALGOS:
+            med, n = medians.get((game, algo), (None, 0))
+            cells.append("-" if med is None else ("**>** " if med > PAPER_DQN[game] else "") + f"{med:.1f} ({n})")
+        lines.append(f"| {name} | " + " | ".join(cells) + f" | ~{PAPER_DQN[game]} | ~{PAPER_AC[game]} | "
+                     + (str(GYMNAX_PPO[game]) if game in GYMNAX_PPO else "-") + " |")
+    return lines
+
+
+def write_summary_into(path, lines):
+    """Replaces what is between BEGIN and END in path; 1 (and a message) when path lacks them."""
+    try:
+        with open(path) as f:
+            text = f.read()
+    except OSError as e:
+        print(f"minatar_table.py: --summary-into {path}: {e.strerror}", file=sys.stderr)
+        return 1
+    b, e = text.find(BEGIN), text.find(END)
+    if b < 0 or e < b:
+        print(f"minatar_table.py: --summary-into {path}: no '{BEGIN}' ... '{END}' lines to write between",
+              file=sys.stderr)
+        return 1
+    new = text[:b + len(BEGIN)] + "\n" + "\n".join(lines) + "\n" + text[e:]
+    if new != text:
+        write_atomically(path, new)
+    return 0
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description="The MinAtar learning table (docs/MINATAR_RESULTS.md).")
     ap.add_argument("out", help="the run directories of scripts/bench_minatar.sh")
@@ -144,6 +185,9 @@ def main(argv=None):
     ap.add_argument("--records", help="the committed run records (default: MINATAR_runs.jsonl beside dest)")
     ap.add_argument("--configs", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "configs"))
     ap.add_argument("--notes", help="hand-written notes appended (default: MINATAR_NOTES.md beside dest)")
+    ap.add_argument("--summary-into", action="append", default=[], metavar="FILE",
+                    help="also write the compact table (median mean100 and seeds per cell) between the "
+                         f"lines {BEGIN} and {END} of FILE (README.md, docs/BENCHMARKS.md); repeatable")
     ap.add_argument("--done", nargs=3, metavar=("GAME", "ALGO", "SEED"),
                     help="write nothing; exit 0 when that cell has a finished run of the shipped config "
                          "(a run directory or a record), 1 otherwise")
@@ -201,6 +245,7 @@ def main(argv=None):
         "| --- | " + " | ".join("---" for _ in ALGOS) + " | --- | --- | --- |",
     ]
     any_stale = False
+    medians, last_run = {}, ""
     for game, name in GAMES:
         cells = []
         for algo, _ in ALGOS:
@@ -209,6 +254,8 @@ def main(argv=None):
             runs = [r for r in mine if sha is not None and r.get("config_sha256") == sha]
             text, med = cell(runs, len(mine) - len(runs))
             any_stale = any_stale or len(mine) > len(runs)
+            medians[(game, algo)] = (med, len(runs))
+            last_run = max([last_run] + [r.get("finished_utc") or "" for r in runs])
             if med is not None and med > PAPER_DQN[game]:
                 text = "**>** " + text
             cells.append(text)
@@ -227,7 +274,8 @@ def main(argv=None):
         pass
     write_atomically(args.dest, "\n".join(lines))
     print(f"wrote {args.dest} ({len(records)} runs in {records_path})")
-    return 0
+    summary = summary_lines(medians, f"runs to {last_run[:10]}" if last_run else "no run yet")
+    return max([0] + [write_summary_into(path, summary) for path in args.summary_into])
 
 
 if __name__ == "__main__":

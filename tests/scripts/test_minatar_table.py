@@ -172,6 +172,7 @@ def test_dqn16_is_the_dqn_config_with_16_threads(work):
     (["--max-steps", "5e6"], "is not a positive whole number"),
     (["--out"], "needs a value"),
     (["--frobnicate"], "unknown argument"),
+    (["--summary", "/nonexistent/README.md"], "has no '<!-- minatar-summary:begin' line"),
 ])
 def test_bad_arguments_are_one_line_exit_2_and_train_nothing(work, args, message):
     r = bench(work, *args)
@@ -246,3 +247,21 @@ def test_the_curves_figure_of_no_shipped_run_is_one_line_exit_2(work):
     r = subprocess.run([sys.executable, PLOT, str(work / "out"), "--dest", str(dest), "--configs", str(work / "configs")],
                        capture_output=True, text=True)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and not dest.exists()
+
+
+def test_the_compact_table_goes_between_the_summary_lines_of_each_summary_file(work):
+    readme = work / "README.md"
+    readme.write_text("# x\nbefore\n<!-- minatar-summary:begin (scripts/minatar_table.py writes this table) -->\n"
+                      "stale\n<!-- minatar-summary:end -->\nafter\n")
+    r = bench(work, "--games", "breakout,freeway", "--algos", "a3c", "--seeds", "0,1", "--summary", str(readme))
+    assert r.returncode == 0, r.stderr
+    text = readme.read_text()
+    assert text.startswith("# x\nbefore\n<!-- minatar-summary:begin") and text.endswith("<!-- minatar-summary:end -->\nafter\n")
+    assert "stale" not in text
+    rows = {line.split(" | ")[0].lstrip("| "): line.split(" | ") for line in text.splitlines() if line.startswith("| ")}
+    # the fake trainer's seed s ends at 10 (s + 1): median over seeds 0,1 is 15.0; Breakout's paper DQN is ~10
+    assert rows["Breakout"][1] == "**>** 15.0 (2)" and rows["Freeway"][1] == "15.0 (2)"
+    assert rows["Asterix"][1] == "-" and rows["Breakout"][2] == "-"
+    before = readme.read_text()
+    assert bench(work, "--table-only", "--summary", str(readme)).returncode == 0
+    assert readme.read_text() == before  # nothing new: the same text (its date is the last run's)
