@@ -122,7 +122,8 @@ def main(argv=None):
     fig.suptitle("MinAtar, configs/minatar_<game>_<algo>.yaml as shipped, 2 cores "
                  "(scripts/bench_minatar.sh; scripts/plot_minatar.py)")
     fig.tight_layout()
-    tmp = os.path.join(os.path.dirname(a.dest) or ".", "." + os.path.basename(a.dest) + ".tmp.png")
+    # a name of this process's own: two benches beside each other may draw at the same moment
+    tmp = os.path.join(os.path.dirname(a.dest) or ".", f".{os.path.basename(a.dest)}.{os.getpid()}.tmp.png")
     try:
         fig.savefig(tmp, dpi=80)
         os.replace(tmp, a.dest)
