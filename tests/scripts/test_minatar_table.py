@@ -265,3 +265,14 @@ def test_the_compact_table_goes_between_the_summary_lines_of_each_summary_file(w
     before = readme.read_text()
     assert bench(work, "--table-only", "--summary", str(readme)).returncode == 0
     assert readme.read_text() == before  # nothing new: the same text (its date is the last run's)
+
+
+def test_the_full_table_is_dated_by_its_last_counted_run_so_a_rerun_changes_no_byte(work):
+    assert bench(work, "--games", "breakout", "--algos", "a3c", "--seeds", "0,1").returncode == 0
+    doc = work / "docs" / "T.md"
+    last = max(r["finished_utc"] for r in records(work))  # e.g. 2026-12-25T05:23Z
+    assert f"last counted run finished {last[:10]} {last[11:16]} UTC" in doc.read_text()
+    before = doc.read_bytes()
+    os.utime(work / "docs" / "MINATAR_runs.jsonl")
+    assert bench(work, "--table-only").returncode == 0
+    assert doc.read_bytes() == before
