@@ -29,6 +29,8 @@ dqn:
   epsilon_start: 1.0
   epsilon_final: 0.1
   epsilon_steps: 250000
+  # used only with dqn.prioritized=true (the results table's "prioritized" column)
+  priority_beta_steps: 1000000
 optim:
   lr: 1.0e-4
   lr_schedule: constant

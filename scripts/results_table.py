@@ -50,9 +50,12 @@ ROWS = [
     ("CarRacing-v3 (pixels)", "carracing", 7200, True),
 ]
 
-# the DQN columns: the shipped dqn config with the variant's switches (the shipped
-# configs are Double + dueling + 3-step + prioritized, the "prioritized" column as is)
+# the DQN columns: the shipped dqn config with the variant's switches set explicitly, also
+# in the "prioritized" column (most shipped dqn configs are Double + dueling + 3-step +
+# prioritized already, but not all: LunarLander's has no prioritized replay, CarRacing's is
+# one-step Double DQN)
 PLAIN = ["dqn.dueling=false", "dqn.prioritized=false", "dqn.n_step=1"]
+RAINBOWISH = ["dqn.target=double", "dqn.dueling=true", "dqn.n_step=3", "dqn.prioritized=true"]
 # columns: (name, slug, config suffix, overrides, needs discrete actions)
 COLS = [
     ("a3c", "a3c", "a3c", [], False),
@@ -62,7 +65,7 @@ COLS = [
     ("double dqn", "double_dqn", "dqn", ["dqn.target=double"] + PLAIN, True),
     ("dueling double dqn", "dueling_double_dqn", "dqn",
      ["dqn.target=double", "dqn.dueling=true", "dqn.prioritized=false", "dqn.n_step=1"], True),
-    ("prioritized (+ dueling double 3-step)", "prioritized", "dqn", [], True),
+    ("prioritized (+ dueling double 3-step)", "prioritized", "dqn", RAINBOWISH, True),
     ("async one-step Q", "onestep_q", "nstepq", ["dqn.n_step=1"], True),
     ("async n-step Q", "nstep_q", "nstepq", [], True),
     ("async one-step Sarsa", "onestep_sarsa", "nstepq", ["dqn.n_step=1", "dqn.target=sarsa"], True),

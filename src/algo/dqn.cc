@@ -24,6 +24,25 @@ double DrawFinalEpsilon(Rng& rng) {
   return 0.5;
 }
 
+std::vector<double> ZetaCdf(double mu, int64_t max_n) {
+  if (!(mu > 0.0) || max_n < 1) throw InputError(Format("ez-greedy: mu ", mu, " and max duration ", max_n,
+                                                        " must be > 0 and >= 1"));
+  std::vector<double> cdf(static_cast<size_t>(max_n));
+  double sum = 0.0;
+  for (int64_t n = 1; n <= max_n; ++n) {
+    sum += std::pow(static_cast<double>(n), -mu);
+    cdf[static_cast<size_t>(n - 1)] = sum;
+  }
+  for (double& c : cdf) c /= sum;
+  cdf.back() = 1.0;
+  return cdf;
+}
+
+int64_t SampleDuration(const std::vector<double>& cdf, double u) {
+  const auto it = std::upper_bound(cdf.begin(), cdf.end(), u);
+  return std::min<int64_t>(static_cast<int64_t>(it - cdf.begin()) + 1, static_cast<int64_t>(cdf.size()));
+}
+
 int Argmax(const float* q, int n) {
   int best = 0;
   for (int i = 1; i < n; ++i) {
@@ -161,6 +180,7 @@ DqnWorker::DqnWorker(const DqnOptions& options, const nn::ModelSpec& model_spec,
                             options.batch_size, ", update_every ", options.update_every, " must all be >= 1"));
   }
   // the final epsilon comes from a stream of its own, so it does not shift the action draws
+  if (options.ez_greedy) ez_cdf_ = ZetaCdf(options.ez_mu, options.ez_max_duration);
   Rng eps_rng(DeriveSeed(rng_seed, 1));
   final_epsilon_ = options.epsilon_draw ? DrawFinalEpsilon(eps_rng) : options.epsilon_final;
   const int obs_size = ObsSize(*env_);
@@ -193,14 +213,35 @@ double DqnWorker::Epsilon(int64_t t) const {
   return LinearSchedule(options_.epsilon_start, final_epsilon_, options_.epsilon_steps, AnnealSteps(t));
 }
 
+bool DqnWorker::Held(int& a) {
+  if (hold_left_ <= 0) return false;
+  --hold_left_;
+  a = hold_action_;
+  return true;
+}
+
+int DqnWorker::Explore() {
+  const int a = static_cast<int>(rng_.Below(static_cast<uint64_t>(num_actions_)));
+  if (!ez_cdf_.empty()) {
+    // ez-greedy: this step and hold_left_ more (a third draw, only with ez_greedy)
+    hold_action_ = a;
+    hold_left_ = SampleDuration(ez_cdf_, rng_.Uniform()) - 1;
+  }
+  return a;
+}
+
 int DqnWorker::Act(double epsilon, const float* q) {
   // one uniform draw per decision, a second one only for a random action
-  if (rng_.Uniform() < epsilon) return static_cast<int>(rng_.Below(static_cast<uint64_t>(num_actions_)));
+  int a = 0;
+  if (Held(a)) return a;
+  if (rng_.Uniform() < epsilon) return Explore();
   return Argmax(q, num_actions_);
 }
 
 int DqnWorker::ActOnObs(double epsilon) {
-  if (rng_.Uniform() < epsilon) return static_cast<int>(rng_.Below(static_cast<uint64_t>(num_actions_)));
+  int a = 0;
+  if (Held(a)) return a;
+  if (rng_.Uniform() < epsilon) return Explore();
   return Argmax(model_.Forward(obs_).data(), num_actions_);
 }
 
@@ -222,6 +263,7 @@ void DqnWorker::EndEpisode(WorkerContext& ctx) {
   episode_return_ = 0.0;
   episode_length_ = 0;
   next_action_ = -1;
+  hold_left_ = 0;  // a held random action ends with its episode
   env_->Reset(std::nullopt, Obs(obs_));
   if (replay_) {
     replay_->BeginEpisode(Obs(obs_));
@@ -334,9 +376,16 @@ void DqnWorker::RunAsyncIteration(WorkerContext& ctx) {
     int a_last = 0;
     if (!terminal) {
       // a_T ~ epsilon-greedy(Q(s_T)): executed first in the next rollout unless the episode
-      // was truncated (then it only serves the bootstrap)
-      a_last = Act(Epsilon(ctx.GlobalSteps() + pending_steps_), q.col(T).data());
-      if (!done) next_action_ = a_last;
+      // was truncated (then it only serves the bootstrap, and starts no ez-greedy hold in
+      // the episode that follows: the draw is plain epsilon-greedy)
+      const double eps = Epsilon(ctx.GlobalSteps() + pending_steps_);
+      if (!done) {
+        a_last = Act(eps, q.col(T).data());
+        next_action_ = a_last;
+      } else {
+        a_last = rng_.Uniform() < eps ? static_cast<int>(rng_.Below(static_cast<uint64_t>(num_actions_)))
+                                      : Argmax(q.col(T).data(), num_actions_);
+      }
     }
     next_actions_.push_back(a_last);
   }
@@ -358,8 +407,9 @@ void DqnWorker::RunAsyncIteration(WorkerContext& ctx) {
 
 namespace {
 // 2: the learning start (anneal_from learning) after Sarsa's next action; a version-1
-// state reads as one whose learning start is not known yet (-1)
-constexpr uint32_t kDqnStateVersion = 2;
+// state reads as one whose learning start is not known yet (-1). 3: the ez-greedy hold
+// (action, steps left) after it; an older state holds nothing.
+constexpr uint32_t kDqnStateVersion = 3;
 constexpr uint32_t kDqnOldestStateVersion = 1;
 }  // namespace
 
@@ -369,6 +419,8 @@ void DqnWorker::SaveState(ByteWriter& w) const {
   w.WriteF64(final_epsilon_);
   w.WriteI32(next_action_);
   w.WriteI64(learning_start_);
+  w.WriteI32(hold_action_);
+  w.WriteI64(hold_left_);
   w.WriteBool(recording_);
   w.WriteBool(replay_ != nullptr);
   if (replay_) {
@@ -384,12 +436,17 @@ void DqnWorker::RestoreState(ByteReader& r) {
   const double final_epsilon = r.ReadF64();
   const int next_action = r.ReadI32();
   const int64_t learning_start = e.version >= 2 ? r.ReadI64() : -1;
+  const int hold_action = e.version >= 3 ? r.ReadI32() : 0;
+  const int64_t hold_left = e.version >= 3 ? r.ReadI64() : 0;
   const bool recording = r.ReadBool();
   const bool has_replay = r.ReadBool();
   if (pending_steps < 0) r.Fail("negative step count");
   if (!(final_epsilon >= 0.0 && final_epsilon <= 1.0)) r.Fail(Format("final epsilon ", final_epsilon));
   if (next_action < -1 || next_action >= num_actions_) r.Fail(Format("next action ", next_action));
   if (learning_start < -1) r.Fail(Format("learning start ", learning_start));
+  if (hold_action < 0 || hold_action >= num_actions_ || hold_left < 0 || hold_left >= 1000000) {
+    r.Fail(Format("ez-greedy hold of action ", hold_action, " for ", hold_left, " more steps"));
+  }
   if (has_replay != (replay_ != nullptr)) {
     r.Fail(has_replay ? "the state has a replay, this worker (async_q) has none"
                       : "the state has no replay, this worker (dqn) needs one");
@@ -409,6 +466,8 @@ void DqnWorker::RestoreState(ByteReader& r) {
   final_epsilon_ = final_epsilon;
   next_action_ = next_action;
   learning_start_ = learning_start;
+  hold_action_ = hold_action;
+  hold_left_ = hold_left;
   recording_ = recording;
   if (replay_ && !replay_restored) {
     // saved without its replay: start empty, recording from the next episode start (an

@@ -398,6 +398,20 @@ std::vector<Field> DqnFields() {
            "Each worker draws its own final epsilon from {0.1, 0.01, 0.5} with probabilities "
            "{0.4, 0.3, 0.3} (Mnih et al. 2016, the asynchronous methods); false: all use "
            "dqn.epsilon_final."),
+      Flag("ez_greedy", S::At<&DqnConfig::ez_greedy>,
+           "Temporally extended epsilon-greedy (ez-greedy, Dabney, Ostrovski & Barreto 2021): "
+           "a random action, when epsilon picks one, is held for n env steps, n drawn from a "
+           "zeta distribution P(n) ~ n^-dqn.ez_mu on 1..dqn.ez_max_duration (n = 1 is plain "
+           "epsilon-greedy); the greedy choices in between are skipped. For sparse rewards "
+           "that need long action sequences to reach (MountainCar). Also during the replay "
+           "warm-up; the episode's end ends a held action. Evaluation stays plain "
+           "epsilon-greedy."),
+      Number("ez_mu", S::At<&DqnConfig::ez_mu>, Above(0),
+             "ez_greedy: exponent mu of the duration distribution; 2 in Dabney et al. 2021 "
+             "(larger: shorter holds)."),
+      Number("ez_max_duration", S::At<&DqnConfig::ez_max_duration>, Closed(1, 1000000),
+             "ez_greedy: the longest hold in env steps (the zeta distribution is truncated "
+             "here and renormalised)."),
       Number("eval_epsilon", S::At<&DqnConfig::eval_epsilon>, Closed(0, 1),
              "Epsilon of the epsilon-greedy policy when a DQN run is evaluated (0.05 in the "
              "DQN papers)."),

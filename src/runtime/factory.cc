@@ -111,6 +111,9 @@ algo::DqnOptions MakeDqnOptions(const io::Config& config) {
   o.epsilon_final = d.epsilon_final;
   o.epsilon_steps = d.epsilon_steps;
   o.epsilon_draw = d.epsilon_draw;
+  o.ez_greedy = d.ez_greedy;
+  o.ez_mu = d.ez_mu;
+  o.ez_max_duration = d.ez_max_duration;
   o.anneal_from_learning = d.anneal_from == "learning";
   return o;
 }

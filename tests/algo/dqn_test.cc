@@ -206,6 +206,24 @@ TEST(DqnExploration, SixteenWorkersDrawTheirOwnFinalEpsilonDeterministically) {
   EXPECT_DOUBLE_EQ(dynamic_cast<DqnWorker&>(*fixed).Epsilon(0), 1.0);
 }
 
+// ez-greedy (Dabney et al. 2021): the duration distribution P(n) = n^-mu / sum_{k<=N} k^-mu.
+TEST(DqnExploration, ZetaCdfIsTheTruncatedZetaDistribution) {
+  const std::vector<double> cdf = ZetaCdf(2.0, 3);
+  const double z = 1.0 + 0.25 + 1.0 / 9.0;
+  ASSERT_EQ(cdf.size(), 3u);
+  EXPECT_NEAR(cdf[0], 1.0 / z, 1e-12);
+  EXPECT_NEAR(cdf[1], 1.25 / z, 1e-12);
+  EXPECT_EQ(cdf[2], 1.0);
+  EXPECT_EQ(SampleDuration(cdf, 0.0), 1);
+  EXPECT_EQ(SampleDuration(cdf, cdf[0] * (1 - 1e-12)), 1);
+  EXPECT_EQ(SampleDuration(cdf, cdf[0]), 2);
+  EXPECT_EQ(SampleDuration(cdf, cdf[1]), 3);
+  EXPECT_EQ(SampleDuration(cdf, 1.0 - 1e-16), 3);
+  EXPECT_EQ(SampleDuration(ZetaCdf(0.5, 1), 0.7), 1);
+  EXPECT_THROW(ZetaCdf(0.0, 3), InputError);
+  EXPECT_THROW(ZetaCdf(2.0, 0), InputError);
+}
+
 // ---- target networks ----
 
 TEST(DqnTargetNetwork, HardCopyEveryTargetUpdateSteps) {
@@ -400,6 +418,97 @@ TEST(DqnWorker, RestoredAsyncSarsaWorkerContinuesExactly) {
   ExpectRestoredWorkerContinuesExactly(o, nn::HeadKind::kQ);
 }
 
+// The env's received discrete actions, recorded in `log` (owned by the test).
+class ActionLogEnv : public ScriptedEnv {
+ public:
+  ActionLogEnv(int length, std::vector<int>& log) : ScriptedEnv(length, false), log_(log) {}
+  env::StepResult Step(const env::Action& a, std::span<float> obs) override {
+    log_.push_back(a.index);
+    return ScriptedEnv::Step(a, obs);
+  }
+
+ private:
+  std::vector<int>& log_;
+};
+
+// The actions of an always-exploring (epsilon 1) async Q worker over `steps` env steps.
+std::vector<int> ExploringActions(bool ez, double mu, int64_t max_n, int episode_length, int steps) {
+  DqnOptions o;
+  o.replay = false;
+  o.epsilon_start = o.epsilon_final = 1.0;
+  o.ez_greedy = ez;
+  o.ez_mu = mu;
+  o.ez_max_duration = max_n;
+  std::vector<int> log;
+  DqnWorker worker(o, SmallQ(), std::make_unique<ActionLogEnv>(episode_length, log), 1, TestSeed(21));
+  worker.model().Init(1);
+  RecordingContext ctx(Params(worker.model()));
+  while (static_cast<int>(log.size()) < steps) worker.RunIteration(ctx);
+  return log;
+}
+
+double MeanRunLength(const std::vector<int>& a) {
+  int runs = 1;
+  for (size_t i = 1; i < a.size(); ++i) runs += a[i] != a[i - 1];
+  return static_cast<double>(a.size()) / runs;
+}
+
+// With 2 actions a run of one action is a geometric number (mean 2) of holds, so its mean
+// length is 2 E[n]: E[n] = sum n^(1-mu) / sum n^-mu over 1..N; plain epsilon-greedy: 2.
+TEST(DqnExploration, EzGreedyHoldsARandomActionForZetaDistributedDurations) {
+  const int steps = 40000;
+  double num = 0.0, den = 0.0;
+  for (int n = 1; n <= 20; ++n) {
+    num += std::pow(n, -1.0);
+    den += std::pow(n, -2.0);
+  }
+  const double expected = 2.0 * num / den;  // ~4.51
+  EXPECT_NEAR(MeanRunLength(ExploringActions(true, 2.0, 20, 1000000, steps)), expected, 0.25);
+  EXPECT_NEAR(MeanRunLength(ExploringActions(false, 2.0, 20, 1000000, steps)), 2.0, 0.1);
+  // mu -> infinity: every hold is one step, plain epsilon-greedy again
+  EXPECT_NEAR(MeanRunLength(ExploringActions(true, 60.0, 20, 1000000, steps)), 2.0, 0.1);
+}
+
+// Holds of ~500 steps over 3-step episodes: each episode plays one action throughout, and
+// the next episode's first action is a fresh draw (the same as the last one with
+// probability 1/2), not the carried-over hold.
+TEST(DqnExploration, EzGreedyHoldEndsWithTheEpisode) {
+  const std::vector<int> a = ExploringActions(true, 0.01, 1000, 3, 3 * 2000);
+  int uniform = 0, same_as_before = 0;
+  for (size_t e = 0; e + 3 <= a.size(); e += 3) {
+    uniform += a[e] == a[e + 1] && a[e + 1] == a[e + 2];
+    if (e > 0) same_as_before += a[e] == a[e - 1];
+  }
+  EXPECT_GT(uniform, 1990);  // a hold shorter than 3 steps: P(n <= 2) < 0.3%
+  EXPECT_NEAR(same_as_before / 1999.0, 0.5, 0.06);
+}
+
+TEST(DqnExploration, EzGreedyIsValidatedWhenTheWorkerIsBuilt) {
+  DqnOptions o;
+  o.ez_greedy = true;
+  o.ez_mu = -1.0;
+  EXPECT_THROW(DqnWorker(o, SmallQ(), std::make_unique<ScriptedEnv>(5, true), 1, 2), InputError);
+}
+
+// ez-greedy's held action and the steps left of it are part of the state: a worker saved in
+// the middle of a hold goes on holding it (holds of up to 40 steps, epsilon 0.5).
+TEST(DqnWorker, RestoredEzGreedyWorkersContinueExactly) {
+  DqnOptions o;
+  o.replay_capacity = 40;
+  o.replay_start = 8;
+  o.batch_size = 4;
+  o.update_every = 1;
+  o.epsilon_start = o.epsilon_final = 0.5;
+  o.ez_greedy = true;
+  o.ez_mu = 1.2;
+  o.ez_max_duration = 40;
+  ExpectRestoredWorkerContinuesExactly(o, nn::HeadKind::kQ);
+  o.replay = false;
+  o.t_max = 4;
+  o.target = DqnTarget::kSarsa;
+  ExpectRestoredWorkerContinuesExactly(o, nn::HeadKind::kQ);
+}
+
 TEST(DqnWorker, StateWithoutTheReplayRestoresAnEmptyReplay) {
   DqnOptions o = SmallReplay(4, 2, 1);
   o.include_replay = false;
@@ -520,7 +629,8 @@ TEST(DqnExploration, AnnealFromLearningCountsFromTheEndOfTheWarmUp) {
 
 // A version-1 state (before the learning start was kept) still restores, its learning start
 // unknown (-1); a newer version is refused. Without the replay in the state, its last
-// bytes are u8 recording, u8 has replay, u8 replay included, after the i64 learning start.
+// bytes are u8 recording, u8 has replay, u8 replay included, after the i64 learning start
+// and (version 3) the i32 action and i64 steps left of the ez-greedy hold.
 TEST(DqnWorker, RestoresAVersionOneStateWithoutTheLearningStart) {
   DqnOptions o = SmallReplay(4, 2, 1);
   o.include_replay = false;
@@ -531,15 +641,23 @@ TEST(DqnWorker, RestoresAVersionOneStateWithoutTheLearningStart) {
   for (int i = 0; i < 12; ++i) a.RunIteration(ctx);
   ASSERT_GT(a.learning_start(), 0);
   std::vector<uint8_t> v1 = test_util::SavedState(a);
-  ASSERT_EQ(v1[0], 2u);  // u32 version, little-endian
+  ASSERT_EQ(v1[0], 3u);  // u32 version, little-endian
+  std::vector<uint8_t> v2 = v1;
   v1[0] = 1;
-  v1.erase(v1.end() - 11, v1.end() - 3);
+  v1.erase(v1.end() - 23, v1.end() - 3);
   DqnWorker b(o, SmallQ(), std::make_unique<ScriptedEnv>(5, true), 1, 2);
   test_util::RestoreState(b, v1);
   EXPECT_EQ(b.learning_start(), -1);
-  std::vector<uint8_t> v3 = test_util::SavedState(a);
-  v3[0] = 3;
-  ByteReader r(v3, "dqn state");
+  // version 2: the learning start, no hold
+  v2[0] = 2;
+  v2.erase(v2.end() - 15, v2.end() - 3);
+  DqnWorker c(o, SmallQ(), std::make_unique<ScriptedEnv>(5, true), 1, 2);
+  test_util::RestoreState(c, v2);
+  EXPECT_EQ(c.learning_start(), a.learning_start());
+  EXPECT_EQ(c.hold_left(), 0);
+  std::vector<uint8_t> v4 = test_util::SavedState(a);
+  v4[0] = 4;
+  ByteReader r(v4, "dqn state");
   EXPECT_THROW(b.RestoreState(r), InputError);
 }
 

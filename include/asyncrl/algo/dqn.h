@@ -37,6 +37,10 @@
 // random (the DQN paper's replay start); with anneal_from_learning the epsilon and beta
 // schedules count from the global step at which the worker's learning began (the first step
 // after its warm-up), as DeepMind's DQN code counts from learn_start, else from T = 0.
+// With ez_greedy (Dabney, Ostrovski & Barreto 2021, "Temporally-extended epsilon-greedy
+// exploration") a random action, once epsilon picks it, is repeated for n env steps in all,
+// n ~ P(n) = n^-mu / sum_{k<=N} k^-mu on 1..N = ez_max_duration; no greedy choice is made
+// while it is held, and an episode's end ends it.
 #pragma once
 
 #include <cstdint>
@@ -83,6 +87,10 @@ struct DqnOptions {
   double epsilon_final = 0.1;
   int64_t epsilon_steps = 1000000;
   bool epsilon_draw = false;
+  // ez-greedy: a random action is held for n ~ zeta(ez_mu) steps, n <= ez_max_duration
+  bool ez_greedy = false;
+  double ez_mu = 2.0;
+  int64_t ez_max_duration = 10000;
   // replay mode: epsilon and beta count T from the global step at which this worker's
   // learning began (its replay reached replay_start), not from T = 0
   bool anneal_from_learning = false;
@@ -93,6 +101,12 @@ double LinearSchedule(double start, double end, int64_t steps, int64_t t);
 
 // A final epsilon from {0.1, 0.01, 0.5} with probabilities {0.4, 0.3, 0.3}: one uniform draw.
 double DrawFinalEpsilon(Rng& rng);
+
+// The cumulative distribution of the truncated zeta distribution P(n) ~ n^-mu on 1..N:
+// cdf[n - 1] = P(duration <= n), cdf[N - 1] = 1.
+std::vector<double> ZetaCdf(double mu, int64_t max_n);
+// n in 1..cdf.size() with P(n) from ZetaCdf: the smallest n with cdf[n - 1] > u, u uniform in [0, 1).
+int64_t SampleDuration(const std::vector<double>& cdf, double u);
 
 // Index of the largest of q[0..n) (the first on ties).
 int Argmax(const float* q, int n);
@@ -137,6 +151,8 @@ class DqnWorker : public Worker {
   void RestoreState(ByteReader& r) override;
 
   double final_epsilon() const { return final_epsilon_; }
+  // ez-greedy: env steps the held random action is still taken after the next decision
+  int64_t hold_left() const { return hold_left_; }
   // epsilon at global step t (counted from learning_start() with anneal_from_learning)
   double Epsilon(int64_t t) const;
   // replay mode: the global step at which this worker's first post-warm-up step was taken
@@ -151,6 +167,9 @@ class DqnWorker : public Worker {
   // when the greedy action is taken)
   int Act(double epsilon, const float* q);
   int ActOnObs(double epsilon);
+  // ez-greedy: a held action (true, in a) or none; with a random action just drawn, start its hold
+  bool Held(int& a);
+  int Explore();
   // one env step from obs_ into next_obs_, with the episode and replay bookkeeping of both modes
   env::StepResult StepEnv(int action);
   void EndEpisode(WorkerContext& ctx);
@@ -173,6 +192,11 @@ class DqnWorker : public Worker {
   int64_t pending_steps_ = 0;  // env steps taken and not yet handed to the runtime
   bool recording_ = true;      // replay: the running episode is being stored
   int next_action_ = -1;       // Sarsa: the action already chosen for obs_ (-1: none)
+  // ez-greedy: the random action being held and the steps it is still held after the
+  // next decision (hold_left_ = 0: none held)
+  int hold_action_ = 0;
+  int64_t hold_left_ = 0;
+  std::vector<double> ez_cdf_;  // ZetaCdf(ez_mu, ez_max_duration) with ez_greedy, else empty
   int64_t learning_start_ = -1;  // see learning_start()
   // scratch, allocated once
   replay::TransitionBatch batch_;

@@ -100,6 +100,9 @@ struct DqnConfig {
   double epsilon_final = 0.1;
   int64_t epsilon_steps = 1000000;
   bool epsilon_draw = false;
+  bool ez_greedy = false;          // temporally extended epsilon-greedy (Dabney et al. 2021)
+  double ez_mu = 2.0;              // its durations: P(n) proportional to n^-mu
+  int64_t ez_max_duration = 10000;  // ... for n = 1..ez_max_duration
   double eval_epsilon = 0.05;
   std::string anneal_from = "start";  // start | learning: the clock of epsilon and PER beta
 };
