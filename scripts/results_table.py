@@ -96,6 +96,9 @@ NOTES = {
 PRIOR = {
     ("CarRacing-v3 (pixels)", "a3c"): "earlier 30-min runs (not this table's 2 h): 0/3, mean100 720.3 / 765.5 / "
                                       "760.0 at 1800 s, 16 thr, docs/BENCHMARKS.md",
+    ("MountainCar-v0", "async n-step Q"): "probes of 60-120 s with ez-greedy, 16 thr, seed 0 (not 3 seeds, so no "
+                                          "config is shipped): best mean100 -138 at 41M steps, the MountainCar "
+                                          "notes below",
 }
 
 
