@@ -3,6 +3,7 @@
 
     scripts/results_table.py [--seeds N] [--max-seconds S] [--only PATTERN] [--out DIR]
                              [--doc FILE] [--render-only] [--dry-run] [--long] [--redo]
+                             [--configs DIR]
 
 (`scripts/bench_learning.sh --table ...` runs this.) Each cell (env row, algorithm column)
 is a shipped config in configs/ plus the `--set` overrides that make the column's variant
@@ -11,11 +12,12 @@ of it, or "n/a" with the reason. For every cell matching --only (a regular expre
 DIR/cells.jsonl, it trains once (`asyncrl train CONFIG --seed S --max-seconds S' --quiet`,
 S' = the smaller of --max-seconds and the cell's own budget) and appends one JSON line:
 
-    {"row", "col", "seed", "config", "overrides", "max_seconds", "solved", "solved_at_s",
+    {"row", "col", "seed", "config", "config_sha256", "overrides", "max_seconds", "solved", "solved_at_s",
      "solved_at_steps", "final_mean100", "best_mean100", "global_steps", "wall_s",
      "threads", "date", "machine"}
 
-so an interrupted table resumes where it stopped (delete a line, or the file, to redo).
+so an interrupted table resumes where it stopped (delete a line, or the file, to redo); a
+seed whose newest line ran another version of its config (config_sha256) runs again.
 Then it writes the table from every line of cells.jsonl: per cell, seeds solved / seeds
 run, the median wall seconds and env steps to the threshold over the solved seeds, the
 threads and the config; unsolved seeds add their best mean100; a cell with no line says
@@ -27,6 +29,7 @@ ASYNCRL_BIN=path runs another asyncrl binary (default ./build/asyncrl). Exit sta
 import argparse
 import csv
 import datetime
+import hashlib
 import json
 import math
 import os
@@ -37,6 +40,7 @@ import subprocess
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+CONFIGS = os.path.join(ROOT, "configs")  # --configs: where "configs/<name>.yaml" is read from
 
 LONG_S = 1800  # rows with a longer budget per seed run only with --long
 # rows: (name, config prefix, budget seconds per seed, discrete actions)
@@ -110,10 +114,29 @@ def cell_plan(row, prefix, col, suffix, overrides):
     # a column's own config for this env (e.g. configs/acrobot_a3c_lstm.yaml, tuned for the
     # LSTM) replaces the base config and the column's overrides
     own = f"configs/{prefix}_{slug(col)}.yaml"
-    if slug(col) != suffix and os.path.exists(os.path.join(ROOT, own)):
+    if slug(col) != suffix and os.path.exists(config_file(own)):
         return own, [], True
     config = f"configs/{prefix}_{suffix}.yaml"
-    return config, overrides, os.path.exists(os.path.join(ROOT, config))
+    return config, overrides, os.path.exists(config_file(config))
+
+
+def config_file(config):
+    # "configs/x.yaml" (as the table names it) -> the file under --configs
+    return os.path.join(CONFIGS, os.path.basename(config))
+
+
+def config_sha256(config):
+    try:
+        with open(config_file(config), "rb") as f:
+            return hashlib.sha256(f.read()).hexdigest()
+    except OSError:
+        return None
+
+
+def current(rec):
+    # a line of the config as it is now; lines from before the hash was recorded count as current
+    sha = rec.get("config_sha256")
+    return sha is None or sha == config_sha256(rec["config"])
 
 
 def machine():
@@ -162,7 +185,8 @@ def run_cell(args, row, prefix, budget, col, cslug, config, overrides, seed, out
     if os.path.exists(run_dir):
         subprocess.run(["rm", "-rf", run_dir], check=True)
     seconds = min(args.max_seconds, budget) if args.max_seconds else budget
-    cmd = [os.environ.get("ASYNCRL_BIN", os.path.join(ROOT, "build", "asyncrl")), "train", config,
+    sha = config_sha256(config)  # of the file this run reads
+    cmd = [os.environ.get("ASYNCRL_BIN", os.path.join(ROOT, "build", "asyncrl")), "train", config_file(config),
            "--seed", str(seed), "--max-seconds", str(seconds), "--run-dir", run_dir, "--quiet"]
     for o in overrides:
         cmd += ["--set", o]
@@ -178,7 +202,7 @@ def run_cell(args, row, prefix, budget, col, cslug, config, overrides, seed, out
         print(f"  no summary.json (see {run_dir}.log)", flush=True)
         return None
     j = json.load(open(summary))
-    rec = {"row": row, "col": col, "seed": seed, "config": config, "overrides": overrides,
+    rec = {"row": row, "col": col, "seed": seed, "config": config, "config_sha256": sha, "overrides": overrides,
            "max_seconds": seconds, "solved": bool(j["solved"]), "solved_at_s": j.get("solved_at_s"),
            "solved_at_steps": j.get("solved_at_steps"), "final_mean100": j.get("final_mean_return_100"),
            "best_mean100": best_mean100(run_dir), "global_steps": j.get("global_steps"),
@@ -209,6 +233,10 @@ def render_cell(recs, seeds, budget, config, overrides, exists):
     solved = [r for r in recs if r["solved"]]
     threads = sorted({r["threads"] for r in recs})
     parts = [f"**{len(solved)}/{len(recs)}**"]
+    stale = [r for r in recs if not current(r)]
+    if stale:
+        parts[0] += (f" \u2020 ({len(stale)} of the seeds ran an earlier version of the config: "
+                     "run the table again to replace them)")
     if solved:
         parts.append(f"{statistics.median(r['solved_at_s'] for r in solved):.1f} s, "
                      f"{fmt_num(statistics.median(r['solved_at_steps'] for r in solved))} steps")
@@ -255,9 +283,11 @@ def render(cells, seeds, doc):
         "scripts/bench_learning.sh --table --render-only                # the table from cells.jsonl",
         "```",
         "",
-        "The DQN columns use each env's shipped DQN config (Double + dueling + 3-step +",
-        "prioritized replay: the \"prioritized\" column) with those switched off one by one;",
-        "`dqn` is then Nature DQN with that config's replay, optimiser and exploration.",
+        "The DQN columns use each env's shipped DQN config with the variant's switches set",
+        "explicitly (the \"prioritized\" column: Double + dueling + 3-step + prioritized replay;",
+        "then those switched off one by one); `dqn` is then Nature DQN with that config's",
+        "replay, optimiser and exploration. Each line records the sha256 of the config it ran: a",
+        "seed whose config has been edited since is run again (\u2020 marks such seeds until then).",
         "",
     ]
     # what is left: the CPU time of the cells without a line, by whether a config exists
@@ -306,6 +336,7 @@ def render(cells, seeds, doc):
 
 
 def main():
+    global CONFIGS
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--max-seconds", type=float, default=0, help="per seed; 0: each row's own budget")
@@ -316,7 +347,12 @@ def main():
     ap.add_argument("--long", action="store_true", help=f"also the rows whose budget exceeds {LONG_S} s (CarRacing)")
     ap.add_argument("--dry-run", action="store_true", help="list the runs it would do")
     ap.add_argument("--redo", action="store_true", help="run the --only cells again even if done (newest line wins)")
+    ap.add_argument("--configs", default=os.path.join(ROOT, "configs"), help="the folder of the configs (default: the repository's)")
     args = ap.parse_args()
+    CONFIGS = os.path.abspath(args.configs)
+    if not os.path.isdir(CONFIGS):
+        print(f"results_table.py: --configs: no folder '{args.configs}'", file=sys.stderr)
+        return 2
     if args.seeds < 1:
         print("results_table.py: --seeds must be >= 1", file=sys.stderr)
         return 2
@@ -328,7 +364,12 @@ def main():
     os.makedirs(args.out, exist_ok=True)
     path = os.path.join(args.out, "cells.jsonl")
     cells = load(path)
-    done = {(r["row"], r["col"], r["seed"]) for r in cells}
+    newest = {}
+    for r in cells:
+        newest[(r["row"], r["col"], r["seed"])] = r
+    # a seed is done when its newest line ran the config as it is now: an edited config's
+    # cells run again
+    done = {k for k, r in newest.items() if current(r)}
     if not args.render_only:
         for row, prefix, budget, _ in ROWS:
             for col, cslug, suffix, overrides, _ in COLS:

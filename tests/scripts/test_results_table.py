@@ -1,0 +1,114 @@
+"""scripts/results_table.py (the issue-22 learning table) with a stand-in for `asyncrl train`
+that writes what a finished run leaves (summary.json, metrics.csv) at once, so these tests
+take seconds: the cells it runs and keeps, the overrides of the DQN columns, and the rerun of
+a seed whose config was edited."""
+import json
+import os
+import shutil
+import stat
+import subprocess
+import sys
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+TABLE = os.path.join(ROOT, "scripts", "results_table.py")
+
+# `asyncrl train CONFIG --seed S --max-seconds X --run-dir DIR --quiet [--set K=V]...`: seed s
+# solves at (s + 1) * 1000 steps; the command line goes to FAKE_TRAIN_LOG
+FAKE_TRAIN = r"""#!/usr/bin/env python3
+import json, os, sys
+argv = sys.argv[1:]
+with open(os.environ["FAKE_TRAIN_LOG"], "a") as f:
+    f.write(json.dumps(argv) + "\n")
+seed = int(argv[argv.index("--seed") + 1])
+run_dir = argv[argv.index("--run-dir") + 1]
+os.makedirs(run_dir)
+with open(os.path.join(run_dir, "metrics.csv"), "w") as f:
+    f.write("wall_s,global_steps,mean_return_100\n1.0,500,100.0\n2.0,%d,480.0\n" % ((seed + 1) * 1000))
+json.dump({"solved": True, "solved_at_s": 2.0 * (seed + 1), "solved_at_steps": (seed + 1) * 1000,
+           "final_mean_return_100": 480.0, "global_steps": (seed + 1) * 1000, "wall_s": 2.0 * (seed + 1),
+           "threads": 16}, open(os.path.join(run_dir, "summary.json"), "w"))
+"""
+
+
+@pytest.fixture
+def work(tmp_path):
+    configs = tmp_path / "configs"
+    configs.mkdir()
+    for name in ("cartpole_a3c.yaml", "cartpole_dqn.yaml"):
+        shutil.copy(os.path.join(ROOT, "configs", name), configs / name)
+    fake = tmp_path / "fake_asyncrl"
+    fake.write_text(FAKE_TRAIN)
+    fake.chmod(fake.stat().st_mode | stat.S_IXUSR)
+    return tmp_path
+
+
+def table(work, *args):
+    env = dict(os.environ, ASYNCRL_BIN=str(work / "fake_asyncrl"), FAKE_TRAIN_LOG=str(work / "train.log"))
+    return subprocess.run([sys.executable, TABLE, "--out", str(work / "out"), "--doc", str(work / "R.md"),
+                           "--configs", str(work / "configs"), *args], env=env, capture_output=True, text=True)
+
+
+def trained(work):
+    try:
+        return [json.loads(l) for l in (work / "train.log").read_text().splitlines()]
+    except FileNotFoundError:
+        return []
+
+
+def cell(work, col):
+    for line in (work / "R.md").read_text().split("## CartPole-v1\n", 1)[1].splitlines():
+        if line.startswith(f"| {col} |"):
+            return line
+    raise AssertionError(f"no CartPole-v1 row for {col}")
+
+
+def test_each_seed_runs_once_and_a_rerun_keeps_it(work):
+    r = table(work, "--only", "CartPole-v1/a3c$", "--seeds", "2")
+    assert r.returncode == 0, r.stderr
+    assert [a[a.index("--seed") + 1] for a in trained(work)] == ["0", "1"]
+    # steps to solve 1000 and 2000: median 1.50k (fmt_num); seconds 2 and 4: median 3.0
+    assert cell(work, "a3c").startswith("| a3c | **2/2**; 3.0 s, 1500 steps; 16 thr; `configs/cartpole_a3c.yaml`")
+    assert table(work, "--only", "CartPole-v1/a3c$", "--seeds", "2").returncode == 0
+    assert len(trained(work)) == 2, "a finished seed was trained again"
+    lines = [json.loads(l) for l in (work / "out" / "cells.jsonl").read_text().splitlines()]
+    assert len(lines) == 2 and all(len(l["config_sha256"]) == 64 for l in lines)
+
+
+def test_the_prioritized_column_sets_every_switch_it_names(work):
+    assert table(work, "--only", "CartPole-v1/prioritized", "--seeds", "1").returncode == 0
+    (argv,) = trained(work)
+    sets = [argv[i + 1] for i, a in enumerate(argv) if a == "--set"]
+    assert sets == ["dqn.target=double", "dqn.dueling=true", "dqn.n_step=3", "dqn.prioritized=true"]
+    assert argv[1] == str(work / "configs" / "cartpole_dqn.yaml")
+
+
+def test_a_seed_of_an_edited_config_runs_again_and_is_marked_until_then(work):
+    assert table(work, "--only", "CartPole-v1/a3c$", "--seeds", "1").returncode == 0
+    with open(work / "configs" / "cartpole_a3c.yaml", "a") as f:
+        f.write("# edited\n")
+    assert table(work, "--render-only", "--seeds", "1").returncode == 0
+    assert "\u2020 (1 of the seeds ran an earlier version of the config" in cell(work, "a3c")
+    assert table(work, "--only", "CartPole-v1/a3c$", "--seeds", "1").returncode == 0
+    assert len(trained(work)) == 2, "the seed of the edited config was not run again"
+    assert "\u2020" not in cell(work, "a3c") and cell(work, "a3c").startswith("| a3c | **1/1**")
+    # a line from before the hash was recorded counts as the current config's
+    path = work / "out" / "cells.jsonl"
+    old = [json.loads(l) for l in path.read_text().splitlines()]
+    for l in old:
+        del l["config_sha256"]
+    path.write_text("".join(json.dumps(l) + "\n" for l in old))
+    assert table(work, "--only", "CartPole-v1/a3c$", "--seeds", "1").returncode == 0
+    assert len(trained(work)) == 2
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--seeds", "0"], "--seeds must be >= 1"),
+    (["--only", "("], "--only"),
+    (["--configs", "/nonexistent"], "no folder"),
+])
+def test_bad_arguments_are_one_line_exit_2(work, args, message):
+    r = table(work, *args)
+    assert r.returncode == 2 and message in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert trained(work) == []
