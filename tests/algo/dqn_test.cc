@@ -493,11 +493,8 @@ TEST(DqnExploration, EzGreedyIsValidatedWhenTheWorkerIsBuilt) {
 // ez-greedy's held action and the steps left of it are part of the state: a worker saved in
 // the middle of a hold goes on holding it (holds of up to 40 steps, epsilon 0.5).
 TEST(DqnWorker, RestoredEzGreedyWorkersContinueExactly) {
-  DqnOptions o;
-  o.replay_capacity = 40;
-  o.replay_start = 8;
-  o.batch_size = 4;
-  o.update_every = 1;
+  DqnOptions o = SmallReplay(8, 4, 1);
+  o.replay_capacity = 40;  // wraps around during the test
   o.epsilon_start = o.epsilon_final = 0.5;
   o.ez_greedy = true;
   o.ez_mu = 1.2;
