@@ -19,7 +19,7 @@
 # interrupted run is started again from scratch. The compact table (medians and seeds) also goes
 # between the minatar-summary lines of each --summary file (default README.md and
 # docs/BENCHMARKS.md when --doc is the default, none otherwise; '' for none). Each run is
-# `asyncrl train configs/minatar_<game>_<algo>.yaml` (dqn16: the dqn config with --threads 16)
+# `asyncrl train configs/minatar_<game>_<algo>.yaml` (dqn16: configs/minatar_<game>_dqn16.yaml)
 # at `nice -n 10`; its curves.png stays in its run directory, and every run of the shipped
 # configs is drawn into docs/minatar_curves.png (scripts/plot_minatar.py, beside --doc). The full table is 5 games x 4
 # algorithms x 3 seeds = 60 runs of up to 30 minutes: about 20 hours on a 2-core machine.
@@ -59,7 +59,7 @@ python=/usr/bin/python3
 [ -x "$python" ] || python=python3
 for g in ${games//,/ }; do
   for a in ${algos//,/ }; do
-    [ -f "$configs/minatar_${g}_${a%16}.yaml" ] || { echo "bench_minatar.sh: no $configs/minatar_${g}_${a%16}.yaml (game '$g', algorithm '$a')" >&2; exit 2; }
+    [ -f "$configs/minatar_${g}_${a}.yaml" ] || { echo "bench_minatar.sh: no $configs/minatar_${g}_${a}.yaml (game '$g', algorithm '$a')" >&2; exit 2; }
   done
 done
 for s in ${seeds//,/ }; do
@@ -102,12 +102,10 @@ if [ "$table_only" = 0 ]; then
           mv "$dir" "$dir.config-$(cut -c1-8 "$dir/shipped_config.sha256")-$(date -u +%Y%m%dT%H%M%S)"
         fi
         rm -rf "$dir"
-        sha=$(sha256sum "$configs/minatar_${g}_${a%16}.yaml" | cut -d' ' -f1)
+        sha=$(sha256sum "$configs/minatar_${g}_${a}.yaml" | cut -d' ' -f1)
         echo "$sha" >"$dir.sha256"  # before the run: a table written while it runs or ends knows its config
-        extra=()
-        [ "$a" = dqn16 ] && extra=(--threads 16)
         echo "  $g $a seed $s: training ($(date -u +%T))"
-        nice -n 10 "$bin" train "$configs/minatar_${g}_${a%16}.yaml" "${extra[@]}" --seed "$s" \
+        nice -n 10 "$bin" train "$configs/minatar_${g}_${a}.yaml" --seed "$s" \
           --max-steps "$max_steps" --max-seconds "$max_seconds" --set runtime.stop_on_target=false \
           --quiet --run-dir "$dir" >"$dir.log" 2>&1 &
         child=$!

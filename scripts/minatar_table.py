@@ -42,7 +42,7 @@ FIELDS = ("final_mean_return_100", "best_mean_return_100", "wall_s", "global_ste
 
 
 def config_path(configs, game, algo):
-    return os.path.join(configs, f"minatar_{game}_{algo[:-2] if algo.endswith('16') else algo}.yaml")
+    return os.path.join(configs, f"minatar_{game}_{algo}.yaml")
 
 
 def sha256_of(path):
@@ -226,7 +226,8 @@ def main(argv=None):
         "steps/s, on 2 cores. Sticky actions 0.1 and difficulty ramping on (the MinAtar defaults), the full "
         "six actions (`-v0`), the paper's network (`model.torso: minatar_cnn`), "
         "configs/minatar_<game>_<algo>.yaml as shipped (a run of another version of its config is not "
-        "counted); dqn16 is the dqn config with `--threads 16`.",
+        "counted); dqn16 (configs/minatar_<game>_dqn16.yaml) is the paper's DQN run by 16 asynchronous "
+        "workers, each with its own replay, submitting one update every 4 of its env steps.",
         "",
         "References at 5M frames: the MinAtar paper's DQN and AC(lambda = 0.8), read off its README's "
         "learning curves (30 seeds, 100-episode moving average; approximate, ../shared/reference/envs.md "

@@ -167,6 +167,11 @@ std::vector<Field> EnvFields() {
              "Factor on the reward the agent trains on (after `clip_reward`), with or without "
              "pixels; episode returns, mean100 and `target_return` stay in the env's own units. "
              "Keeps value targets of envs with large returns (CarRacing's ~900) near 1-100."),
+      Flag("rescale_obs", S::At<&EnvConfig::rescale_obs>,
+           "Vector observations: map each element whose declared bounds are finite affinely onto "
+           "[-1, 1] (`2 (x - low) / (high - low) - 1`; unbounded elements pass unchanged), e.g. "
+           "MountainCar's velocity in [-0.07, 0.07]. A fixed map, nothing to checkpoint. Not with "
+           "`pixels` (frames are in [0, 1] already)."),
       Number("noop_max", S::At<&EnvConfig::noop_max>, Closed(0, 1000),
              "Pixels: up to this many no-op steps after reset, for envs with a no-op action (30)."),
       NumberOrAuto("sticky_actions", S::At<&EnvConfig::sticky_actions>,

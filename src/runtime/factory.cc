@@ -11,6 +11,7 @@
 #include "asyncrl/env/minatar/minatar_env.h"
 #include "asyncrl/env/ale.h"
 #include "asyncrl/env/pixels.h"
+#include "asyncrl/env/rescale_obs.h"
 #include "asyncrl/env/time_limit.h"
 #include "asyncrl/util/error.h"
 #include "asyncrl/util/rng.h"
@@ -179,10 +180,15 @@ std::unique_ptr<env::Env> MakeEnv(const io::Config& config) {
     std::unique_ptr<env::Env> env = MakeLanderVariant(config.env);
     if (!env) env = MakeMinAtarEnv(config.env);
     if (!env) env = env::Make(config.env.id, config.env.max_episode_steps);
+    // inside ClipReward: RawReward reads the outermost wrapper
+    if (config.env.rescale_obs) env = std::make_unique<env::RescaleObservation>(std::move(env));
     if (config.env.reward_scale != 1.0) {
       env = std::make_unique<env::ClipReward>(std::move(env), /*sign=*/false, config.env.reward_scale);
     }
     return env;
+  }
+  if (config.env.rescale_obs) {
+    throw InputError("env.rescale_obs is for vector observations: with env.pixels the frames are in [0, 1] already");
   }
   env::PixelOptions o;
   o.size = config.env.pixel_size;

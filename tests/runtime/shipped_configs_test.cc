@@ -123,6 +123,32 @@ TEST(MakeEnv, RewardScaleAppliesWithoutPixels) {
   EXPECT_EQ(plain->Step(a, obs).reward, 1.0);
 }
 
+// env.rescale_obs (tests/env/rescale_obs_test.cc checks the map): MakeEnv puts it inside the
+// reward scaling, so the logged return stays in the env's units; with pixels it is refused.
+TEST(MakeEnv, RescaleObsAppliesInsideTheRewardScaleAndIsRefusedWithPixels) {
+  io::Config c;
+  c.env.id = "MountainCar-v0";
+  c.env.rescale_obs = true;
+  c.env.reward_scale = 0.5;
+  const auto env = MakeEnv(c);
+  EXPECT_EQ(env->observation_space().high, (std::vector<float>{1.0f, 1.0f}));
+  std::vector<float> x(2);
+  env->Reset(1, x);
+  env::Action a;
+  a.index = 1;
+  const env::StepResult r = env->Step(a, x);
+  EXPECT_EQ(r.reward, -0.5);
+  EXPECT_EQ(env::RawReward(*env, r), -1.0);  // the logged return stays in the env's units
+  c.env.id = "CartPole-v1";
+  c.env.pixels = true;
+  try {
+    MakeEnv(c);
+    ADD_FAILURE() << "rescale_obs with pixels was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("env.rescale_obs"), std::string::npos) << e.what();
+  }
+}
+
 // The returns a run logs (episodes.csv, mean100, the solved check) are the env's own rewards,
 // not the clipped or scaled ones it trains on, for every algorithm: CartPole pays 1 per step,
 // so each logged return is its episode's length however small env.reward_scale is. (The

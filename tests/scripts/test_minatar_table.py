@@ -25,7 +25,7 @@ args = sys.argv[1:]
 assert args[0] == "train", args
 run_dir = args[args.index("--run-dir") + 1]
 seed = int(args[args.index("--seed") + 1])
-threads = int(args[args.index("--threads") + 1]) if "--threads" in args else 1
+threads = 16 if "threads: 16" in open(args[1]).read() else 1  # the config's runtime.threads
 with open(os.environ["FAKE_TRAIN_LOG"], "a") as f:
     f.write(" ".join(args) + "\n")
 if os.environ.get("FAKE_TRAIN_HANG"):  # runs until SIGINT, then leaves an interrupted run's summary
@@ -57,6 +57,8 @@ def work(tmp_path):
     for g in GAMES:
         for a in ("a3c", "acer", "dqn"):
             (configs / f"minatar_{g}_{a}.yaml").write_text(f"algo: {a}\nenv:\n  id: MinAtar/{g}-v0\n")
+        (configs / f"minatar_{g}_dqn16.yaml").write_text(f"algo: dqn\nenv:\n  id: MinAtar/{g}-v0\n"
+                                                         "runtime:\n  threads: 16\n")
     fake = tmp_path / "fake_asyncrl"
     fake.write_text(FAKE_TRAIN)
     fake.chmod(fake.stat().st_mode | stat.S_IXUSR)
@@ -159,10 +161,15 @@ def test_sigterm_stops_the_running_trainer_with_sigint_and_starts_no_other_run(w
     assert row(work, "Breakout")[1] == "not run"
 
 
-def test_dqn16_is_the_dqn_config_with_16_threads(work):
+def test_dqn16_runs_its_own_config_and_a_dqn_edit_leaves_it_counted(work):
     assert bench(work, "--games", "asterix", "--algos", "dqn16", "--seeds", "1").returncode == 0
     (line,) = trained(work)
-    assert "minatar_asterix_dqn.yaml" in line and "--threads 16" in line and "--seed 1" in line
+    assert "minatar_asterix_dqn16.yaml" in line and "--seed 1" in line
+    assert row(work, "Asterix")[4].startswith("**>** **20.0**, seed(s) 1;")
+    with open(work / "configs" / "minatar_asterix_dqn.yaml", "a") as f:
+        f.write("# edited\n")
+    assert bench(work, "--games", "asterix", "--algos", "dqn16", "--seeds", "1").returncode == 0
+    assert len(trained(work)) == 1, "editing the paper-protocol config ran the dqn16 cell again"
     assert row(work, "Asterix")[4].startswith("**>** **20.0**, seed(s) 1;")
 
 
@@ -228,7 +235,7 @@ def test_the_curves_figure_draws_only_runs_of_the_shipped_configs(work):
     out = work / "out"
     sha = hashlib.sha256((work / "configs" / "minatar_freeway_a3c.yaml").read_bytes()).hexdigest()
     fake_run(out, "freeway_a3c_s0", sha, [(1e6, 20.0), (5e6, 55.0)])
-    fake_run(out, "freeway_dqn16_s2", hashlib.sha256((work / "configs" / "minatar_freeway_dqn.yaml")
+    fake_run(out, "freeway_dqn16_s2", hashlib.sha256((work / "configs" / "minatar_freeway_dqn16.yaml")
                                                       .read_bytes()).hexdigest(), [(1e6, 5.0)])
     fake_run(out, "breakout_acer_s1", "0" * 64, [(1e6, 3.0)])  # a run of an older config
     dest = work / "docs" / "curves.png"

@@ -1,0 +1,56 @@
+// RescaleObservation (env.rescale_obs): maps each element of a Box observation whose declared
+// bounds are both finite affinely onto [-1, 1],
+//
+//   x' = 2 (x - low) / (high - low) - 1,
+//
+// and passes elements with an infinite bound unchanged (an element with low == high maps to 0).
+// Gymnasium's RescaleObservation does the same for a whole Box; here only the elements that
+// have finite bounds are touched, so LunarLander's unbounded-in-practice velocities keep their
+// own units. What it is for: MountainCar's velocity lives in [-0.07, 0.07] and its position in
+// [-1.2, 0.6], so an MLP fed the raw state barely sees the velocity that the swing-up policy
+// depends on. The map is fixed (no running statistics): nothing to checkpoint, and the same
+// in training, evaluation and every worker. A value outside the declared bounds (LunarLander's
+// nominal bounds) maps outside [-1, 1], linearly.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "asyncrl/env/env.h"
+
+namespace asyncrl::env {
+
+class RescaleObservation final : public Env {
+ public:
+  // inner must have a Box observation space (InputError otherwise, naming the env).
+  explicit RescaleObservation(std::unique_ptr<Env> inner);
+
+  const EnvSpec& spec() const override { return inner_->spec(); }
+  // The inner space with every finite-bounded element's bounds set to [-1, 1].
+  const Space& observation_space() const override { return space_; }
+  const Space& action_space() const override { return inner_->action_space(); }
+  void Reset(std::optional<uint64_t> seed, std::span<float> obs) override;
+  StepResult Step(const Action& action, std::span<float> obs) override;
+  cv::Mat Render() const override { return inner_->Render(); }
+  void RenderInto(cv::Mat& out) const override { inner_->RenderInto(out); }
+  void RenderObservationInto(cv::Mat& out) const override { inner_->RenderObservationInto(out); }
+  // Stateless: the inner env's state, as it is (a checkpoint of a run without the wrapper
+  // restores into one with it, and back).
+  std::vector<uint8_t> SaveState() const override { return inner_->SaveState(); }
+  void RestoreState(std::span<const uint8_t> bytes) override { inner_->RestoreState(bytes); }
+
+  Env& inner() { return *inner_; }
+  // x' = scale * x + offset per element (scale 1, offset 0 for unbounded ones).
+  const std::vector<float>& scale() const { return scale_; }
+  const std::vector<float>& offset() const { return offset_; }
+
+ private:
+  void Apply(std::span<float> obs) const;
+
+  std::unique_ptr<Env> inner_;
+  Space space_;
+  std::vector<float> scale_;
+  std::vector<float> offset_;
+};
+
+}  // namespace asyncrl::env
