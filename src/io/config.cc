@@ -172,6 +172,12 @@ std::vector<Field> EnvFields() {
            "[-1, 1] (`2 (x - low) / (high - low) - 1`; unbounded elements pass unchanged), e.g. "
            "MountainCar's velocity in [-0.07, 0.07]. A fixed map, nothing to checkpoint. Not with "
            "`pixels` (frames are in [0, 1] already)."),
+      Number("vector_action_repeat", S::At<&EnvConfig::vector_action_repeat>, Closed(1, 64),
+             "Vector observations: env steps per agent step, the rewards summed, stopping at the "
+             "episode's end (1: off); env steps, episode lengths and `runtime.max_steps` then count "
+             "agent steps. Frame skip for the state-vector envs, e.g. 8 on MountainCar, where "
+             "random actions repeated 8 times reach the flag in ~1% of episodes and single ones "
+             "never. With `pixels`, `action_repeat` is the repeat."),
       Number("noop_max", S::At<&EnvConfig::noop_max>, Closed(0, 1000),
              "Pixels: up to this many no-op steps after reset, for envs with a no-op action (30)."),
       NumberOrAuto("sticky_actions", S::At<&EnvConfig::sticky_actions>,

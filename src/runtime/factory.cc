@@ -182,6 +182,9 @@ std::unique_ptr<env::Env> MakeEnv(const io::Config& config) {
     if (!env) env = env::Make(config.env.id, config.env.max_episode_steps);
     // inside ClipReward: RawReward reads the outermost wrapper
     if (config.env.rescale_obs) env = std::make_unique<env::RescaleObservation>(std::move(env));
+    if (config.env.vector_action_repeat > 1) {
+      env = std::make_unique<env::ActionRepeat>(std::move(env), config.env.vector_action_repeat, /*max_pool=*/false);
+    }
     if (config.env.reward_scale != 1.0) {
       env = std::make_unique<env::ClipReward>(std::move(env), /*sign=*/false, config.env.reward_scale);
     }
@@ -189,6 +192,9 @@ std::unique_ptr<env::Env> MakeEnv(const io::Config& config) {
   }
   if (config.env.rescale_obs) {
     throw InputError("env.rescale_obs is for vector observations: with env.pixels the frames are in [0, 1] already");
+  }
+  if (config.env.vector_action_repeat != 1) {
+    throw InputError("env.vector_action_repeat is for vector observations: with env.pixels set env.action_repeat");
   }
   env::PixelOptions o;
   o.size = config.env.pixel_size;

@@ -149,6 +149,40 @@ TEST(MakeEnv, RescaleObsAppliesInsideTheRewardScaleAndIsRefusedWithPixels) {
   }
 }
 
+// env.vector_action_repeat: one agent step is k env steps, the rewards summed (inside the
+// reward scale, so the logged return is the env's), and MountainCar's 200-step limit ends the
+// episode after 200 / k agent steps; with pixels it is refused (env.action_repeat is theirs).
+TEST(MakeEnv, VectorActionRepeatSumsKStepsAndEndsAtTheTimeLimit) {
+  io::Config c;
+  c.env.id = "MountainCar-v0";
+  c.env.vector_action_repeat = 8;
+  c.env.reward_scale = 0.5;
+  const auto env = MakeEnv(c);
+  std::vector<float> obs(2);
+  env->Reset(1, obs);
+  env::Action a;
+  a.index = 1;  // no push: never reaches the flag
+  int steps = 0;
+  env::StepResult r;
+  do {
+    r = env->Step(a, obs);
+    ++steps;
+    EXPECT_EQ(r.reward, -4.0);
+    EXPECT_EQ(env::RawReward(*env, r), -8.0);
+  } while (!r.done() && steps < 1000);
+  EXPECT_EQ(steps, 25);
+  EXPECT_TRUE(r.truncated);
+  EXPECT_FALSE(r.terminated);
+  c.env.id = "CartPole-v1";
+  c.env.pixels = true;
+  try {
+    MakeEnv(c);
+    ADD_FAILURE() << "vector_action_repeat with pixels was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("env.vector_action_repeat"), std::string::npos) << e.what();
+  }
+}
+
 // The returns a run logs (episodes.csv, mean100, the solved check) are the env's own rewards,
 // not the clipped or scaled ones it trains on, for every algorithm: CartPole pays 1 per step,
 // so each logged return is its episode's length however small env.reward_scale is. (The

@@ -22,6 +22,7 @@ struct EnvConfig {
   bool clip_reward = true;
   double reward_scale = 1.0;  // training reward x this (after clipping); logged returns unscaled
   bool rescale_obs = false;   // vector observations: finite-bounded elements mapped onto [-1, 1]
+  int vector_action_repeat = 1;  // vector observations: env steps per agent step (pixels: action_repeat)
   int noop_max = 30;
   double sticky_actions = NAN;  // NaN (YAML "auto"): 0.1 for MinAtar, 0 for pixels
   // LunarLander-v3 / LunarLanderContinuous-v3 variants, as gym.make("LunarLander-v3", ...)
