@@ -1,8 +1,10 @@
 # A3C on MountainCar-v0 (sparse reward: -1 per step until the car reaches the flag, 200-step
 # limit). Solved: mean of the last 100 episodes >= -110 (Gymnasium's threshold).
 # Three env settings make it learnable for a policy-gradient agent; the agent is the Acrobot A3C:
-# - env.vector_action_repeat 4: each action is held for 4 env steps (frame skip, as on Atari),
-#   so that the policy's own stochasticity swings the car up the hill early on;
+# - env.vector_action_repeat 4: each action is held for 4 env steps (frame skip, as on Atari):
+#   50 decisions per episode instead of 200. Uniformly random play still never reaches the
+#   flag (scripts/mountaincar_explore_sim.py: 0 of 2,000 episodes; 1.4% with 8), but the
+#   learning policy, soon not uniform, found it within its first million agent steps;
 # - env.rescale_obs: position [-1.2, 0.6] and velocity [-0.07, 0.07] onto [-1, 1], so that
 #   the network sees the velocity the swing depends on;
 # - env.reward_scale 0.05: -1 per env step, -4 per agent step, gives returns of -100 to -200;
