@@ -227,7 +227,8 @@ def main(argv=None):
         "six actions (`-v0`), the paper's network (`model.torso: minatar_cnn`), "
         "configs/minatar_<game>_<algo>.yaml as shipped (a run of another version of its config is not "
         "counted); dqn16 (configs/minatar_<game>_dqn16.yaml) is the paper's DQN run by 16 asynchronous "
-        "workers, each with its own replay, submitting one update every 4 of its env steps.",
+        "workers, each with its own replay, submitting one update every 4 of its env steps (the target "
+        "copied every 4,000 env steps: 1,000 updates apart, as in the paper).",
         "",
         "References at 5M frames: the MinAtar paper's DQN and AC(lambda = 0.8), read off its README's "
         "learning curves (30 seeds, 100-episode moving average; approximate, ../shared/reference/envs.md "

@@ -267,7 +267,8 @@ def render(cells, seeds, doc):
         "seconds and env steps to the threshold over the solved seeds; for unsolved seeds the",
         "best mean100 within the cell's time budget; the worker threads; the shipped config and",
         "the `--set` overrides that make the column's variant. Env steps of pixel envs are agent",
-        "steps (4 frames each).",
+        "steps (4 frames each), and so are those of configs with `env.vector_action_repeat` (the",
+        "MountainCar configs other than DQN's: 4 env steps each).",
         "",
         f"Runs: {dates[0] if dates else '-'} to {dates[-1] if dates else '-'}, on "
         f"{'; '.join(machines) or '-'}, a machine **shared with other engineers' builds and runs**: "
