@@ -3,7 +3,7 @@
 
     scripts/results_table.py [--seeds N] [--max-seconds S] [--only PATTERN] [--out DIR]
                              [--doc FILE] [--render-only] [--dry-run] [--long] [--redo]
-                             [--configs DIR]
+                             [--configs DIR] [--eval-episodes N] [--eval-only]
 
 (`scripts/bench_learning.sh --table ...` runs this.) Each cell (env row, algorithm column)
 is a shipped config in configs/ plus the `--set` overrides that make the column's variant
@@ -14,9 +14,11 @@ S' = the smaller of --max-seconds and the cell's own budget) and appends one JSO
 
     {"row", "col", "seed", "config", "config_sha256", "overrides", "max_seconds", "solved", "solved_at_s",
      "solved_at_steps", "final_mean100", "best_mean100", "global_steps", "wall_s",
-     "threads", "date", "machine"}
+     "threads", "date", "machine", "eval_mean", "eval_std", "eval_episodes", "eval_checkpoint_steps"}
 
-so an interrupted table resumes where it stopped (delete a line, or the file, to redo); a
+(the eval_* fields: `asyncrl eval RUN_DIR --episodes N --seed 0`, greedy, on the seed's final
+checkpoint, N = --eval-episodes, default 100, 0 for none; --eval-only adds them, without
+training, to the seeds that have a run directory and none yet), so an interrupted table resumes where it stopped (delete a line, or the file, to redo); a
 seed whose newest line ran another version of its config (config_sha256) runs again.
 Then it writes the table from every line of cells.jsonl: per cell, seeds solved / seeds
 run, the median wall seconds and env steps to the threshold over the solved seeds, the
@@ -208,9 +210,29 @@ def run_cell(args, row, prefix, budget, col, cslug, config, overrides, seed, out
            "best_mean100": best_mean100(run_dir), "global_steps": j.get("global_steps"),
            "wall_s": j.get("wall_s"), "threads": j.get("threads"),
            "date": f"{datetime.datetime.utcnow():%Y-%m-%d %H:%M} UTC", "machine": machine()}
+    if args.eval_episodes > 0:
+        rec.update(greedy_eval(run_dir, args.eval_episodes))
     print(f"  solved {rec['solved']} at {rec['solved_at_s']} s, {rec['solved_at_steps']} steps; "
-          f"best mean100 {rec['best_mean100']}", flush=True)
+          f"best mean100 {rec['best_mean100']}"
+          + (f"; greedy eval {rec['eval_mean']:.1f}" if rec.get("eval_mean") is not None else ""), flush=True)
     return rec
+
+
+def greedy_eval(run_dir, episodes):
+    """`asyncrl eval RUN_DIR --episodes N --seed 0` (greedy, the run's newest checkpoint: where a
+    solved run stopped, or the end of an unsolved one): the eval_* fields of a cell line, {}
+    when there is no checkpoint to play."""
+    out = run_dir + ".eval.json"
+    cmd = [os.environ.get("ASYNCRL_BIN", os.path.join(ROOT, "build", "asyncrl")), "eval", run_dir,
+           "--episodes", str(episodes), "--seed", "0", "--quiet", "--json", out]
+    with open(run_dir + ".eval.log", "w") as log:
+        rc = subprocess.run(cmd, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT).returncode
+    if rc != 0 or not os.path.exists(out):
+        print(f"  no greedy eval (exit {rc}, see {run_dir}.eval.log)", flush=True)
+        return {}
+    j = json.load(open(out))
+    return {"eval_mean": j["mean_return"], "eval_std": j["std_return"], "eval_episodes": j["episodes"],
+            "eval_checkpoint_steps": j.get("global_steps")}
 
 
 def fmt_num(v):
@@ -246,6 +268,12 @@ def render_cell(recs, seeds, budget, config, overrides, exists):
                           f" ({fmt_num(r['global_steps'])} steps)" for r in unsolved)
         parts.append(f"unsolved within {max(r['max_seconds'] for r in unsolved):.0f} s or the config's "
                      f"max_steps: best mean100 {bests}")
+    evals = [r for r in recs if r.get("eval_mean") is not None]
+    if evals:
+        parts.append(f"greedy eval of the final checkpoint ({evals[0]['eval_episodes']} episodes): "
+                     + " / ".join(f"{r['eval_mean']:.1f}" for r in sorted(evals, key=lambda r: r["seed"]))
+                     + (f" (seeds {', '.join(str(r['seed']) for r in sorted(evals, key=lambda r: r['seed']))})"
+                        if len(evals) < len(recs) else ""))
     parts.append(f"{'/'.join(str(t) for t in threads)} thr")
     parts.append(cfg)
     return "; ".join(parts)
@@ -268,7 +296,10 @@ def render(cells, seeds, doc):
         "best mean100 within the cell's time budget; the worker threads; the shipped config and",
         "the `--set` overrides that make the column's variant. Env steps of pixel envs are agent",
         "steps (4 frames each), and so are those of configs with `env.vector_action_repeat` (the",
-        "MountainCar configs other than DQN's: 4 env steps each).",
+        "MountainCar configs other than DQN's: 4 env steps each). Then, per seed, the mean return",
+        "of the greedy policy of its final checkpoint (where a solved run stopped) over 100",
+        "episodes on the fixed eval seeds (`asyncrl eval RUN_DIR --episodes 100 --seed 0`): what",
+        "the policy is worth at that moment, not the training episodes' window.",
         "",
         f"Runs: {dates[0] if dates else '-'} to {dates[-1] if dates else '-'}, on "
         f"{'; '.join(machines) or '-'}, a machine **shared with other engineers' builds and runs**: "
@@ -349,6 +380,10 @@ def main():
     ap.add_argument("--dry-run", action="store_true", help="list the runs it would do")
     ap.add_argument("--redo", action="store_true", help="run the --only cells again even if done (newest line wins)")
     ap.add_argument("--configs", default=os.path.join(ROOT, "configs"), help="the folder of the configs (default: the repository's)")
+    ap.add_argument("--eval-episodes", type=int, default=100,
+                    help="greedy episodes of `asyncrl eval` on each seed's final checkpoint (0: none)")
+    ap.add_argument("--eval-only", action="store_true",
+                    help="no training: evaluate the --only cells' seeds that have a run directory and no eval yet")
     args = ap.parse_args()
     CONFIGS = os.path.abspath(args.configs)
     if not os.path.isdir(CONFIGS):
@@ -356,6 +391,9 @@ def main():
         return 2
     if args.seeds < 1:
         print("results_table.py: --seeds must be >= 1", file=sys.stderr)
+        return 2
+    if args.eval_episodes < 0 or (args.eval_only and args.eval_episodes == 0):
+        print("results_table.py: --eval-episodes must be >= 0 (>= 1 with --eval-only)", file=sys.stderr)
         return 2
     try:
         only = re.compile(args.only)
@@ -371,7 +409,24 @@ def main():
     # a seed is done when its newest line ran the config as it is now: an edited config's
     # cells run again
     done = {k for k, r in newest.items() if current(r)}
-    if not args.render_only:
+    if args.eval_only and not args.render_only:
+        for (row, col, seed), r in sorted(newest.items()):
+            if r.get("eval_mean") is not None or not current(r) or not only.search(f"{row}/{col}"):
+                continue
+            cslug = next(c for name, c, _, _, _ in COLS if name == col)
+            run_dir = os.path.join(args.out, "runs", slug(row), f"{cslug}-seed{seed}")
+            if not os.path.isdir(run_dir):
+                continue
+            print(f"[{datetime.datetime.utcnow():%H:%M:%S}] {row} / {col} seed {seed}: greedy eval of {run_dir}",
+                  flush=True)
+            ev = greedy_eval(run_dir, args.eval_episodes)
+            if ev:
+                rec = dict(r, **ev)  # the same line with its eval: the newest line wins
+                with open(path, "a") as f:
+                    f.write(json.dumps(rec) + "\n")
+                cells.append(rec)
+                print(f"  greedy eval {ev['eval_mean']:.1f} +- {ev['eval_std']:.1f}", flush=True)
+    elif not args.render_only:
         for row, prefix, budget, _ in ROWS:
             for col, cslug, suffix, overrides, _ in COLS:
                 if (row, col) in NA or not only.search(f"{row}/{col}") or (budget > LONG_S and not args.long):

@@ -19,6 +19,13 @@ TABLE = os.path.join(ROOT, "scripts", "results_table.py")
 FAKE_TRAIN = r"""#!/usr/bin/env python3
 import json, os, sys
 argv = sys.argv[1:]
+if argv[0] == "eval":  # `eval RUN_DIR --episodes N --seed 0 --quiet --json FILE`: seed s's policy returns 100 (s + 1)
+    with open(os.environ["FAKE_TRAIN_LOG"] + ".eval", "a") as f:
+        f.write(json.dumps(argv) + "\n")
+    seed = int(argv[1].rsplit("-seed", 1)[1])
+    json.dump({"mean_return": 100.0 * (seed + 1), "std_return": 1.5, "episodes": int(argv[argv.index("--episodes") + 1]),
+               "global_steps": (seed + 1) * 1000}, open(argv[argv.index("--json") + 1], "w"))
+    sys.exit(0)
 with open(os.environ["FAKE_TRAIN_LOG"], "a") as f:
     f.write(json.dumps(argv) + "\n")
 seed = int(argv[argv.index("--seed") + 1])
@@ -69,7 +76,8 @@ def test_each_seed_runs_once_and_a_rerun_keeps_it(work):
     assert r.returncode == 0, r.stderr
     assert [a[a.index("--seed") + 1] for a in trained(work)] == ["0", "1"]
     # steps to solve 1000 and 2000: median 1.50k (fmt_num); seconds 2 and 4: median 3.0
-    assert cell(work, "a3c").startswith("| a3c | **2/2**; 3.0 s, 1500 steps; 16 thr; `configs/cartpole_a3c.yaml`")
+    assert cell(work, "a3c").startswith("| a3c | **2/2**; 3.0 s, 1500 steps; greedy eval of the final checkpoint "
+                                        "(100 episodes): 100.0 / 200.0; 16 thr; `configs/cartpole_a3c.yaml`")
     assert table(work, "--only", "CartPole-v1/a3c$", "--seeds", "2").returncode == 0
     assert len(trained(work)) == 2, "a finished seed was trained again"
     lines = [json.loads(l) for l in (work / "out" / "cells.jsonl").read_text().splitlines()]
@@ -103,8 +111,40 @@ def test_a_seed_of_an_edited_config_runs_again_and_is_marked_until_then(work):
     assert len(trained(work)) == 2
 
 
+def evals(work):
+    try:
+        return [json.loads(l) for l in (work / "train.log.eval").read_text().splitlines()]
+    except FileNotFoundError:
+        return []
+
+
+def test_each_seed_line_records_a_greedy_eval_of_its_final_checkpoint(work):
+    assert table(work, "--only", "CartPole-v1/a3c$", "--seeds", "2", "--eval-episodes", "7").returncode == 0
+    lines = [json.loads(l) for l in (work / "out" / "cells.jsonl").read_text().splitlines()]
+    assert [(l["seed"], l["eval_mean"], l["eval_episodes"]) for l in lines] == [(0, 100.0, 7), (1, 200.0, 7)]
+    assert [a[:2] for a in evals(work)] == [["eval", str(work / "out" / "runs" / "cartpole_v1" / f"a3c-seed{s}")]
+                                            for s in (0, 1)]
+    assert all(a[a.index("--seed") + 1] == "0" for a in evals(work)), "not the fixed eval seed"
+    assert "greedy eval of the final checkpoint (7 episodes): 100.0 / 200.0;" in cell(work, "a3c")
+
+
+def test_eval_only_adds_the_evals_of_finished_seeds_without_training(work):
+    assert table(work, "--only", "CartPole-v1/a3c$", "--seeds", "2", "--eval-episodes", "0").returncode == 0
+    assert evals(work) == [] and "greedy eval" not in cell(work, "a3c")
+    r = table(work, "--only", "CartPole-v1/a3c$", "--seeds", "2", "--eval-only")
+    assert r.returncode == 0, r.stderr
+    assert len(trained(work)) == 2, "--eval-only trained"
+    assert len(evals(work)) == 2
+    assert "greedy eval of the final checkpoint (100 episodes): 100.0 / 200.0;" in cell(work, "a3c")
+    assert cell(work, "a3c").startswith("| a3c | **2/2**;"), "the eval lines counted as more seeds"
+    assert table(work, "--only", "CartPole-v1/a3c$", "--seeds", "2", "--eval-only").returncode == 0
+    assert len(evals(work)) == 2, "a seed with an eval was evaluated again"
+
+
 @pytest.mark.parametrize("args, message", [
     (["--seeds", "0"], "--seeds must be >= 1"),
+    (["--eval-episodes", "-1"], "--eval-episodes must be >= 0"),
+    (["--eval-only", "--eval-episodes", "0"], "--eval-episodes must be >= 0"),
     (["--only", "("], "--only"),
     (["--configs", "/nonexistent"], "no folder"),
 ])
