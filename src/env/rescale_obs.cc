@@ -15,16 +15,15 @@ RescaleObservation::RescaleObservation(std::unique_ptr<Env> inner) : inner_(std:
   }
   space_ = in;
   const size_t n = in.low.size();
+  center_.assign(n, 0.0f);
   scale_.assign(n, 1.0f);
-  offset_.assign(n, 0.0f);
   for (size_t i = 0; i < n; ++i) {
     const double low = in.low[i], high = in.high[i];
     if (!std::isfinite(low) || !std::isfinite(high)) continue;
     // in double: float32 bounds such as +-3.4e38 would overflow high - low in float
     const double width = high - low;
-    const double scale = width > 0.0 ? 2.0 / width : 0.0;
-    scale_[i] = static_cast<float>(scale);
-    offset_[i] = static_cast<float>(width > 0.0 ? -1.0 - low * scale : 0.0);
+    center_[i] = static_cast<float>(0.5 * low + 0.5 * high);
+    scale_[i] = width > 0.0 ? static_cast<float>(2.0 / width) : 0.0f;
     space_.low[i] = width > 0.0 ? -1.0f : 0.0f;
     space_.high[i] = width > 0.0 ? 1.0f : 0.0f;
   }
@@ -32,7 +31,7 @@ RescaleObservation::RescaleObservation(std::unique_ptr<Env> inner) : inner_(std:
 
 void RescaleObservation::Apply(std::span<float> obs) const {
   ASYNCRL_CHECK(obs.size() == scale_.size());
-  for (size_t i = 0; i < obs.size(); ++i) obs[i] = scale_[i] * obs[i] + offset_[i];
+  for (size_t i = 0; i < obs.size(); ++i) obs[i] = (obs[i] - center_[i]) * scale_[i];
 }
 
 void RescaleObservation::Reset(std::optional<uint64_t> seed, std::span<float> obs) {

@@ -24,6 +24,8 @@ TEST(RescaleObservation, MountainCarPositionAndVelocityMapOntoMinusOneToOne) {
   std::vector<float> x(2), y(2);
   env.Reset(7, x);
   plain->Reset(7, y);
+  EXPECT_EQ(y[1], 0.0f);  // the car starts at rest: the middle of the velocity's bounds, exactly 0
+  EXPECT_EQ(x[1], 0.0f);
   double max_velocity = 0.0;
   for (int t = 0; t < 200; ++t) {
     SCOPED_TRACE(t);

@@ -40,17 +40,18 @@ class RescaleObservation final : public Env {
   void RestoreState(std::span<const uint8_t> bytes) override { inner_->RestoreState(bytes); }
 
   Env& inner() { return *inner_; }
-  // x' = scale * x + offset per element (scale 1, offset 0 for unbounded ones).
+  // x' = (x - center) * scale per element, center = (low + high) / 2 and scale = 2 / (high - low)
+  // (center 0 and scale 1 for unbounded ones): the middle of the bounds maps to exactly 0.
+  const std::vector<float>& center() const { return center_; }
   const std::vector<float>& scale() const { return scale_; }
-  const std::vector<float>& offset() const { return offset_; }
 
  private:
   void Apply(std::span<float> obs) const;
 
   std::unique_ptr<Env> inner_;
   Space space_;
+  std::vector<float> center_;
   std::vector<float> scale_;
-  std::vector<float> offset_;
 };
 
 }  // namespace asyncrl::env
