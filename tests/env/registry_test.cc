@@ -28,14 +28,30 @@ std::vector<std::string> BuiltinIds() {
   return ids;
 }
 
-std::string BuiltinList() {
+// Other tests of this binary (the ALE adapter's, the plugins') register ids of their own at
+// run time, after the built-in ones. So these tests hold whether they run alone (ctest runs one
+// per process) or after those in one process (running the test binary by hand).
+std::vector<std::string> BuiltinRegisteredIds() {
+  std::vector<std::string> ids;
+  for (const Registration& r : Registrations()) {
+    if (r.origin == kBuiltinOrigin) ids.push_back(r.spec.id);
+  }
+  return ids;
+}
+
+std::string RegisteredList() {
   std::string list;
-  for (const std::string& id : BuiltinIds()) list += (list.empty() ? "" : ", ") + id;
+  for (const std::string& id : RegisteredIds()) list += (list.empty() ? "" : ", ") + id;
   return list;
 }
 
 TEST(Registry, ListsTheRegisteredEnvs) {
-  EXPECT_EQ(RegisteredIds(), BuiltinIds());
+  EXPECT_EQ(BuiltinRegisteredIds(), BuiltinIds());
+  // the built-in ones come first, in registration order
+  const std::vector<std::string> all = RegisteredIds();
+  ASSERT_GE(all.size(), BuiltinIds().size());
+  EXPECT_EQ(std::vector<std::string>(all.begin(), all.begin() + static_cast<std::ptrdiff_t>(BuiltinIds().size())),
+            BuiltinIds());
   EXPECT_GE(minatar::Games().size(), 3u);
 }
 
@@ -79,13 +95,13 @@ TEST(Registry, UnknownIdNamesTheNearestAndAll) {
     FAIL() << "expected InputError";
   } catch (const InputError& e) {
     EXPECT_EQ(std::string(e.what()),
-              "unknown env id 'CartPol-v1' (did you mean CartPole-v1?); registered: " + BuiltinList());
+              "unknown env id 'CartPol-v1' (did you mean CartPole-v1?); registered: " + RegisteredList());
   }
   try {
     SpecOf("Pong-v5");
     FAIL() << "expected InputError";
   } catch (const InputError& e) {
-    EXPECT_EQ(std::string(e.what()), "unknown env id 'Pong-v5'; registered: " + BuiltinList());
+    EXPECT_EQ(std::string(e.what()), "unknown env id 'Pong-v5'; registered: " + RegisteredList());
   }
   EXPECT_THROW(MakeUnwrapped("acrobot"), InputError);
 }
@@ -107,19 +123,23 @@ TEST(Registry, SpecsCarryTheNoopTheRenderRateAndTheNominalBounds) {
   EXPECT_EQ(NoopActionOf("CarRacing-v3")->values.size(), 3u);
   EXPECT_FALSE(NoopActionOf("CartPole-v1").has_value());
   EXPECT_EQ(SpecOf("LunarLander-v3").nominal_bound_elements, std::vector<int>{4});
+  std::size_t builtin = 0;
   for (const Registration& r : Registrations()) {
-    EXPECT_EQ(r.origin, kBuiltinOrigin) << r.spec.id;
+    if (r.origin != kBuiltinOrigin) continue;
+    ++builtin;
     // MinAtar draws its 10x10 grid at 16 pixels a cell
     const int height = r.spec.id.starts_with("MinAtar/") ? 160 : 400;
     const int width = r.spec.id.starts_with("MinAtar/") ? 160 : 600;
     EXPECT_EQ(r.spec.render_height, height) << r.spec.id;
     EXPECT_EQ(r.spec.render_width, width) << r.spec.id;
   }
+  EXPECT_EQ(builtin, BuiltinIds().size());
   EXPECT_TRUE(SpecOf("MinAtar/Breakout-v1").has_noop);
   EXPECT_EQ(NoopActionOf("MinAtar/Breakout-v1")->index, 0);
 }
 
 TEST(Registry, RegisteringAnIdTwiceOrABadSpecIsAnInputErrorNamingIt) {
+  const std::size_t before = RegisteredIds().size();
   const auto make = [] { return std::make_unique<CartPole>(); };
   try {
     Register(CartPole::Spec(), make);
@@ -149,7 +169,7 @@ TEST(Registry, RegisteringAnIdTwiceOrABadSpecIsAnInputErrorNamingIt) {
     EXPECT_NE(std::string(e.what()).find("the factory is empty"), std::string::npos) << e.what();
   }
   // none of them was registered
-  EXPECT_EQ(RegisteredIds().size(), BuiltinIds().size());
+  EXPECT_EQ(RegisteredIds().size(), before);
 }
 
 // In a child process (a death test), so that the ids stay out of this process's registry:
@@ -157,7 +177,8 @@ TEST(Registry, RegisteringAnIdTwiceOrABadSpecIsAnInputErrorNamingIt) {
 // of two registering the same id exactly one wins.
 TEST(Registry, ConcurrentRegistrationIsSafe) {
   GTEST_FLAG_SET(death_test_style, "threadsafe");
-  const auto run = [] {
+  const std::size_t before = RegisteredIds().size();
+  const auto run = [before] {
     constexpr int kThreads = 8, kEach = 50;
     std::atomic<int> duplicates{0};
     std::vector<std::thread> threads;
@@ -177,7 +198,7 @@ TEST(Registry, ConcurrentRegistrationIsSafe) {
     for (std::thread& th : threads) th.join();
     const std::size_t n = RegisteredIds().size();
     std::fprintf(stderr, "ids %zu duplicates %d\n", n, duplicates.load());
-    std::exit(n == BuiltinIds().size() + kThreads * kEach + kEach && duplicates == (kThreads - 1) * kEach ? 0 : 1);
+    std::exit(n == before + kThreads * kEach + kEach && duplicates == (kThreads - 1) * kEach ? 0 : 1);
   };
   EXPECT_EXIT(run(), ::testing::ExitedWithCode(0), "ids [0-9]+ duplicates 350");
 }
