@@ -19,7 +19,13 @@ S' = the smaller of --max-seconds and the cell's own budget) and appends one JSO
 (the eval_* fields: `asyncrl eval RUN_DIR --episodes N --seed 0`, greedy, on the seed's final
 checkpoint, N = --eval-episodes, default 100, 0 for none; --eval-only adds them, without
 training, to the seeds that have a run directory and none yet), so an interrupted table resumes where it stopped (delete a line, or the file, to redo); a
-seed whose newest line ran another version of its config (config_sha256) runs again.
+seed whose newest line ran another version of its config (config_sha256) runs again. A seed
+whose run was interrupted (a signal: the trainer checkpoints and exits 130; or a kill) writes
+no line, and the table stops; the next run of the table goes on from that seed's newest
+checkpoint with `asyncrl resume` (DIR/runs/.../SEED.cell.json records the config version,
+overrides and budget it was started with; runtime.max_seconds counts the whole run across
+the sessions), so a 2-hour CarRacing seed can span several sittings. A run that ended but
+whose line was not written is recorded without training again.
 Then it writes the table from every line of cells.jsonl: per cell, seeds solved / seeds
 run, the median wall seconds and env steps to the threshold over the solved seeds, the
 threads and the config; unsolved seeds add their best mean100; a cell with no line says
@@ -182,33 +188,77 @@ def load(path):
     return cells
 
 
+# stop reasons of a run that ended on its own (a diverged one, "nonfinite", is a result too)
+FINISHED = ("max_seconds", "max_steps", "target_return", "nonfinite", "error")
+
+
+def run_state(run_dir, marker):
+    """What is left of an earlier try of this seed: "fresh" (nothing usable: train from the
+    start), "resume" (a checkpoint of the same cell and config version, the run interrupted:
+    `asyncrl resume` goes on from it, runtime.max_seconds counting the whole run) or
+    "finished" (the run ended on its own, its line not written: record it)."""
+    try:
+        with open(run_dir + ".cell.json") as f:
+            if json.load(f) != marker:
+                return "fresh"
+    except (OSError, ValueError):
+        return "fresh"
+    try:
+        with open(os.path.join(run_dir, "summary.json")) as f:
+            if json.load(f).get("stop_reason") in FINISHED:
+                return "finished"
+    except (OSError, ValueError):
+        pass
+    ckpt = os.path.join(run_dir, "checkpoints")
+    return "resume" if os.path.isdir(ckpt) and os.listdir(ckpt) else "fresh"
+
+
 def run_cell(args, row, prefix, budget, col, cslug, config, overrides, seed, out):
     run_dir = os.path.join(out, "runs", slug(row), f"{cslug}-seed{seed}")
-    if os.path.exists(run_dir):
-        subprocess.run(["rm", "-rf", run_dir], check=True)
     seconds = min(args.max_seconds, budget) if args.max_seconds else budget
     sha = config_sha256(config)  # of the file this run reads
-    cmd = [os.environ.get("ASYNCRL_BIN", os.path.join(ROOT, "build", "asyncrl")), "train", config_file(config),
-           "--seed", str(seed), "--max-seconds", str(seconds), "--run-dir", run_dir, "--quiet"]
-    for o in overrides:
-        cmd += ["--set", o]
-    print(f"[{datetime.datetime.utcnow():%H:%M:%S}] {row} / {col} seed {seed}: {' '.join(cmd[1:])}", flush=True)
+    marker = {"config": config, "config_sha256": sha, "overrides": overrides, "seed": seed, "max_seconds": seconds}
+    state = run_state(run_dir, marker)
+    binary = os.environ.get("ASYNCRL_BIN", os.path.join(ROOT, "build", "asyncrl"))
+    if state == "fresh":
+        if os.path.exists(run_dir):
+            subprocess.run(["rm", "-rf", run_dir], check=True)
+        cmd = [binary, "train", config_file(config), "--seed", str(seed), "--max-seconds", str(seconds),
+               "--run-dir", run_dir, "--quiet"]
+        for o in overrides:
+            cmd += ["--set", o]
+    else:
+        # the run directory's config.yaml holds the seed, the overrides and the budget
+        cmd = [binary, "resume", run_dir, "--quiet"]
+    verb = {"fresh": "", "resume": "resuming its checkpoint: ", "finished": "finished earlier, recording it: "}[state]
+    print(f"[{datetime.datetime.utcnow():%H:%M:%S}] {row} / {col} seed {seed}: {verb}{' '.join(cmd[1:])}", flush=True)
     os.makedirs(os.path.dirname(run_dir), exist_ok=True)
+    with open(run_dir + ".cell.json.tmp", "w") as f:
+        json.dump(marker, f)
+    os.replace(run_dir + ".cell.json.tmp", run_dir + ".cell.json")
     # no curves.png / report.md per seed (a matplotlib start costs tens of seconds on a
     # loaded machine): `asyncrl report RUN_DIR` draws them afterwards
     env = dict(os.environ, ASYNCRL_PYTHON="/bin/true")
-    with open(run_dir + ".log", "w") as log:
-        subprocess.run(cmd, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, env=env)
+    if state != "finished":
+        with open(run_dir + ".log", "a" if state == "resume" else "w") as log:
+            rc = subprocess.run(cmd, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, env=env).returncode
+        if rc in (130, 143) or rc < 0:
+            # stopped by a signal (the run checkpointed): no line; the next table run resumes it
+            print(f"  interrupted (exit {rc}); run the table again to resume {run_dir}", flush=True)
+            sys.exit(130)
     summary = os.path.join(run_dir, "summary.json")
     if not os.path.exists(summary):
         print(f"  no summary.json (see {run_dir}.log)", flush=True)
         return None
     j = json.load(open(summary))
+    if j.get("stop_reason") == "signal":
+        print(f"  the run was interrupted: no line; run the table again to resume {run_dir}", flush=True)
+        return None
     rec = {"row": row, "col": col, "seed": seed, "config": config, "config_sha256": sha, "overrides": overrides,
            "max_seconds": seconds, "solved": bool(j["solved"]), "solved_at_s": j.get("solved_at_s"),
            "solved_at_steps": j.get("solved_at_steps"), "final_mean100": j.get("final_mean_return_100"),
            "best_mean100": best_mean100(run_dir), "global_steps": j.get("global_steps"),
-           "wall_s": j.get("wall_s"), "threads": j.get("threads"),
+           "wall_s": j.get("wall_s"), "threads": j.get("threads"), "stop_reason": j.get("stop_reason"),
            "date": f"{datetime.datetime.utcnow():%Y-%m-%d %H:%M} UTC", "machine": machine()}
     if args.eval_episodes > 0:
         rec.update(greedy_eval(run_dir, args.eval_episodes))

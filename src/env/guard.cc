@@ -6,7 +6,7 @@
 
 namespace asyncrl::env {
 
-GuardedEnv::GuardedEnv(std::unique_ptr<Env> inner, int worker) : inner_(std::move(inner)), worker_(worker) {
+GuardedEnv::GuardedEnv(std::unique_ptr<Env> inner, int worker) : Wrapper(std::move(inner)), worker_(worker) {
   for (const Space* s : {&inner_->observation_space(), &inner_->action_space()}) {
     if (s->Size() <= 0) Fail(Format("its space ", s->ToString(), " is empty"));
     if (!s->discrete() &&

@@ -160,7 +160,7 @@ void FramePreprocessor::Run(const cv::Mat& rgb, cv::Mat& out) {
 // --- StickyActions ------------------------------------------------------------------
 
 StickyActions::StickyActions(std::unique_ptr<Env> inner, double repeat_probability)
-    : inner_(std::move(inner)), p_(repeat_probability) {
+    : Wrapper(std::move(inner)), p_(repeat_probability) {
   ASYNCRL_CHECK(inner_ != nullptr);
   if (!(p_ >= 0.0 && p_ < 1.0)) {
     throw InputError(Format("sticky action probability must be in [0, 1), got ", p_));
@@ -251,7 +251,7 @@ void StickyActions::RestoreState(std::span<const uint8_t> bytes) {
 // --- NoopReset ----------------------------------------------------------------------
 
 NoopReset::NoopReset(std::unique_ptr<Env> inner, int noop_max, const Action& noop)
-    : inner_(std::move(inner)), noop_max_(noop_max) {
+    : Wrapper(std::move(inner)), noop_max_(noop_max) {
   ASYNCRL_CHECK(inner_ != nullptr);
   if (noop_max_ < 1) throw InputError(Format("noop_max of ", inner_->spec().id, " must be >= 1, got ", noop_max_));
   if (!InSpace(inner_->action_space(), noop)) {
@@ -304,7 +304,7 @@ void NoopReset::RestoreState(std::span<const uint8_t> bytes) {
 // --- ActionRepeat -------------------------------------------------------------------
 
 ActionRepeat::ActionRepeat(std::unique_ptr<Env> inner, int repeat, bool max_pool)
-    : inner_(std::move(inner)), repeat_(repeat), max_pool_(max_pool) {
+    : Wrapper(std::move(inner)), repeat_(repeat), max_pool_(max_pool) {
   ASYNCRL_CHECK(inner_ != nullptr);
   if (repeat_ < 1) throw InputError(Format("action repeat of ", inner_->spec().id, " must be >= 1, got ", repeat_));
   state_name_ = Layer("ActionRepeat", *inner_);
@@ -393,7 +393,7 @@ void ActionRepeat::RestoreState(std::span<const uint8_t> bytes) {
 // --- PixelObservation ---------------------------------------------------------------
 
 PixelObservation::PixelObservation(std::unique_ptr<Env> inner, int size)
-    : inner_(std::move(inner)), size_(size), preprocessor_(size) {
+    : Wrapper(std::move(inner)), size_(size), preprocessor_(size) {
   ASYNCRL_CHECK(inner_ != nullptr);
   if (size_ < 1 || size_ > kMaxSize) {
     throw InputError(Format("pixel size of ", inner_->spec().id, " must be in [1, ", kMaxSize, "], got ", size_));
@@ -459,12 +459,12 @@ void PixelObservation::RestoreState(std::span<const uint8_t> bytes) {
 
 // --- FrameStack ---------------------------------------------------------------------
 
-FrameStack::FrameStack(std::unique_ptr<PixelObservation> inner, int stack) : inner_(std::move(inner)), stack_(stack) {
-  ASYNCRL_CHECK(inner_ != nullptr);
+FrameStack::FrameStack(std::unique_ptr<PixelObservation> inner, int stack) : Wrapper(std::move(inner)), pixels_(static_cast<PixelObservation*>(inner_.get())), stack_(stack) {
+  ASYNCRL_CHECK(pixels_ != nullptr);
   if (stack_ < 1 || stack_ > kMaxStack) {
     throw InputError(Format("frame stack of ", inner_->spec().id, " must be in [1, ", kMaxStack, "], got ", stack_));
   }
-  size_ = inner_->size();
+  size_ = pixels_->size();
   state_name_ = Layer("FrameStack", *inner_);
   const std::size_t n = static_cast<std::size_t>(stack_) * static_cast<std::size_t>(size_) * size_;
   observation_space_ = Space::Box({stack_, size_, size_}, std::vector<float>(n, 0.0f), std::vector<float>(n, 1.0f));
@@ -480,7 +480,7 @@ cv::Mat FrameStack::frame(int i) const {
 
 void FrameStack::Push() {
   newest_ = (newest_ + 1) % stack_;
-  inner_->frame().copyTo(frames_.rowRange(newest_ * size_, (newest_ + 1) * size_));
+  pixels_->frame().copyTo(frames_.rowRange(newest_ * size_, (newest_ + 1) * size_));
 }
 
 void FrameStack::WriteObs(std::span<float> obs) const {
@@ -493,14 +493,14 @@ void FrameStack::WriteObs(std::span<float> obs) const {
 
 void FrameStack::Reset(std::optional<uint64_t> seed, std::span<float> obs) {
   detail::CheckObsBuffer(obs, frames_.total(), *this);
-  inner_->ResetFrame(seed);
+  pixels_->ResetFrame(seed);
   for (int i = 0; i < stack_; ++i) Push();
   WriteObs(obs);
 }
 
 StepResult FrameStack::Step(const Action& action, std::span<float> obs) {
   detail::CheckObsBuffer(obs, frames_.total(), *this);
-  const StepResult r = inner_->StepFrame(action);
+  const StepResult r = pixels_->StepFrame(action);
   Push();
   WriteObs(obs);
   return r;
@@ -537,7 +537,7 @@ void FrameStack::RestoreState(std::span<const uint8_t> bytes) {
 // --- ClipReward ---------------------------------------------------------------------
 
 ClipReward::ClipReward(std::unique_ptr<Env> inner, bool sign, double scale)
-    : inner_(std::move(inner)), sign_(sign), scale_(scale) {
+    : Wrapper(std::move(inner)), sign_(sign), scale_(scale) {
   ASYNCRL_CHECK(inner_ != nullptr);
   if (!(scale_ > 0.0 && std::isfinite(scale_))) {
     throw InputError(Format("reward scale of ", inner_->spec().id, " must be finite and > 0, got ", scale_));

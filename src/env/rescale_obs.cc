@@ -6,7 +6,7 @@
 
 namespace asyncrl::env {
 
-RescaleObservation::RescaleObservation(std::unique_ptr<Env> inner) : inner_(std::move(inner)) {
+RescaleObservation::RescaleObservation(std::unique_ptr<Env> inner) : Wrapper(std::move(inner)) {
   ASYNCRL_CHECK(inner_ != nullptr);
   const Space& in = inner_->observation_space();
   if (in.discrete()) {

@@ -6,7 +6,7 @@
 
 namespace asyncrl::env {
 
-TimeLimit::TimeLimit(std::unique_ptr<Env> inner, int max_episode_steps) : inner_(std::move(inner)) {
+TimeLimit::TimeLimit(std::unique_ptr<Env> inner, int max_episode_steps) : Wrapper(std::move(inner)) {
   ASYNCRL_CHECK(inner_ != nullptr);
   if (max_episode_steps < 1) {
     throw InputError(Format("max_episode_steps of ", inner_->spec().id, " must be >= 1, got ", max_episode_steps));

@@ -81,7 +81,9 @@ TEST_P(ReinforceLossTest, GradientMatchesFiniteDifferences) {
   nn::Buffer grad;
   const LossStats stats = ReinforceLossAndGrad(out, A, actions, psi, returns, beta, cv, grad);
   EXPECT_NEAR(stats.policy_loss + stats.value_loss, ReferenceLoss(out, A, actions, psi, returns, beta, cv), 1e-4);
-  if (cv == 0.0) EXPECT_EQ(stats.value_loss, 0.0);
+  if (cv == 0.0) {
+    EXPECT_EQ(stats.value_loss, 0.0);
+  }
   ASSERT_EQ(grad.rows(), out.rows());
   ASSERT_EQ(grad.cols(), out.cols());
   const float h = 1e-2f;

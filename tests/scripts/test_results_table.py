@@ -28,14 +28,26 @@ if argv[0] == "eval":  # `eval RUN_DIR --episodes N --seed 0 --quiet --json FILE
     sys.exit(0)
 with open(os.environ["FAKE_TRAIN_LOG"], "a") as f:
     f.write(json.dumps(argv) + "\n")
-seed = int(argv[argv.index("--seed") + 1])
-run_dir = argv[argv.index("--run-dir") + 1]
-os.makedirs(run_dir)
+if argv[0] == "resume":  # `resume RUN_DIR --quiet`: it needs the checkpoint an interrupted run left
+    run_dir = argv[1]
+    assert os.listdir(os.path.join(run_dir, "checkpoints")), "resume without a checkpoint"
+    seed = int(run_dir.rsplit("-seed", 1)[1])
+else:
+    seed = int(argv[argv.index("--seed") + 1])
+    run_dir = argv[argv.index("--run-dir") + 1]
+    os.makedirs(run_dir)
+    if str(seed) == os.environ.get("FAKE_INTERRUPT_SEED"):
+        # SIGINT/SIGTERM halfway: a checkpoint, summary.json with stop_reason "signal", exit 130
+        os.makedirs(os.path.join(run_dir, "checkpoints"))
+        open(os.path.join(run_dir, "checkpoints", "ckpt-500.bin"), "w").write("x")
+        json.dump({"solved": False, "stop_reason": "signal", "global_steps": 500, "wall_s": 1.0, "threads": 16},
+                  open(os.path.join(run_dir, "summary.json"), "w"))
+        sys.exit(130)
 with open(os.path.join(run_dir, "metrics.csv"), "w") as f:
     f.write("wall_s,global_steps,mean_return_100\n1.0,500,100.0\n2.0,%d,480.0\n" % ((seed + 1) * 1000))
 json.dump({"solved": True, "solved_at_s": 2.0 * (seed + 1), "solved_at_steps": (seed + 1) * 1000,
            "final_mean_return_100": 480.0, "global_steps": (seed + 1) * 1000, "wall_s": 2.0 * (seed + 1),
-           "threads": 16}, open(os.path.join(run_dir, "summary.json"), "w"))
+           "threads": 16, "stop_reason": "target_return"}, open(os.path.join(run_dir, "summary.json"), "w"))
 """
 
 
@@ -51,8 +63,9 @@ def work(tmp_path):
     return tmp_path
 
 
-def table(work, *args):
-    env = dict(os.environ, ASYNCRL_BIN=str(work / "fake_asyncrl"), FAKE_TRAIN_LOG=str(work / "train.log"))
+def table(work, *args, env_extra=None):
+    env = dict(os.environ, ASYNCRL_BIN=str(work / "fake_asyncrl"), FAKE_TRAIN_LOG=str(work / "train.log"),
+               **(env_extra or {}))
     return subprocess.run([sys.executable, TABLE, "--out", str(work / "out"), "--doc", str(work / "R.md"),
                            "--configs", str(work / "configs"), *args], env=env, capture_output=True, text=True)
 
@@ -109,6 +122,38 @@ def test_a_seed_of_an_edited_config_runs_again_and_is_marked_until_then(work):
     path.write_text("".join(json.dumps(l) + "\n" for l in old))
     assert table(work, "--only", "CartPole-v1/a3c$", "--seeds", "1").returncode == 0
     assert len(trained(work)) == 2
+
+
+def test_an_interrupted_seed_writes_no_line_and_resumes_from_its_checkpoint(work):
+    r = table(work, "--only", "CartPole-v1/a3c$", "--seeds", "3", env_extra={"FAKE_INTERRUPT_SEED": "1"})
+    assert r.returncode == 130, (r.stdout, r.stderr)
+    assert "interrupted (exit 130)" in r.stdout
+    path = work / "out" / "cells.jsonl"
+    assert [json.loads(l)["seed"] for l in path.read_text().splitlines()] == [0], "the interrupted seed was counted"
+    assert [a[0] for a in trained(work)] == ["train", "train"], "the table went on past the interruption"
+    # the next table run goes on from seed 1's checkpoint instead of training it again
+    r = table(work, "--only", "CartPole-v1/a3c$", "--seeds", "3")
+    assert r.returncode == 0, r.stderr
+    run_dir = str(work / "out" / "runs" / "cartpole_v1" / "a3c-seed1")
+    assert trained(work)[2:] == [["resume", run_dir, "--quiet"], trained(work)[3]]
+    assert trained(work)[3][0] == "train" and trained(work)[3][trained(work)[3].index("--seed") + 1] == "2"
+    lines = [json.loads(l) for l in path.read_text().splitlines()]
+    assert [(l["seed"], l["solved"], l["stop_reason"]) for l in lines] == [
+        (0, True, "target_return"), (1, True, "target_return"), (2, True, "target_return")]
+    # a run that finished but whose line was lost (killed between the two) is recorded, not rerun
+    path.write_text("".join(json.dumps(l) + "\n" for l in lines if l["seed"] != 1))
+    assert table(work, "--only", "CartPole-v1/a3c$", "--seeds", "3").returncode == 0
+    assert len(trained(work)) == 4, "a finished run was trained again"
+    assert sorted(json.loads(l)["seed"] for l in path.read_text().splitlines()) == [0, 1, 2]
+    # an interrupted run of an earlier version of the config starts again from scratch
+    (work / "out" / "cells.jsonl").write_text("")
+    shutil.rmtree(work / "out" / "runs" / "cartpole_v1" / "a3c-seed0")
+    r = table(work, "--only", "CartPole-v1/a3c$", "--seeds", "1", env_extra={"FAKE_INTERRUPT_SEED": "0"})
+    assert r.returncode == 130
+    with open(work / "configs" / "cartpole_a3c.yaml", "a") as f:
+        f.write("# edited\n")
+    assert table(work, "--only", "CartPole-v1/a3c$", "--seeds", "1").returncode == 0
+    assert [a[0] for a in trained(work)[4:]] == ["train", "train"]
 
 
 def evals(work):

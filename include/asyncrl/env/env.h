@@ -13,6 +13,7 @@
 #include <opencv2/core.hpp>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace asyncrl::env {
@@ -116,6 +117,31 @@ class Env {
   // InputError on bytes of the wrong size or another env.
   virtual std::vector<uint8_t> SaveState() const = 0;
   virtual void RestoreState(std::span<const uint8_t> bytes) = 0;
+};
+
+// The base of the wrappers (TimeLimit, the pixel stages, ...): owns the inner env and
+// forwards every call to it, so that a wrapper overrides only what it changes. inner_ is
+// set by the constructor and never null afterwards (the wrappers check).
+class Wrapper : public Env {
+ public:
+  explicit Wrapper(std::unique_ptr<Env> inner) : inner_(std::move(inner)) {}
+
+  const EnvSpec& spec() const override { return inner_->spec(); }
+  const Space& observation_space() const override { return inner_->observation_space(); }
+  const Space& action_space() const override { return inner_->action_space(); }
+  void Reset(std::optional<uint64_t> seed, std::span<float> obs) override { inner_->Reset(seed, obs); }
+  StepResult Step(const Action& action, std::span<float> obs) override { return inner_->Step(action, obs); }
+  cv::Mat Render() const override { return inner_->Render(); }
+  void RenderInto(cv::Mat& out) const override { inner_->RenderInto(out); }
+  void RenderObservationInto(cv::Mat& out) const override { inner_->RenderObservationInto(out); }
+  std::vector<uint8_t> SaveState() const override { return inner_->SaveState(); }
+  void RestoreState(std::span<const uint8_t> bytes) override { inner_->RestoreState(bytes); }
+
+  Env& inner() { return *inner_; }
+  const Env& inner() const { return *inner_; }
+
+ protected:
+  std::unique_ptr<Env> inner_;
 };
 
 // Makes a registered env, wrapped in a TimeLimit of max_episode_steps (spec default when

@@ -22,34 +22,23 @@ class EnvFailure : public std::runtime_error {
   explicit EnvFailure(const std::string& what) : std::runtime_error(what) {}
 };
 
-class GuardedEnv final : public Env {
+class GuardedEnv final : public Wrapper {
  public:
   // `worker` is named in messages. Throws EnvFailure when the env's spaces are malformed (a
   // Box whose bounds do not have Size() elements).
   GuardedEnv(std::unique_ptr<Env> inner, int worker);
 
-  const EnvSpec& spec() const override { return inner_->spec(); }
-  const Space& observation_space() const override { return inner_->observation_space(); }
-  const Space& action_space() const override { return inner_->action_space(); }
   void Reset(std::optional<uint64_t> seed, std::span<float> obs) override;
   StepResult Step(const Action& action, std::span<float> obs) override;
-  cv::Mat Render() const override { return inner_->Render(); }
-  void RenderInto(cv::Mat& out) const override { inner_->RenderInto(out); }
-  void RenderObservationInto(cv::Mat& out) const override { inner_->RenderObservationInto(out); }
-  std::vector<uint8_t> SaveState() const override { return inner_->SaveState(); }
-  void RestoreState(std::span<const uint8_t> bytes) override { inner_->RestoreState(bytes); }
 
   // Steps through this wrapper since it was made (the step messages count).
   int64_t steps() const { return steps_; }
-  Env& inner() { return *inner_; }
-  const Env& inner() const { return *inner_; }
 
  private:
   [[noreturn]] void Fail(const std::string& what) const;
   void CheckSize(std::span<const float> obs) const;
   void CheckObservation(std::span<const float> obs, const char* after) const;
 
-  std::unique_ptr<Env> inner_;
   int worker_;
   int64_t steps_ = 0;
 };

@@ -93,31 +93,23 @@ class FramePreprocessor {
 // requested (Machado et al. 2018, "sticky actions"); one draw per step. The first step
 // after a Reset always executes the requested action. The RNG is this wrapper's own,
 // reseeded from the Reset seed.
-class StickyActions final : public Env {
+class StickyActions final : public Wrapper {
  public:
   static constexpr uint32_t kStateVersion = 1;
 
   // 0 <= repeat_probability < 1 (InputError otherwise).
   StickyActions(std::unique_ptr<Env> inner, double repeat_probability);
 
-  const EnvSpec& spec() const override { return inner_->spec(); }
-  const Space& observation_space() const override { return inner_->observation_space(); }
-  const Space& action_space() const override { return inner_->action_space(); }
   void Reset(std::optional<uint64_t> seed, std::span<float> obs) override;
   StepResult Step(const Action& action, std::span<float> obs) override;
-  cv::Mat Render() const override { return inner_->Render(); }
-  void RenderInto(cv::Mat& out) const override { inner_->RenderInto(out); }
-  void RenderObservationInto(cv::Mat& out) const override { inner_->RenderObservationInto(out); }
   std::vector<uint8_t> SaveState() const override;
   void RestoreState(std::span<const uint8_t> bytes) override;
 
   double repeat_probability() const { return p_; }
   // Whether the last Step executed the previous action instead of the requested one.
   bool last_repeated() const { return last_repeated_; }
-  Env& inner() { return *inner_; }
 
  private:
-  std::unique_ptr<Env> inner_;
   std::string state_name_;  // "StickyActions(<id>)"
   double p_;
   Rng rng_;
@@ -131,7 +123,7 @@ class StickyActions final : public Env {
 // states). An episode that ends during them is reset (without a seed) and the no-ops go
 // on. The rewards of these steps are not reported to anyone. The RNG is this wrapper's
 // own, reseeded from the Reset seed.
-class NoopReset final : public Env {
+class NoopReset final : public Wrapper {
  public:
   static constexpr uint32_t kStateVersion = 1;
 
@@ -139,24 +131,15 @@ class NoopReset final : public Env {
   // values are copied.
   NoopReset(std::unique_ptr<Env> inner, int noop_max, const Action& noop);
 
-  const EnvSpec& spec() const override { return inner_->spec(); }
-  const Space& observation_space() const override { return inner_->observation_space(); }
-  const Space& action_space() const override { return inner_->action_space(); }
   void Reset(std::optional<uint64_t> seed, std::span<float> obs) override;
-  StepResult Step(const Action& action, std::span<float> obs) override { return inner_->Step(action, obs); }
-  cv::Mat Render() const override { return inner_->Render(); }
-  void RenderInto(cv::Mat& out) const override { inner_->RenderInto(out); }
-  void RenderObservationInto(cv::Mat& out) const override { inner_->RenderObservationInto(out); }
   std::vector<uint8_t> SaveState() const override;
   void RestoreState(std::span<const uint8_t> bytes) override;
 
   int noop_max() const { return noop_max_; }
   // The number of no-op steps taken by the last Reset (0 before the first).
   int last_noops() const { return last_noops_; }
-  Env& inner() { return *inner_; }
 
  private:
-  std::unique_ptr<Env> inner_;
   std::string state_name_;  // "NoopReset(<id>)"
   int noop_max_;
   int noop_index_ = 0;
@@ -172,20 +155,15 @@ class NoopReset final : public Env {
 // two inner steps (removing Atari's flicker), or the last frame alone when the episode
 // ended early or repeat is 1; after a Reset it is the first frame. Render stays the inner
 // env's current full-size render (for videos).
-class ActionRepeat final : public Env {
+class ActionRepeat final : public Wrapper {
  public:
   static constexpr uint32_t kStateVersion = 1;
 
   // repeat >= 1 (InputError otherwise).
   ActionRepeat(std::unique_ptr<Env> inner, int repeat, bool max_pool = true);
 
-  const EnvSpec& spec() const override { return inner_->spec(); }
-  const Space& observation_space() const override { return inner_->observation_space(); }
-  const Space& action_space() const override { return inner_->action_space(); }
   void Reset(std::optional<uint64_t> seed, std::span<float> obs) override;
   StepResult Step(const Action& action, std::span<float> obs) override;
-  cv::Mat Render() const override { return inner_->Render(); }
-  void RenderInto(cv::Mat& out) const override { inner_->RenderInto(out); }
   void RenderObservationInto(cv::Mat& out) const override;
   // Includes the pooled frame.
   std::vector<uint8_t> SaveState() const override;
@@ -193,10 +171,8 @@ class ActionRepeat final : public Env {
 
   int repeat() const { return repeat_; }
   bool max_pool() const { return max_pool_; }
-  Env& inner() { return *inner_; }
 
  private:
-  std::unique_ptr<Env> inner_;
   std::string state_name_;  // "ActionRepeat(<id>)"
   int repeat_;
   bool max_pool_;
@@ -209,7 +185,7 @@ class ActionRepeat final : public Env {
 // (RenderObservationInto, then FramePreprocessor):
 // Box({1, size, size}, 0, 1). The spec id becomes "Pixels(<inner id>)"; Render is the
 // inner, full-resolution render.
-class PixelObservation final : public Env {
+class PixelObservation final : public Wrapper {
  public:
   static constexpr uint32_t kStateVersion = 1;
 
@@ -218,12 +194,8 @@ class PixelObservation final : public Env {
 
   const EnvSpec& spec() const override { return spec_; }
   const Space& observation_space() const override { return observation_space_; }
-  const Space& action_space() const override { return inner_->action_space(); }
   void Reset(std::optional<uint64_t> seed, std::span<float> obs) override;
   StepResult Step(const Action& action, std::span<float> obs) override;
-  cv::Mat Render() const override { return inner_->Render(); }
-  void RenderInto(cv::Mat& out) const override { inner_->RenderInto(out); }
-  void RenderObservationInto(cv::Mat& out) const override { inner_->RenderObservationInto(out); }
   // Includes the current frame.
   std::vector<uint8_t> SaveState() const override;
   void RestoreState(std::span<const uint8_t> bytes) override;
@@ -236,12 +208,10 @@ class PixelObservation final : public Env {
   int size() const { return size_; }
   // The current frame: CV_8UC1, size x size, continuous (zeros before the first Reset).
   const cv::Mat& frame() const { return frame_; }
-  Env& inner() { return *inner_; }
 
  private:
   void Capture();
 
-  std::unique_ptr<Env> inner_;
   EnvSpec spec_;
   Space observation_space_;
   int size_;
@@ -252,21 +222,16 @@ class PixelObservation final : public Env {
 
 // The last `stack` frames of a PixelObservation as one observation, oldest first:
 // Box({stack, size, size}, 0, 1). Reset fills every slot with the first frame.
-class FrameStack final : public Env {
+class FrameStack final : public Wrapper {
  public:
   static constexpr uint32_t kStateVersion = 1;
 
   // stack >= 1 (InputError otherwise).
   FrameStack(std::unique_ptr<PixelObservation> inner, int stack);
 
-  const EnvSpec& spec() const override { return inner_->spec(); }
   const Space& observation_space() const override { return observation_space_; }
-  const Space& action_space() const override { return inner_->action_space(); }
   void Reset(std::optional<uint64_t> seed, std::span<float> obs) override;
   StepResult Step(const Action& action, std::span<float> obs) override;
-  cv::Mat Render() const override { return inner_->Render(); }
-  void RenderInto(cv::Mat& out) const override { inner_->RenderInto(out); }
-  void RenderObservationInto(cv::Mat& out) const override { inner_->RenderObservationInto(out); }
   // Includes the stacked frames.
   std::vector<uint8_t> SaveState() const override;
   void RestoreState(std::span<const uint8_t> bytes) override;
@@ -274,13 +239,13 @@ class FrameStack final : public Env {
   int stack() const { return stack_; }
   // Frame i of the current observation, 0 the oldest (a view into the stack).
   cv::Mat frame(int i) const;
-  PixelObservation& inner() { return *inner_; }
+  PixelObservation& inner() { return *pixels_; }
 
  private:
   void Push();
   void WriteObs(std::span<float> obs) const;
 
-  std::unique_ptr<PixelObservation> inner_;
+  PixelObservation* pixels_;  // inner_, as the PixelObservation it is
   std::string state_name_;  // "FrameStack(<id>)"
   Space observation_space_;
   int stack_;
@@ -292,32 +257,24 @@ class FrameStack final : public Env {
 // The reward trained on: clipped to its sign, -1, 0 or +1 (Mnih et al. 2015) when `sign`,
 // then multiplied by `scale`; episode returns are to be logged from the env's own reward,
 // last_raw_reward() (or RawReward).
-class ClipReward final : public Env {
+class ClipReward final : public Wrapper {
  public:
   static constexpr uint32_t kStateVersion = 1;
 
   // scale > 0 (InputError otherwise).
   explicit ClipReward(std::unique_ptr<Env> inner, bool sign = true, double scale = 1.0);
 
-  const EnvSpec& spec() const override { return inner_->spec(); }
-  const Space& observation_space() const override { return inner_->observation_space(); }
-  const Space& action_space() const override { return inner_->action_space(); }
   void Reset(std::optional<uint64_t> seed, std::span<float> obs) override;
   StepResult Step(const Action& action, std::span<float> obs) override;
-  cv::Mat Render() const override { return inner_->Render(); }
-  void RenderInto(cv::Mat& out) const override { inner_->RenderInto(out); }
-  void RenderObservationInto(cv::Mat& out) const override { inner_->RenderObservationInto(out); }
   std::vector<uint8_t> SaveState() const override;
   void RestoreState(std::span<const uint8_t> bytes) override;
 
   // The unclipped reward of the last Step (0 after Reset).
   double last_raw_reward() const { return last_raw_reward_; }
-  Env& inner() { return *inner_; }
   bool sign() const { return sign_; }
   double scale() const { return scale_; }
 
  private:
-  std::unique_ptr<Env> inner_;
   std::string state_name_;  // "ClipReward(<id>)"
   bool sign_;
   double scale_;

@@ -20,26 +20,18 @@
 
 namespace asyncrl::env {
 
-class RescaleObservation final : public Env {
+class RescaleObservation final : public Wrapper {
  public:
   // inner must have a Box observation space (InputError otherwise, naming the env).
   explicit RescaleObservation(std::unique_ptr<Env> inner);
 
-  const EnvSpec& spec() const override { return inner_->spec(); }
   // The inner space with every finite-bounded element's bounds set to [-1, 1].
   const Space& observation_space() const override { return space_; }
-  const Space& action_space() const override { return inner_->action_space(); }
   void Reset(std::optional<uint64_t> seed, std::span<float> obs) override;
   StepResult Step(const Action& action, std::span<float> obs) override;
-  cv::Mat Render() const override { return inner_->Render(); }
-  void RenderInto(cv::Mat& out) const override { inner_->RenderInto(out); }
-  void RenderObservationInto(cv::Mat& out) const override { inner_->RenderObservationInto(out); }
   // Stateless: the inner env's state, as it is (a checkpoint of a run without the wrapper
   // restores into one with it, and back).
-  std::vector<uint8_t> SaveState() const override { return inner_->SaveState(); }
-  void RestoreState(std::span<const uint8_t> bytes) override { inner_->RestoreState(bytes); }
 
-  Env& inner() { return *inner_; }
   // x' = (x - center) * scale per element, center = (low + high) / 2 and scale = 2 / (high - low)
   // (center 0 and scale 1 for unbounded ones): the middle of the bounds maps to exactly 0.
   const std::vector<float>& center() const { return center_; }
@@ -48,7 +40,6 @@ class RescaleObservation final : public Env {
  private:
   void Apply(std::span<float> obs) const;
 
-  std::unique_ptr<Env> inner_;
   Space space_;
   std::vector<float> center_;
   std::vector<float> scale_;

@@ -13,7 +13,7 @@
 
 namespace asyncrl::env {
 
-class TimeLimit final : public Env {
+class TimeLimit final : public Wrapper {
  public:
   static constexpr uint32_t kStateVersion = 1;
 
@@ -22,13 +22,8 @@ class TimeLimit final : public Env {
 
   // The inner spec with max_episode_steps set to this wrapper's limit.
   const EnvSpec& spec() const override { return spec_; }
-  const Space& observation_space() const override { return inner_->observation_space(); }
-  const Space& action_space() const override { return inner_->action_space(); }
   void Reset(std::optional<uint64_t> seed, std::span<float> obs) override;
   StepResult Step(const Action& action, std::span<float> obs) override;
-  cv::Mat Render() const override { return inner_->Render(); }
-  void RenderInto(cv::Mat& out) const override { inner_->RenderInto(out); }
-  void RenderObservationInto(cv::Mat& out) const override { inner_->RenderObservationInto(out); }
   // This wrapper's counter and flags, with the inner env's state nested.
   std::vector<uint8_t> SaveState() const override;
   void RestoreState(std::span<const uint8_t> bytes) override;
@@ -36,11 +31,8 @@ class TimeLimit final : public Env {
   int max_episode_steps() const { return spec_.max_episode_steps; }
   // Steps since the last Reset.
   int elapsed_steps() const { return elapsed_; }
-  Env& inner() { return *inner_; }
-  const Env& inner() const { return *inner_; }
 
  private:
-  std::unique_ptr<Env> inner_;
   EnvSpec spec_;
   std::string state_name_;  // "TimeLimit(<id>)"
   int elapsed_ = 0;
