@@ -128,23 +128,14 @@ TEST(CheckEnv, FailsAFixedStartEnvWhoseTrajectoryIgnoresTheSeed) {
 
 // An env under another id (everything else forwarded): the windy landers below register
 // under test ids, and the checks require spec().id to be the id the env was made by.
-class Renamed final : public Env {
+class Renamed final : public Wrapper {
  public:
-  Renamed(std::unique_ptr<Env> inner, std::string id) : inner_(std::move(inner)), spec_(inner_->spec()) {
+  Renamed(std::unique_ptr<Env> inner, std::string id) : Wrapper(std::move(inner)), spec_(inner_->spec()) {
     spec_.id = std::move(id);
   }
   const EnvSpec& spec() const override { return spec_; }
-  const Space& observation_space() const override { return inner_->observation_space(); }
-  const Space& action_space() const override { return inner_->action_space(); }
-  void Reset(std::optional<uint64_t> seed, std::span<float> obs) override { inner_->Reset(seed, obs); }
-  StepResult Step(const Action& action, std::span<float> obs) override { return inner_->Step(action, obs); }
-  cv::Mat Render() const override { return inner_->Render(); }
-  void RenderInto(cv::Mat& out) const override { inner_->RenderInto(out); }
-  std::vector<uint8_t> SaveState() const override { return inner_->SaveState(); }
-  void RestoreState(std::span<const uint8_t> bytes) override { inner_->RestoreState(bytes); }
 
  private:
-  std::unique_ptr<Env> inner_;
   EnvSpec spec_;
 };
 
