@@ -16,7 +16,9 @@
 # config's, or a line of docs/MINATAR_runs.jsonl (committed: every finished run, so the table can
 # be filled over several sessions or machines). A run of an earlier version of its config stays
 # in the records (the table says it is not counted) and its directory is moved aside; an
-# interrupted run is started again from scratch. The compact table (medians and seeds) also goes
+# interrupted run of the config as shipped now (a signal: the trainer checkpoints and stops; or
+# a kill) goes on from its newest checkpoint (`asyncrl resume`, whose max_steps and max_seconds
+# count the whole run), and one without a checkpoint starts again. The compact table (medians and seeds) also goes
 # between the minatar-summary lines of each --summary file (default README.md and
 # docs/BENCHMARKS.md when --doc is the default, none otherwise; '' for none). Each run is
 # `asyncrl train configs/minatar_<game>_<algo>.yaml` (dqn16: configs/minatar_<game>_dqn16.yaml)
@@ -97,17 +99,24 @@ if [ "$table_only" = 0 ]; then
           echo "  $g $a seed $s: kept ($([ -f "$dir/summary.json" ] && echo "$dir" || echo "$records"))"
           continue
         fi
-        if [ -f "$dir/shipped_config.sha256" ]; then
-          # a run of an earlier version of the config: its record stays, its directory is set aside
-          mv "$dir" "$dir.config-$(cut -c1-8 "$dir/shipped_config.sha256")-$(date -u +%Y%m%dT%H%M%S)"
-        fi
-        rm -rf "$dir"
         sha=$(sha256sum "$configs/minatar_${g}_${a}.yaml" | cut -d' ' -f1)
-        echo "$sha" >"$dir.sha256"  # before the run: a table written while it runs or ends knows its config
-        echo "  $g $a seed $s: training ($(date -u +%T))"
-        nice -n 10 "$bin" train "$configs/minatar_${g}_${a}.yaml" --seed "$s" \
-          --max-steps "$max_steps" --max-seconds "$max_seconds" --set runtime.stop_on_target=false \
-          --quiet --run-dir "$dir" >"$dir.log" 2>&1 &
+        if [ -n "$(ls -A "$dir/checkpoints" 2>/dev/null)" ] && [ -f "$dir.sha256" ] && [ "$(cat "$dir.sha256")" = "$sha" ]; then
+          # interrupted, of this config: on from its newest checkpoint (its config.yaml holds the
+          # seed and the budgets)
+          echo "  $g $a seed $s: resuming its checkpoint ($(date -u +%T))"
+          nice -n 10 "$bin" resume "$dir" --quiet >>"$dir.log" 2>&1 &
+        else
+          if [ -f "$dir/shipped_config.sha256" ]; then
+            # a run of an earlier version of the config: its record stays, its directory is set aside
+            mv "$dir" "$dir.config-$(cut -c1-8 "$dir/shipped_config.sha256")-$(date -u +%Y%m%dT%H%M%S)"
+          fi
+          rm -rf "$dir"
+          echo "$sha" >"$dir.sha256"  # before the run: a table written while it runs or ends knows its config
+          echo "  $g $a seed $s: training ($(date -u +%T))"
+          nice -n 10 "$bin" train "$configs/minatar_${g}_${a}.yaml" --seed "$s" \
+            --max-steps "$max_steps" --max-seconds "$max_seconds" --set runtime.stop_on_target=false \
+            --quiet --run-dir "$dir" >"$dir.log" 2>&1 &
+        fi
         child=$!
         rc=0
         wait "$child" || rc=$?

@@ -22,12 +22,20 @@ FAKE_TRAIN = r"""#!/usr/bin/env python3
 # a stand-in for `asyncrl train CONFIG --seed S ... --run-dir DIR`: a finished run's summary
 import json, os, signal, sys, time
 args = sys.argv[1:]
-assert args[0] == "train", args
+assert args[0] in ("train", "resume"), args
+with open(os.environ["FAKE_TRAIN_LOG"], "a") as f:
+    f.write(" ".join(args) + "\n")
+if args[0] == "resume":  # `resume RUN_DIR --quiet`: finishes the interrupted run from its checkpoint
+    run_dir = args[1]
+    assert os.listdir(os.path.join(run_dir, "checkpoints")), "resume without a checkpoint"
+    seed = int(run_dir.rsplit("_s", 1)[1])
+    json.dump({"stop_reason": "max_steps", "final_mean_return_100": 7.0, "wall_s": 300.0, "global_steps": 5000000,
+               "steps_per_s": 16666.0, "threads": 16, "resumed": True},
+              open(os.path.join(run_dir, "summary.json"), "w"))
+    sys.exit(0)
 run_dir = args[args.index("--run-dir") + 1]
 seed = int(args[args.index("--seed") + 1])
 threads = 16 if "threads: 16" in open(args[1]).read() else 1  # the config's runtime.threads
-with open(os.environ["FAKE_TRAIN_LOG"], "a") as f:
-    f.write(" ".join(args) + "\n")
 if os.environ.get("FAKE_TRAIN_HANG"):  # runs until SIGINT, then leaves an interrupted run's summary
     got = []
     signal.signal(signal.SIGINT, lambda *_: got.append(1))
@@ -40,6 +48,9 @@ if os.environ.get("FAKE_TRAIN_HANG"):  # runs until SIGINT, then leaves an inter
     sys.exit(130)
 if os.environ.get("FAKE_TRAIN_FAIL") == str(seed):
     os.makedirs(run_dir)
+    if os.environ.get("FAKE_TRAIN_CKPT"):  # interrupted after its first checkpoint
+        os.makedirs(os.path.join(run_dir, "checkpoints"))
+        open(os.path.join(run_dir, "checkpoints", "ckpt-1000.bin"), "w").write("x")
     json.dump({"stop_reason": "signal", "final_mean_return_100": 99.0}, open(os.path.join(run_dir, "summary.json"), "w"))
     sys.exit(130)
 os.makedirs(run_dir)
@@ -66,10 +77,12 @@ def work(tmp_path):
     return tmp_path
 
 
-def bench(work, *args, fail_seed=None):
+def bench(work, *args, fail_seed=None, checkpointed=False):
     env = dict(os.environ, ASYNCRL_BIN=str(work / "fake_asyncrl"), FAKE_TRAIN_LOG=str(work / "train.log"))
     if fail_seed is not None:
         env["FAKE_TRAIN_FAIL"] = str(fail_seed)
+    if checkpointed:
+        env["FAKE_TRAIN_CKPT"] = "1"
     return subprocess.run(["bash", BENCH, "--out", str(work / "out"), "--doc", str(work / "docs" / "T.md"),
                            "--configs", str(work / "configs"), *args], env=env, capture_output=True, text=True)
 
@@ -138,6 +151,26 @@ def test_an_interrupted_run_is_not_a_cell_and_is_run_again(work):
     r = bench(work, "--games", "seaquest", "--algos", "dqn", "--seeds", "0")
     assert len(trained(work)) == 2
     assert row(work, "Seaquest")[3].startswith("**10.0**, seed(s) 0; 5M frames")
+
+
+def test_an_interrupted_run_with_a_checkpoint_is_resumed_not_run_again(work):
+    r = bench(work, "--games", "seaquest", "--algos", "dqn", "--seeds", "0", fail_seed=0, checkpointed=True)
+    assert r.returncode == 0, r.stderr
+    assert row(work, "Seaquest")[3] == "not run"
+    r = bench(work, "--games", "seaquest", "--algos", "dqn", "--seeds", "0")
+    assert r.returncode == 0, r.stderr
+    assert "seaquest dqn seed 0: resuming its checkpoint" in r.stdout
+    assert trained(work)[1] == f"resume {work / 'out' / 'seaquest_dqn_s0'} --quiet"
+    assert row(work, "Seaquest")[3].startswith("**7.0**, seed(s) 0; 5M frames in 5.0 min")
+    assert [x["final_mean_return_100"] for x in records(work)] == [7.0]
+    # interrupted again after an edit of the config: its checkpoint is of the old config, so it starts afresh
+    assert bench(work, "--games", "seaquest", "--algos", "dqn", "--seeds", "1", fail_seed=1,
+                 checkpointed=True).returncode == 0
+    cfg = work / "configs" / "minatar_seaquest_dqn.yaml"
+    cfg.write_text(cfg.read_text() + "optim:\n  lr: 1.0e-4\n")
+    r = bench(work, "--games", "seaquest", "--algos", "dqn", "--seeds", "1")
+    assert r.returncode == 0, r.stderr
+    assert trained(work)[3].startswith("train ") and len(trained(work)) == 4
 
 
 def test_sigterm_stops_the_running_trainer_with_sigint_and_starts_no_other_run(work):
