@@ -14,11 +14,8 @@
 #include "ale/emucore/MD5.hxx"
 #include "ale/emucore/Serializer.hxx"
 #include "asyncrl/env/ale.h"
-#include "asyncrl/env/guard.h"
-#include "asyncrl/env/pixels.h"
 #include "asyncrl/env/registry.h"
 #include "asyncrl/env/state_io.h"
-#include "asyncrl/env/time_limit.h"
 #include "asyncrl/util/error.h"
 #include "asyncrl/util/rng.h"
 
@@ -102,12 +99,6 @@ void CheckObsType(const std::string& obs_type) {
   if (obs_type != "grayscale" && obs_type != "rgb") {
     throw InputError("env.ale_obs_type must be grayscale or rgb, got '" + obs_type + "'");
   }
-}
-
-// The wrappers' inner() is non-const; reading through it changes nothing.
-template <class W>
-const Env* InnerOf(const W* w) {
-  return &const_cast<W*>(w)->inner();
 }
 
 }  // namespace
@@ -202,27 +193,13 @@ std::optional<int> AleLivesOf(const Env& env) {
 }
 
 const AleEnv* FindAleEnv(const Env& env) {
+  // through every wrapper (TimeLimit, GuardedEnv, the pixel stages, ...) down to the ALE env
   const Env* e = &env;
-  for (int depth = 0; depth < 32 && e != nullptr; ++depth) {
+  for (int depth = 0; depth < 64 && e != nullptr; ++depth) {
     if (const auto* a = dynamic_cast<const AleEnv*>(e)) return a;
-    if (const auto* w = dynamic_cast<const TimeLimit*>(e))
-      e = InnerOf(w);
-    else if (const auto* w = dynamic_cast<const GuardedEnv*>(e))
-      e = InnerOf(w);
-    else if (const auto* w = dynamic_cast<const StickyActions*>(e))
-      e = InnerOf(w);
-    else if (const auto* w = dynamic_cast<const NoopReset*>(e))
-      e = InnerOf(w);
-    else if (const auto* w = dynamic_cast<const ActionRepeat*>(e))
-      e = InnerOf(w);
-    else if (const auto* w = dynamic_cast<const PixelObservation*>(e))
-      e = InnerOf(w);
-    else if (const auto* w = dynamic_cast<const FrameStack*>(e))
-      e = InnerOf(w);
-    else if (const auto* w = dynamic_cast<const ClipReward*>(e))
-      e = InnerOf(w);
-    else
-      return nullptr;
+    const auto* w = dynamic_cast<const Wrapper*>(e);
+    if (w == nullptr) return nullptr;
+    e = &w->inner();
   }
   return nullptr;
 }
