@@ -373,17 +373,24 @@ def render(cells, seeds, doc):
         "seed whose config has been edited since is run again (\u2020 marks such seeds until then).",
         "",
     ]
-    # what is left: the CPU time of the cells without a line, by whether a config exists
+    # what is left: the CPU time of the seeds without a line, by whether the cell's config exists
     left = {True: [0, 0.0], False: [0, 0.0]}
+    partial = 0  # cells with some of their seeds
     for row, prefix, budget, _ in ROWS:
         for col, cslug, suffix, overrides, _ in COLS:
-            if (row, col) in NA or by.get((row, col)):
+            if (row, col) in NA:
                 continue
+            missing = seeds - len([s for s in by.get((row, col), {}) if s < seeds])
+            if missing <= 0:
+                continue
+            partial += missing < seeds
             exists = cell_plan(row, prefix, col, suffix, overrides)[2]
             left[exists][0] += 1
-            left[exists][1] += seeds * budget * 2 / 60
+            left[exists][1] += missing * budget * 2 / 60
     lines += [
-        f"**Left to run:** {left[True][0]} cells with a shipped config, ~{left[True][1] / 60:.0f} CPU-hours "
+        f"**Left to run:** {left[True][0]} cells with a shipped config"
+        + (f" ({partial} of them with some of their seeds)" if partial else "")
+        + f", ~{left[True][1] / 60:.0f} CPU-hours "
         f"at their budgets ({seeds} seeds each, 2 cores); {left[False][0]} cells without a config yet "
         f"(to be written and tuned), ~{left[False][1] / 60:.0f} CPU-hours at the same budgets before any tuning.",
         "",

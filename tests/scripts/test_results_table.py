@@ -197,3 +197,16 @@ def test_bad_arguments_are_one_line_exit_2(work, args, message):
     r = table(work, *args)
     assert r.returncode == 2 and message in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert trained(work) == []
+
+
+def test_left_to_run_counts_the_missing_seeds_of_a_partly_run_cell(work):
+    def left():
+        return [l for l in (work / "R.md").read_text().splitlines() if l.startswith("**Left to run:**")][0]
+    assert table(work, "--render-only", "--seeds", "3").returncode == 0
+    before = left()
+    assert "with some of their seeds" not in before
+    assert table(work, "--only", "CartPole-v1/a3c$", "--seeds", "1").returncode == 0
+    assert table(work, "--render-only", "--seeds", "3").returncode == 0
+    assert "(1 of them with some of their seeds)" in left()
+    n_before = int(before.split("**Left to run:** ")[1].split(" ")[0])
+    assert int(left().split("**Left to run:** ")[1].split(" ")[0]) == n_before
